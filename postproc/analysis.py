@@ -62,6 +62,7 @@ class Analysis:
     notes: list[str] = field(default_factory=list)  # data-quality notes, one sentence each
     alternatives: dict[str, dict[str, float]] = field(default_factory=dict)  # effect -> choice -> share, %
     scenarios: dict[str, dict[str, float]] = field(default_factory=dict)  # intervals.scenario_shares
+    sampling_pt: float = 0.0  # intervals.sampling_halfwidth_pt: the operating points' row sampling
 
     @property
     def time_in_phase_s(self) -> np.ndarray:
@@ -105,7 +106,8 @@ class Analysis:
             return {}
         c = self.closure()
         closing = None if c.bound == "upper" or not np.isfinite(c.unbounded_ua_w_per_k) else max(c.gap_pct, 0.0)
-        return share_intervals(self.scenarios, self.shares_pct()["measured"], closing)
+        return share_intervals(self.scenarios, self.shares_pct()["measured"], closing,
+                               {"operating_points": self.sampling_pt})
 
     def measured_curve_pct(self) -> np.ndarray | None:
         if self.cold_ecu is None or self.hot_ecu is None:

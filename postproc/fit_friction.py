@@ -15,6 +15,12 @@ friction and i still comes out high; ``wall_channel`` takes a wall thermocouple
 instead. The uncertainty is the statistical one (profile of the squared error,
 inflated for correlated residuals) combined with the disagreement between fits on
 the early and the late half of the warm-up, which model error shows up as.
+
+Both are bounded by physics: i to the documented range I_RANGE (postproc/intervals.py),
+UA to 0..UA_MAX_W_PER_K (postproc/closure.py). Since the squared error is quadratic in
+UA and single-valleyed in i, the bounded optimum is the unbounded one clipped to the
+bound; a fit that lands on a bound keeps what it asked for and says what that implies,
+and is never given as a result.
 """
 
 from __future__ import annotations
@@ -29,11 +35,13 @@ import pandas as pd
 from daq.errors import DataError
 from postproc import names
 from postproc.align import DT_S
+from postproc.closure import UA_MAX_W_PER_K
 from postproc.engine_file import EngineData, load_engine
+from postproc.intervals import I_RANGE
 from postproc.models.lubricant import extra_friction_nm
 from postproc.prepare import Progress, prepare, silent
 
-EXPONENT_GRID = np.arange(0.0, 0.8001, 0.01)
+EXPONENT_GRID = np.arange(0.0, 1.2001, 0.01)  # wider than I_RANGE: to say what a fit beyond a bound asks for
 HOT_END_S = 60.0
 START_SKIP_S = 5.0
 STEADY_SPEED_FRACTION = 0.02
@@ -60,7 +68,15 @@ class FrictionFit:
     map_scale: float
     naive_exponent: float  # UA = 0
     rms_residual_g_s: float
+    unbounded_exponent: float  # what the data alone ask for
+    unbounded_ua_w_per_k: float
+    bounds: dict[str, str] = field(default_factory=dict)  # "viscosity_exponent" / "ua_w_per_k" -> "lower" | "upper"
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def is_result(self) -> bool:
+        """False when a parameter sits on its physical bound: then it is a diagnosis, not a value to use."""
+        return not self.bounds
 
     def as_dict(self) -> dict:
         return {"source": str(self.source), "wall_channel": self.wall_channel, "speed_rpm": self.speed_rpm,
@@ -70,7 +86,9 @@ class FrictionFit:
                 "half_exponents": list(self.half_exponents), "ua_w_per_k": self.ua_w_per_k,
                 "ua_sigma_w_per_k": self.ua_sigma_w_per_k, "map_scale": self.map_scale,
                 "naive_exponent": self.naive_exponent, "rms_residual_g_s": self.rms_residual_g_s,
-                "notes": self.notes}
+                "unbounded_exponent": self.unbounded_exponent, "unbounded_ua_w_per_k": self.unbounded_ua_w_per_k,
+                "bounds": {"viscosity_exponent": list(I_RANGE), "ua_w_per_k": [0.0, UA_MAX_W_PER_K]},
+                "at_bound": self.bounds, "is_result": self.is_result, "notes": self.notes}
 
 
 @dataclass(frozen=True)
@@ -98,8 +116,9 @@ class _Model:
         return e.fuel_map(d.speed_rpm, d.torque_nm + dtau)
 
     def solve(self, i: float, rows: np.ndarray | slice = slice(None), ua_w_per_k: float | None = None,
-              walls: bool = True) -> tuple[float, float, float, np.ndarray]:
-        """(squared error, s, UA W/K, residual g/s) on ``rows``; UA solved unless given or ``walls`` False."""
+              walls: bool = True, bounded: bool = True) -> tuple[float, float, float, np.ndarray]:
+        """(squared error, s, UA W/K, residual g/s) on ``rows``; UA solved (within its bounds unless
+        ``bounded`` is False) unless given or ``walls`` False."""
         f, m, hot = self.map_fuel(i), self.d.fuel_g_s, self.d.hot
         s = float(m[hot].mean() / f[hot].mean())
         y, x = (m - s * f)[rows], self.x[rows]
@@ -109,6 +128,8 @@ class _Model:
             k = ua_w_per_k / self.e.lhv_j_per_kg * G_PER_KG
         else:
             k = float((x * y).sum() / max((x * x).sum(), 1e-12))
+            if bounded:  # quadratic in k: the bounded least squares is the clipped one
+                k = float(np.clip(k, 0.0, UA_MAX_W_PER_K / self.e.lhv_j_per_kg * G_PER_KG))
         residual = y - k * x
         return float((residual ** 2).sum()), s, k * self.e.lhv_j_per_kg / G_PER_KG, residual
 
@@ -124,6 +145,32 @@ def _best(error: Callable[[float], float]) -> float:
     h = fine[1] - fine[0]
     shift = 0.5 * h * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) > 0 else 0.0
     return float(fine[j] + shift)
+
+
+def _bound_notes(i_free: float, ua_free: float, wall_channel: str) -> tuple[dict[str, str], list[str]]:
+    """Which parameter sits on its bound, and what the data asking for beyond it implies."""
+    bounds, notes = {}, []
+    if i_free < I_RANGE[0]:
+        bounds["viscosity_exponent"] = "lower"
+        notes.append(f"i at its lower bound {I_RANGE[0]:g} (the data ask for {i_free:.3f}): the fuel falls less with "
+                     "the thinning oil than any SI engine's friction does; the fall is booked as wall heat (UA too "
+                     "large), most hot friction is not viscous (see viscous_fraction), or the oil channel reads "
+                     "warmer than the film; not a result")
+    elif i_free > I_RANGE[1]:
+        bounds["viscosity_exponent"] = "upper"
+        notes.append(f"i at its upper bound {I_RANGE[1]:g} (the data ask for {i_free:.3f}): the fuel falls more than "
+                     f"friction can explain; wall heating the wall channel ({wall_channel}) does not see, or another "
+                     "warm-up effect (enrichment, catalyst heating left on) is read as friction; not a result")
+    if ua_free < 0.0:
+        bounds["ua_w_per_k"] = "lower"
+        notes.append(f"UA at its lower bound 0 (the data ask for {ua_free:.0f} W/K): the fuel rises as the walls warm, "
+                     "so friction already explains more than the whole fall; i is overstated or the wall channel "
+                     "is not a wall; not a result")
+    elif ua_free > UA_MAX_W_PER_K:
+        bounds["ua_w_per_k"] = "upper"
+        notes.append(f"UA at its upper bound {UA_MAX_W_PER_K:g} W/K (the data ask for {ua_free:.0f}): an effect the "
+                     "model lacks is being booked as wall heat; not a result")
+    return bounds, notes
 
 
 def _statistical_sigma(model: _Model, i: float, n_params: int) -> tuple[float, np.ndarray]:
@@ -201,7 +248,11 @@ def fit_friction(run_path: str | Path, engine_path: str | Path | None = None, wa
     data, rows = _data(prepared.table, wall_channel, scale, prepared.path)
     model = _Model(data, engine)
     report("fitting", 0.6)
-    i = _best(lambda x: model.solve(x)[0])
+    i_free = _best(lambda x: model.solve(x, bounded=False)[0])
+    ua_free = model.solve(i_free, bounded=False)[2]
+    i = float(np.clip(_best(lambda x: model.solve(x)[0]), *I_RANGE))
+    bounds, bound_notes = _bound_notes(i_free, ua_free, wall_channel)
+    notes += bound_notes
     sse, s, ua, residual = model.solve(i)
     sigma_stat, _ = _statistical_sigma(model, i, 3)
     time_s = rows["time_s"].to_numpy()
@@ -221,4 +272,4 @@ def fit_friction(run_path: str | Path, engine_path: str | Path | None = None, wa
                        float(time_s[-1] - time_s[0] + DT_S), (float(data.oil_degc[0]), float(data.oil_degc[-1])),
                        (float(data.wall_degc[0]), float(data.wall_degc[-1])), i, sigma, sigma_stat, halves, ua,
                        float(np.hypot(ua_stat, 0.5 * abs(ua_at[1] - ua_at[0]))), s, naive,
-                       float(np.sqrt(np.mean(residual ** 2))), notes)
+                       float(np.sqrt(np.mean(residual ** 2))), i_free, ua_free, bounds, notes)

@@ -17,6 +17,13 @@ Each interval here is the envelope of the shares under:
   the hardware share moves with 1/hot bag; and the hardware term closed on the bags
   (closure.py, bounded) is a second estimate of it, with the bags' noise on the
   increase;
+- the 100 ms rows under the operating points: that row is the difference of two whole
+  phases' map fuel, and the map of a row's mean signal is not the row's mean of the map
+  in transients. Each phase's map fuel is evaluated again with every row moved half a
+  row later (the mean of two neighbours, the other half of the bins); the change per
+  phase is its sampling error, and the two are combined in quadrature because the
+  phases' errors need not cancel (sampling_halfwidth_pt; on the simulated vehicle the
+  change is 0.2-0.35 g per phase, its true errors 0.25-0.37 g);
 - the recorded signals' resolution and the 100 ms rows: at least RESOLUTION_FRACTION of
   the share either side (on the simulated vehicle, shares from the 10 Hz rows differ from
   the simulator's continuous truth by up to ~1 % for effects read straight off spark,
@@ -81,15 +88,35 @@ def scenario_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: floa
     return out
 
 
+def _half_row_later(values: np.ndarray) -> np.ndarray:
+    moved = values.astype(np.float64, copy=True)
+    moved[:-1] = 0.5 * (values[:-1] + values[1:])
+    return moved
+
+
+def sampling_halfwidth_pt(cold: PhaseInputs, hot: PhaseInputs, fuel_map: FuelMap, hot_scale: float,
+                          hot_bag_g: float, dt_s: float) -> float:
+    """Half-width (% of the hot bag) the 100 ms rows leave on the operating points (module docstring)."""
+    changes_g = []
+    for phase in (cold, hot):
+        rows = hot_fuel_g_s(fuel_map, phase.speed_rpm, phase.torque_nm, phase.fuelled_fraction)
+        moved = hot_fuel_g_s(fuel_map, _half_row_later(phase.speed_rpm), _half_row_later(phase.torque_nm),
+                             phase.fuelled_fraction)
+        changes_g.append(float(np.nansum(moved - rows)) * dt_s * hot_scale)
+    return float(np.hypot(*changes_g) / hot_bag_g * 100.0)
+
+
 def share_intervals(scenarios: dict[str, dict[str, float]], measured_pct: float,
-                    closing_hardware_pct: float | None) -> dict[str, tuple[float, float]]:
-    """[lo, hi] per share, % of the hot bag (module docstring)."""
+                    closing_hardware_pct: float | None,
+                    halfwidths_pt: dict[str, float] | None = None) -> dict[str, tuple[float, float]]:
+    """[lo, hi] per share, % of the hot bag (module docstring); ``halfwidths_pt``: a share's
+    least half-width from an error no scenario shows (the operating points' row sampling)."""
     out = {}
     relative = Z95 * BAG_NOISE_PCT / 100.0
     increase_sigma_pct = BAG_NOISE_PCT * np.sqrt(2.0) * (1.0 + measured_pct / 100.0)
     for key in KEYS:
         values = [s[key] for s in scenarios.values()]
-        floor = max(RESOLUTION_FRACTION * abs(scenarios["chosen"][key]), FLOOR_PT)
+        floor = max(RESOLUTION_FRACTION * abs(scenarios["chosen"][key]), FLOOR_PT, (halfwidths_pt or {}).get(key, 0.0))
         lo, hi = min(min(values), scenarios["chosen"][key] - floor), max(max(values), scenarios["chosen"][key] + floor)
         if key == "engine_hardware":
             lo, hi = lo * (1.0 - relative), hi * (1.0 + relative)

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
-from daq.errors import DiskFullError
+from daq.errors import EXIT_DATA, DiskFullError
 from postproc import names
 from postproc.fit_friction import fit_friction
 from postproc.progress import progress_bar
@@ -33,11 +34,18 @@ def run(args: argparse.Namespace) -> int:
     print(f"{fit.source.name}: {fit.speed_rpm:.0f} rpm / {fit.torque_nm:.0f} Nm for {fit.duration_s:.0f} s, "
           f"oil {fit.oil_degc[0]:.0f} -> {fit.oil_degc[1]:.0f} degC, walls ({fit.wall_channel}) "
           f"{fit.wall_degc[0]:.0f} -> {fit.wall_degc[1]:.0f} degC")
-    print(f"  i  = {fit.viscosity_exponent:.3f} +- {fit.sigma:.3f}   (statistical +- {fit.sigma_statistical:.3f}; "
+    i_text = f"{fit.viscosity_exponent:.3f} +- {fit.sigma:.3f}"
+    ua_text = f"{fit.ua_w_per_k:.0f} +- {fit.ua_sigma_w_per_k:.0f} W/K"
+    if "viscosity_exponent" in fit.bounds:
+        i_text = f"{fit.viscosity_exponent:.3f} AT ITS {fit.bounds['viscosity_exponent'].upper()} BOUND, not a result"
+    if "ua_w_per_k" in fit.bounds:
+        ua_text = f"{fit.ua_w_per_k:.0f} W/K AT ITS {fit.bounds['ua_w_per_k'].upper()} BOUND, not a result"
+    print(f"  i  = {i_text}   (statistical +- {fit.sigma_statistical:.3f}; "
           f"early / late half {fit.half_exponents[0]:.3f} / {fit.half_exponents[1]:.3f})")
-    print(f"  UA = {fit.ua_w_per_k:.0f} +- {fit.ua_sigma_w_per_k:.0f} W/K   (hot map scaled by {fit.map_scale:.4f}; "
+    print(f"  UA = {ua_text}   (hot map scaled by {fit.map_scale:.4f}; "
           f"rms residual {fit.rms_residual_g_s * 1000:.2f} mg/s)")
-    print(f"  naive i with UA = 0: {fit.naive_exponent:.3f} (counts the warming walls as friction)")
+    print(f"  naive i with UA = 0: {fit.naive_exponent:.3f} (a diagnosis, not a result: counts the warming walls "
+          "as friction)")
     for note in fit.notes:
         print(f"  note: {note}")
     if args.json is not None:
@@ -45,4 +53,8 @@ def run(args: argparse.Namespace) -> int:
             args.json.write_text(json.dumps(fit.as_dict(), indent=1))
         except OSError as error:
             raise DiskFullError(f"cannot write {args.json}: {error.strerror}") from None
+    if not fit.is_result:  # on a bound: the data cannot give the value
+        print(f"postproc: error: {', '.join(sorted(fit.bounds))} on a physical bound: the fit is a diagnosis, "
+              "not values for the engine file", file=sys.stderr)
+        return EXIT_DATA
     return 0

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from daq.sim.characterization import characterization_toml
 from daq.sim.engine import PHYSICS
 from postproc.closure import UA_MAX_W_PER_K, bag_closing_ua
-from postproc.intervals import KEYS
+from postproc.engine_file import FuelMap
+from postproc.intervals import KEYS, sampling_halfwidth_pt
+from postproc.models.cold_phase import PhaseInputs
 from postproc.report.summary import summary
 
 SHARES = {"lubricant": 4.0, "catalyst_ignition": 3.0, "catalyst_evvt": 1.0, "operating_points": 0.5}
@@ -65,3 +68,27 @@ def test_per_distance_rows_carry_the_intervals_and_a_bad_exponent_is_flagged(sim
         assert [last[f"{e}_lo_pct"], last[f"{e}_hi_pct"]] == pytest.approx(list(intervals[e]))
     flagged = analysis_of(sim_run(), viscosity_exponent=0.7)
     assert any("outside the documented range" in n and "not a result" in n for n in flagged.notes)
+
+
+def _phase(torque_nm: np.ndarray) -> PhaseInputs:
+    n = torque_nm.size
+    return PhaseInputs(np.full(n, 2000.0), torque_nm, np.ones(n), np.full(n, 90.0), np.full(n, 90.0),
+                       np.zeros(n), np.zeros(n))
+
+
+def test_row_sampling_halfwidth_is_zero_on_a_linear_map_and_the_jensen_gap_on_a_kinked_one():
+    """Rows alternating between 0 and 40 Nm: on a map linear in torque the half-row move changes
+    nothing (but the last row's edge); on a map with a kink at 20 Nm (0, 1, 4 g/s at 0, 20, 40 Nm)
+    each moved row reads f(20) = 1 g/s instead of the rows' mean 2 g/s: -1 g/s per row and phase,
+    combined in quadrature over the two phases."""
+    torque = np.tile([0.0, 40.0], 500)
+    speeds = np.array([1000.0, 3000.0])
+    linear = FuelMap(speeds, np.array([0.0, 20.0, 40.0]), np.array([[0.0, 2.0, 4.0]] * 2))
+    kinked = FuelMap(speeds, np.array([0.0, 20.0, 40.0]), np.array([[0.0, 1.0, 4.0]] * 2))
+    cold, hot = _phase(torque), _phase(torque)
+    edge_g = (4.0 - 2.0) * 0.1  # the last row has no neighbour: it keeps 4 g/s where the moved rows read 2
+    assert sampling_halfwidth_pt(cold, hot, linear, 1.0, 1000.0, 0.1) == pytest.approx(
+        np.sqrt(2.0) * edge_g / 1000.0 * 100.0, rel=1e-9)
+    per_phase_g = (torque.size - 1) * (2.0 - 1.0) * 0.1 - edge_g
+    assert sampling_halfwidth_pt(cold, hot, kinked, 1.0, 1000.0, 0.1) == pytest.approx(
+        np.sqrt(2.0) * per_phase_g / 1000.0 * 100.0, rel=1e-9)

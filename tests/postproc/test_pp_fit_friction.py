@@ -50,3 +50,24 @@ def test_cli_prints_the_fit_and_writes_json(dyno_plain: Path, tmp_path: Path):
 def test_a_drive_cycle_is_no_dyno_warm_up(ftp_runs):
     with pytest.raises(DataError, match="steady"):
         fit_friction(ftp_runs[25.0])
+
+
+
+def test_a_fit_beyond_its_physical_bounds_is_no_result(runs_dir: Path, tmp_path: Path):
+    """An engine whose friction falls with the oil as (nu/nu_hot)^0.75, beyond any SI engine's: the fit
+    stops at the bound 0.50, keeps what the data asked for, says what that implies, and exits 5 with
+    nothing to paste into the engine file."""
+    run = runs_dir / "dyno_075.mcap"
+    subprocess.run([sys.executable, "-m", "daq.cli", "simulate", "--cycle", "dyno", "--viscosity-exponent", "0.75",
+                    "--out", str(run), "--quiet"], check=True, capture_output=True, timeout=120)
+    out = tmp_path / "fit.json"
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "fit-friction", str(run), "--json", str(out),
+                           "--quiet"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 5, done.stderr
+    assert done.stderr.count("\n") == 1 and "physical bound" in done.stderr
+    assert "AT ITS UPPER BOUND, not a result" in done.stdout
+    fit = json.loads(out.read_text())
+    assert fit["viscosity_exponent"] == 0.50 and fit["at_bound"] == {"viscosity_exponent": "upper"}
+    assert fit["unbounded_exponent"] == pytest.approx(0.75, abs=0.05) and not fit["is_result"]
+    assert 0.0 <= fit["ua_w_per_k"] <= 1000.0
+    assert any("upper bound 0.5" in note and "not a result" in note for note in fit["notes"])
