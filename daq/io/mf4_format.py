@@ -397,11 +397,19 @@ def _verify(stored: str | None, sums: _Checksums, notes: list[str]) -> bool:
     return not bad
 
 
+CLOCK_STEP_BACK_NS = 1_000_000_000  # as postproc.load's BACKWARD_LIMIT_S: further back is a clock set back
+
+
 def _merge(frames: list[FrameBatch]) -> FrameBatch:
-    """Data, error and remote groups back into one batch in time order (stable: ties keep group order)."""
+    """Data, error and remote groups back into one batch in time order (stable: ties keep group order).
+
+    A clock set back inside a group starts a new epoch there, and the sort never moves a frame
+    across one: merging the groups must not hide the step from the loader, which reports it."""
     merged = FrameBatch.concat(frames)
     if len(frames) > 1:
-        merged = merged.take(np.argsort(merged.timestamp_ns, kind="stable"))
+        epochs = np.concatenate([np.concatenate(([0], np.cumsum(np.diff(f.timestamp_ns) < -CLOCK_STEP_BACK_NS)))
+                                 if len(f) else np.zeros(0, np.int64) for f in frames])
+        merged = merged.take(np.lexsort((merged.timestamp_ns, epochs)))
     return merged
 
 

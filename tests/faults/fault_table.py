@@ -34,6 +34,7 @@ PRODUCERS = [
     "bags_negative",
     "bags_hot_gt_2x_cold",
     "time_backwards",
+    "time_backwards_mf4",
     "time_jitter",
     "damaged_report",
 ]

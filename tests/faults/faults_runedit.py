@@ -9,7 +9,7 @@ import numpy as np
 
 from daq import testmeta
 from daq.io import open_writer, read_run
-from daq.records import FrameBatch, SignalBatch
+from daq.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch, SignalBatch
 
 TC_ID = 0x6E0  # TCM_Thermo: channel 1 = oil sump, raw 0x7FFF = open thermocouple
 
@@ -77,6 +77,28 @@ def clock_step_back(at_s: float, step_s: float) -> Callable[[FrameBatch, int], F
         ts = f.timestamp_ns.copy()
         ts[seconds(f, t0) >= at_s] -= int(step_s * 1e9)
         f.timestamp_ns = ts
+        return f
+    return edit
+
+
+def with_error_frames(every: int) -> Callable[[FrameBatch, int], FrameBatch]:
+    """An error frame beside every ``every``-th frame (a bus with some error traffic): the MF4
+    writer keeps them in their own group, which the reader merges back by time."""
+    def edit(f: FrameBatch, t0: int) -> FrameBatch:
+        errors = f.take(slice(0, None, every))
+        n = len(errors)
+        errors = FrameBatch(errors.timestamp_ns + 1, errors.channel, np.full(n, 0x20000004, np.uint32),
+                            np.full(n, FLAG_ERROR | FLAG_EXTENDED, np.uint8), np.full(n, 8, np.uint8),
+                            np.zeros((n, f.data.shape[1]), np.uint8))
+        both = FrameBatch.concat([f, errors])
+        return both.take(np.argsort(both.timestamp_ns, kind="stable"))
+    return edit
+
+
+def then(*edits: Callable[[FrameBatch, int], FrameBatch]) -> Callable[[FrameBatch, int], FrameBatch]:
+    def edit(f: FrameBatch, t0: int) -> FrameBatch:
+        for one in edits:
+            f = one(f, t0)
         return f
     return edit
 

@@ -68,17 +68,21 @@ ERRORS = [  # key, file name, edit of the run, what the one line must say, fault
      "the cold phase has no IgnAngleAct", "no XCP (CAN only: no spark, EVO)"),
     ("time_backwards", "back", _both(R.clock_step_back(1000, 5), R.signals_clock_step_back(1000, 5)),
      "timestamps go back by 5.0 s at 1000.0 s", "timestamps going backwards (recorder clock set back 5 s at 1000 s)"),
+    ("time_backwards_mf4", "back_errors.mf4",
+     dict(frames=R.then(R.with_error_frames(500), R.clock_step_back(1000, 5))),
+     "CAN frames timestamps go back by 5.0 s at 1000.0 s",
+     "CAN clock set back 5 s in an MF4 with error frames (the reader merges its data and error groups by time)"),
 ]
 
 
 @pytest.mark.parametrize("key, name, edit, message, fault", ERRORS, ids=[e[0] for e in ERRORS])
 def test_a_run_that_cannot_answer_is_one_line_and_exit_5(base, capsys, fault_row, key, name, edit, message, fault):
-    path = R.rewrite(base, base.with_name(f"{name}.mcap"), **edit)
+    path = R.rewrite(base, base.with_name(name if "." in name else f"{name}.mcap"), **edit)
     code, err = _report(path, capsys)
     assert code == EXIT_DATA, err
     line = one_line_error(err)
     assert message in line, line
-    assert not (path.parent / f"{name}_report" / "summary.json").exists()
+    assert not (path.parent / f"{path.stem}_report" / "summary.json").exists()
     fault_row(key, fault, 1, "-", f"exit 5, one line: \"…{message}…\"")
 
 
