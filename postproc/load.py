@@ -36,6 +36,7 @@ class LoadedRun:
     events: list[dict[str, Any]]
     recorder_quality: dict[str, Any]
     notes: list[str] = field(default_factory=list)
+    complete: bool = True  # False: the file was not closed or is damaged; the reader's notes say what was lost
 
     @property
     def origin_ns(self) -> int:
@@ -93,6 +94,7 @@ def load_run(path: str | Path) -> LoadedRun:
                          for e in run.events if "time_ns" in e]
         notes.append(f"recorded from a source running {scale:g} x real time: timestamps stretched to vehicle time")
     if not run.complete:
+        loaded.complete = False
         notes.append("the run file was not closed cleanly: analysed what could be recovered")
     _in_time_order(loaded)
     return loaded

@@ -7,6 +7,8 @@ progress through an optional callback, so it runs the same under rich or Dask.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -65,6 +67,19 @@ def _inputs(rows: pd.DataFrame) -> PhaseInputs:
                        rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy())
 
 
+@contextmanager
+def _naming_damage(prepared: Prepared) -> Iterator[None]:
+    """A phase missing from a damaged file is most likely in the part the damage took: say so."""
+    try:
+        yield
+    except DataError as error:
+        if prepared.loaded.complete:
+            raise
+        lost = next((n for n in prepared.loaded.notes if "damaged" in n or "unreadable" in n or "cut" in n),
+                    "it was not closed")
+        raise DataError(f"{error} (the file is damaged and may have lost it: {lost})") from None
+
+
 def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_path: str | Path | None = None,
             evo_reference: str = "engine", viscosity_exponent: float | None = None,
             ua_w_per_k: float | None = None, progress: Progress | None = None,
@@ -82,14 +97,17 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     if hot_path is None:
         cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING)
         report("finding the phases", 0.8)
-        cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s())
+        with _naming_damage(cold_file):
+            cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s())
     else:
         hot_path = Path(hot_path)
         cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING)
         hot_file = prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING)
         report("finding the phases", 0.8)
-        cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold")
-        hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot")
+        with _naming_damage(cold_file):
+            cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold")
+        with _naming_damage(hot_file):
+            hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot")
     hot_path = hot_phase.source
 
     test = cold_file.loaded.test

@@ -145,7 +145,7 @@ def test_damaged_runs_through_the_report_are_one_line_or_a_report(base, capsys, 
     point, or 20 random bit flips. Exit 0 with the damage noted, or one line with exit 3 or 5."""
     rng = random.Random(7)
     data = base.read_bytes()
-    codes = []
+    codes, named_damage = [], 0
     for k in range(8):
         damaged = bytearray(data)
         if k % 2 == 0:
@@ -162,9 +162,12 @@ def test_damaged_runs_through_the_report_are_one_line_or_a_report(base, capsys, 
             assert any("not closed cleanly" in n for n in summary["data_quality"]["notes"])
         else:
             assert code in (EXIT_BAD_INPUT, EXIT_DATA), err
-            one_line_error(err)
+            line = one_line_error(err)
+            if "drive(s) of the FTP-75" in line:  # a phase lost with the damaged part: the line says why
+                assert "the file is damaged and may have lost it" in line, line
+                named_damage += 1
         codes.append(code)
     fault_row("damaged_report", "truncated (4) or 20-bit-flipped (4) MCAP run through `postproc report` (seed 7)", 8,
               "what the intact chunks hold", "a report noting the damage, or one line with exit 3 or 5; "
               "never a traceback")
-    print("damaged runs through the report:", codes)
+    print("damaged runs through the report:", codes, "phase lost and damage named:", named_damage)
