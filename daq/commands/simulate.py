@@ -12,7 +12,7 @@ from daq.errors import BadInputError, DeviceError
 from daq.sim.cycles import TRACES
 from daq.sim.effects import EFFECTS
 from daq.sim.engine import PHYSICS
-from daq.sim.simulator import DYNO_CYCLE, SimConfig, simulate
+from daq.sim.simulator import DYNO_CYCLE, MOTORING_CYCLE, SimConfig, simulate
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -20,9 +20,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         "simulate", help="run the simulated test vehicle",
         description="Drive the simulated car through a test. With --out, write the run file directly "
                     "(no bus); otherwise publish its frames on a python-can bus and serve its ECU over XCP.")
-    p.add_argument("--cycle", default="ftp75", choices=("ftp75", *TRACES, DYNO_CYCLE),
-                   help="ftp75 (phase 1 cold, 2, soak, phase 3 hot), a single trace, or the dyno warm-up "
-                        "at 2000 rpm / 60 Nm (default: ftp75)")
+    p.add_argument("--cycle", default="ftp75", choices=("ftp75", *TRACES, DYNO_CYCLE, MOTORING_CYCLE),
+                   help="ftp75 (phase 1 cold, 2, soak, phase 3 hot), a single trace, the dyno warm-up "
+                        "at 2000 rpm / 60 Nm, or a motoring test (fuel cut, oil and coolant held at 40 then "
+                        "90 degC, 1000-3000 rpm steps) (default: ftp75)")
     p.add_argument("--ambient", type=float, default=25.0, metavar="DEGC", help="ambient and soak temperature")
     p.add_argument("--soak", type=float, default=600.0, metavar="S", help="engine-off soak before phase 3")
     p.add_argument("--seed", type=int, default=1)

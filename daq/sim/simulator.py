@@ -25,6 +25,7 @@ from daq.sim.thermal import ThermalModel, ThermalState
 DT_S = 0.1
 KMH_PER_MPS = 3.6
 DYNO_CYCLE = "dyno"
+MOTORING_CYCLE = "motoring"  # daq.sim.motoring: fuel cut, conditioned oil and coolant, speed steps
 DYNO_RPM, DYNO_TORQUE_NM, DYNO_DURATION_S, DYNO_FAN_MPS = 2000.0, 60.0, 1500.0, 4.0
 
 # Per-step fuel with effects added in this order; the last one is what the car burns.
@@ -105,6 +106,9 @@ class Simulator:
     def run(self) -> SimulatedRun:
         if self.config.cycle == DYNO_CYCLE:
             return self._dyno_warmup()
+        if self.config.cycle == MOTORING_CYCLE:
+            from daq.sim.motoring import motoring_test
+            return motoring_test(self)
         t0 = 0.0
         segments = []
         for index, segment in enumerate(schedule(self.config.cycle, self.config.soak_s)):
