@@ -187,7 +187,8 @@ class Analysis:
         g = float(op.sum() * self.dt_s)
         rows = [self._alternative_row(effect, chosen, EFFECT_LABELS[effect], what)
                 for effect, chosen, what in (("lubricant", self.model.friction_temperature, "friction temperature"),
-                                             ("catalyst_evvt", self.model.evo_loss, "EVO loss"))
+                                             ("catalyst_evvt", self.model.evo_loss, "EVO loss"),
+                                             ("engine_hardware", self.model.wall_temperature, "wall temperature"))
                 if effect in self.alternatives]
         return rows + [TableRow("operating points (beyond the paper)", g, g / self.bags.hot_g * 100.0,
                          "hot map along the cold phase's speed and torque minus along the hot phase's, same time "

@@ -223,7 +223,6 @@ def _bag_scale(prepared, notes: list[str]) -> float:
     return float(next(iter(bags.values()))) / ecu_g
 
 
-HEAD_THERMOCOUPLE = "TC_Ch2"
 AUTO = "auto"
 
 
@@ -231,8 +230,8 @@ def _wall_channel(table, requested: str) -> str:
     """``auto``: the head thermocouple where the lab fitted one (TC_Ch2 reading), else the coolant (eq. 10)."""
     if requested != AUTO:
         return requested
-    if HEAD_THERMOCOUPLE in table and table[HEAD_THERMOCOUPLE].notna().sum() >= MIN_ROWS:
-        return HEAD_THERMOCOUPLE
+    if names.HEAD in table and table[names.HEAD].notna().sum() >= MIN_ROWS:
+        return names.HEAD
     return names.COOLANT
 
 

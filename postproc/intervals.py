@@ -5,7 +5,8 @@ Each interval here is the envelope of the shares under:
 
 - the viscosity exponent i at +- 1.96 sigma (engine file ``viscosity_exponent_sigma``),
   clipped to the documented range I_RANGE;
-- the other friction temperature (sump or film estimate) and the other EVO loss form;
+- the other friction temperature (sump or film estimate), the other EVO loss form and,
+  where a head thermocouple reads, the other wall temperature of eq. 10 (coolant or head);
 - the fuel map's resolution: the shares on the map with every other torque point (the
   even and the odd ones), an upper estimate of the full map's interpolation error (it is
   largest near the zero-fuel kink at negative torque, where coasting runs);
@@ -56,18 +57,22 @@ def _shares(model, hot_bag_g: float, dt_s: float) -> dict[str, float]:
 
 
 def scenario_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float, evo_reference: str,
-                    viscosity_exponent: float, ua_w_per_k: float | None, friction_temperature: str, evo_loss: str,
+                    viscosity_exponent: float, ua_w_per_k: float | None, choices: dict[str, str],
                     i_sigma: float) -> dict[str, dict[str, float]]:
-    """Scenario name -> shares (% of the hot bag) of every effect and the operating points."""
-    base = {"friction_temperature": friction_temperature, "evo_loss": evo_loss}
+    """Scenario name -> shares (% of the hot bag) of every effect and the operating points;
+    ``choices``: run_model's friction_temperature, evo_loss and wall_temperature."""
+    base = dict(choices)
     chosen = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k, **base)
     out = {"chosen": _shares(chosen, hot_bag_g, dt_s)}
     for sign in (-1, +1):
         i = float(np.clip(viscosity_exponent + sign * Z95 * i_sigma, *I_RANGE))
         out[f"i={i:.3f}"] = _shares(run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, i, ua_w_per_k,
                                               **base), hot_bag_g, dt_s)
-    for key, other in (("friction_temperature", "film" if friction_temperature == "sump" else "sump"),
-                       ("evo_loss", "polytropic" if evo_loss == "linear" else "linear")):
+    others = [("friction_temperature", "film" if base["friction_temperature"] == "sump" else "sump"),
+              ("evo_loss", "polytropic" if base["evo_loss"] == "linear" else "linear")]
+    if cold.head_degc is not None and hot.head_degc is not None:
+        others.append(("wall_temperature", "head" if base["wall_temperature"] == "coolant" else "coolant"))
+    for key, other in others:
         m = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k,
                       **(base | {key: other}))
         out[f"{key}={other}"] = _shares(m, hot_bag_g, dt_s)

@@ -12,6 +12,7 @@ FUEL_COUNTER = "EMS_FuelConsCounter"     # uL since key-on, wraps at 2^16
 VEHICLE_SPEED = "ESP_VehicleSpeed"       # km/h
 COOLANT = "EMS_CoolantTemp"              # degC
 OIL = "TC_Ch1_OilSump"                   # degC, thermocouple in the sump
+HEAD = "TC_Ch2"                          # degC, spare thermocouple: on the cylinder head where the lab fits one
 SPARK_ACT = "IgnAngleAct"                # deg BTDC
 SPARK_MBT = "IgnAngleMbt"                # deg BTDC
 EVO = "ExhValveOpen"                     # deg from BDC

@@ -64,7 +64,17 @@ def _inputs(rows: pd.DataFrame) -> PhaseInputs:
     cut = np.nan_to_num(rows[names.FUEL_CUTOFF].to_numpy()) if names.FUEL_CUTOFF in rows else 0.0
     return PhaseInputs(speed, rows[names.ENGINE_TORQUE].to_numpy(), running * (1.0 - cut),
                        rows[names.OIL].to_numpy(), rows[names.COOLANT].to_numpy(),
-                       rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy())
+                       rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy(), _head_degc(rows))
+
+
+HEAD_READING_FRACTION = 0.95  # a head thermocouple open for longer is not a wall temperature for eq. 10
+
+
+def _head_degc(rows: pd.DataFrame) -> np.ndarray | None:
+    """The head thermocouple through the phase (short holes bridged), or None where it is not fitted."""
+    if names.HEAD not in rows or rows[names.HEAD].notna().mean() < HEAD_READING_FRACTION:
+        return None
+    return rows[names.HEAD].interpolate(limit_direction="both").to_numpy()
 
 
 @contextmanager
@@ -80,16 +90,26 @@ def _naming_damage(prepared: Prepared) -> Iterator[None]:
         raise DataError(f"{error} (the file is damaged and may have lost it: {lost})") from None
 
 
+@contextmanager
+def _naming_file(path: Path) -> Iterator[None]:
+    try:
+        yield
+    except DataError as error:
+        raise DataError(f"{path}: {error}") from None
+
+
 def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_path: str | Path | None = None,
             evo_reference: str = "engine", viscosity_exponent: float | None = None,
             ua_w_per_k: float | None = None, progress: Progress | None = None,
-            friction_temperature: str = "sump", evo_loss: str = "linear") -> Analysis:
+            friction_temperature: str = "sump", evo_loss: str = "linear",
+            wall_temperature: str = "coolant") -> Analysis:
     """The paper's cold-phase analysis of one FTP-75 recording, or of a cold and a separate hot file.
 
     ``engine_path`` None takes the simulated vehicle's engine file; ``viscosity_exponent``
     and ``ua_w_per_k`` override the engine file's (e.g. from ``postproc fit-friction``).
     ``friction_temperature`` ("sump" | "film") and ``evo_loss`` ("linear" | "polytropic")
-    choose beyond the paper (models/cold_phase.py); the other choice is kept beside it.
+    and ``wall_temperature`` ("coolant" | "head") choose beyond the paper (models/cold_phase.py);
+    the other choice is kept beside it.
     """
     report = progress or silent
     cold_path = Path(run_path)
@@ -124,12 +144,14 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
 
     report("running the model", 0.9)
     cold_in, hot_in = _inputs(cold), _inputs(hot)
-    model = run_model(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, viscosity_exponent, ua_w_per_k,
-                      friction_temperature=friction_temperature, evo_loss=evo_loss)
+    choices = {"friction_temperature": friction_temperature, "evo_loss": evo_loss, "wall_temperature": wall_temperature}
+    with _naming_file(cold_path):
+        model = run_model(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, viscosity_exponent, ua_w_per_k,
+                          **choices)
     alternatives = alternative_shares(cold_in, hot_in, engine, bags.hot_g, evo_reference, viscosity_exponent,
-                                      ua_w_per_k, friction_temperature, evo_loss)
+                                      ua_w_per_k, choices)
     scenarios = scenario_shares(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, model.viscosity_exponent,
-                                ua_w_per_k, friction_temperature, evo_loss, engine.viscosity_exponent_sigma)
+                                ua_w_per_k, choices, engine.viscosity_exponent_sigma)
     sampling_pt = sampling_halfwidth_pt(cold_in, hot_in, engine.fuel_map, model.hot_scale, bags.hot_g, DT_S)
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
 
@@ -151,16 +173,20 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
 
 
 def alternative_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, evo_reference: str,
-                       viscosity_exponent: float | None, ua_w_per_k: float | None, friction_temperature: str,
-                       evo_loss: str) -> dict[str, dict[str, float]]:
-    """Lubricant share under each friction temperature and EVVT share under each EVO form, % of the hot
-    bag: how much a share moves with a modelling choice the paper does not offer."""
-    out: dict[str, dict[str, float]] = {"lubricant": {}, "catalyst_evvt": {}}
-    for key, effect, choices in (("friction_temperature", "lubricant", ("sump", "film")),
-                                 ("evo_loss", "catalyst_evvt", ("linear", "polytropic"))):
-        for choice in choices:
-            kw = {"friction_temperature": friction_temperature, "evo_loss": evo_loss, key: choice}
-            m = run_model(cold, hot, engine, hot_bag_g, DT_S, evo_reference, viscosity_exponent, ua_w_per_k, **kw)
+                       viscosity_exponent: float | None, ua_w_per_k: float | None,
+                       choices: dict[str, str]) -> dict[str, dict[str, float]]:
+    """Lubricant share under each friction temperature, EVVT share under each EVO form and, where a
+    head thermocouple reads, hardware share under each wall temperature, % of the hot bag: how much a
+    share moves with a modelling choice the paper does not offer."""
+    options = [("friction_temperature", "lubricant", ("sump", "film")),
+               ("evo_loss", "catalyst_evvt", ("linear", "polytropic"))]
+    if cold.head_degc is not None and hot.head_degc is not None:
+        options.append(("wall_temperature", "engine_hardware", ("coolant", "head")))
+    out: dict[str, dict[str, float]] = {effect: {} for _, effect, _ in options}
+    for key, effect, values in options:
+        for choice in values:
+            m = run_model(cold, hot, engine, hot_bag_g, DT_S, evo_reference, viscosity_exponent, ua_w_per_k,
+                          **(choices | {key: choice}))
             out[effect][choice] = float(m.effect_g_s[effect].sum() * DT_S / hot_bag_g * 100.0)
     return out
 

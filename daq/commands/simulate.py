@@ -32,6 +32,9 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--physics", default="", metavar="A,B",
                    help=f"richer engine physics than the paper assumes: {', '.join(PHYSICS)}")
     p.add_argument("--viscosity-exponent", type=float, default=0.25, metavar="I", help="the paper's i")
+    p.add_argument("--head-thermocouple", action="store_true",
+                   help="the lab keeps a thermocouple on the cylinder head (TC_Ch2) for the drive too, as it "
+                        "does on the dyno (postproc report --wall-temperature head)")
     p.add_argument("--out", type=Path, help="write the run to this .mcap/.mf4 (plus .test.toml, .truth.json)")
     p.add_argument("--interface", help="python-can interface (virtual, udp_multicast, socketcan, ...)")
     p.add_argument("--channel", help="python-can channel (vcan0, a multicast group, ...)")
@@ -67,7 +70,8 @@ def _config(args: argparse.Namespace) -> SimConfig:
     if not -40.0 <= args.ambient <= 50.0:
         raise BadInputError("--ambient must be between -40 and 50 degC")
     return SimConfig(cycle=args.cycle, ambient_degc=args.ambient, soak_s=args.soak, seed=args.seed,
-                     effects=effects, viscosity_exponent=args.viscosity_exponent, physics=physics)
+                     effects=effects, viscosity_exponent=args.viscosity_exponent, physics=physics,
+                     head_thermocouple=args.head_thermocouple)
 
 
 def run(args: argparse.Namespace) -> int:

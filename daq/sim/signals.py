@@ -96,8 +96,10 @@ def _message_columns(name: str, s: _Sampler, at: np.ndarray, run: SimulatedRun,
                 "EMS_AmbientTemp": np.full(at.size, ambient),
                 "EMS_BatteryVoltage": s.step("battery_v", at), "EMS_AlternatorCurrent": s.linear("alternator_a", at)}
     if name == "TCM_Thermo":
-        # On the dyno the lab puts channel 2 on the cylinder head (the wall temperature of eq. 10).
-        head = s.linear("metal_degc", at) if run.config.cycle == DYNO_CYCLE else np.full(at.size, OPEN_THERMOCOUPLE_DEGC)
+        # On the dyno the lab puts channel 2 on the cylinder head (the wall temperature of eq. 10), and
+        # may keep it there for drives (head_thermocouple).
+        head = s.linear("metal_degc", at) if run.config.cycle == DYNO_CYCLE or run.config.head_thermocouple \
+            else np.full(at.size, OPEN_THERMOCOUPLE_DEGC)
         return {"TC_Ch1_OilSump": s.linear("oil_degc", at), "TC_Ch2": head,
                 "TC_Ch3": np.full(at.size, OPEN_THERMOCOUPLE_DEGC), "TC_Ch4": np.full(at.size, OPEN_THERMOCOUPLE_DEGC)}
     raise KeyError(name)

@@ -42,6 +42,7 @@ class SimConfig:
     effects: tuple[str, ...] = ()
     viscosity_exponent: float = 0.25
     physics: tuple[str, ...] = ()  # richer physics than the paper's, daq.sim.engine.PHYSICS
+    head_thermocouple: bool = False  # the lab keeps its dyno head thermocouple (TC_Ch2) on for drives too
     bag_noise_pct: float = 0.3
     start_epoch_s: float = 1_767_225_600.0  # 2026-01-01T00:00:00Z: runs are reproducible to the byte
     model: VehicleModel = field(default_factory=VehicleModel)

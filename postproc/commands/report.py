@@ -32,6 +32,9 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="oil temperature of eq. 2: the sump (the paper) or the engine file's film estimate")
     p.add_argument("--evo-loss", choices=("linear", "polytropic"), default="linear",
                    help="early-EVO loss: the paper's 1 - d_evvt/180, or the polytropic expansion work lost")
+    p.add_argument("--wall-temperature", choices=("coolant", "head"), default="coolant",
+                   help="wall temperature of eq. 10: the coolant (the paper) or a cylinder-head thermocouple on "
+                        "TC_Ch2, which leads the coolant while the engine warms")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=run)
 
@@ -44,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(not args.quiet) as report:
         analysis = analyse(args.run, args.engine, hot_path=args.hot, evo_reference=args.evo_reference,
                            viscosity_exponent=args.viscosity_exponent, ua_w_per_k=args.ua, progress=report,
-                           friction_temperature=args.friction_temperature, evo_loss=args.evo_loss)
+                           friction_temperature=args.friction_temperature, evo_loss=args.evo_loss,
+                           wall_temperature=args.wall_temperature)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)

@@ -18,11 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from postproc.engine_file import EngineData
-from daq.errors import BadInputError
+from daq.errors import BadInputError, DataError
 from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operating_points
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
 FRICTION_TEMPERATURES = ("sump", "film")  # which oil temperature eq. 2 takes (engine_file.film_degc)
+WALL_TEMPERATURES = ("coolant", "head")  # which temperature eq. 10 takes: the paper's, or a head thermocouple
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,7 @@ class PhaseInputs:
     coolant_degc: np.ndarray
     spark_retard_deg: np.ndarray
     evo_deg: np.ndarray
+    head_degc: np.ndarray | None = None  # a cylinder-head thermocouple, where one reads the whole phase
 
 
 @dataclass(frozen=True)
@@ -53,25 +55,32 @@ class ModelResult:
     operating_points_g_s: np.ndarray | None = None  # beyond the paper: map(cold points) - map(hot points)
     friction_temperature: str = "sump"
     evo_loss: str = "linear"
+    wall_temperature: str = "coolant"
 
 
 def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g: float, dt_s: float,
               evo_reference: str = "engine", viscosity_exponent: float | None = None,
               ua_w_per_k: float | None = None, *, friction_temperature: str = "sump",
-              evo_loss: str = "linear") -> ModelResult:
+              evo_loss: str = "linear", wall_temperature: str = "coolant") -> ModelResult:
     """The cumulative chain hot map -> +lubricant -> +catalyst ignition -> +catalyst EVVT -> +hardware.
 
     ``evo_reference`` "engine" takes the hot EVO from the engine file, "hot" the hot
     phase's measured ExhValveOpen at the same time in phase. Beyond the paper (defaults
     are its form): ``friction_temperature`` "film" takes the engine file's film estimate
     instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
-    the engine file's oil datasheet, viscous fraction and cold MBT shift are always used
+    ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
+    (the walls warm ahead of the coolant, and run hotter than it in the hot phase); the engine file's oil datasheet, viscous fraction and cold MBT shift are always used
     (absent, they are the paper's).
     """
     if friction_temperature not in FRICTION_TEMPERATURES:
         raise BadInputError(f"friction temperature {friction_temperature!r}: use {' or '.join(FRICTION_TEMPERATURES)}")
     if evo_loss not in evo.FORMS:
         raise BadInputError(f"EVO loss {evo_loss!r}: use {' or '.join(evo.FORMS)}")
+    if wall_temperature not in WALL_TEMPERATURES:
+        raise BadInputError(f"wall temperature {wall_temperature!r}: use {' or '.join(WALL_TEMPERATURES)}")
+    if wall_temperature == "head" and (cold.head_degc is None or hot.head_degc is None):
+        raise DataError("wall temperature head: no head thermocouple (TC_Ch2) reads through both phases; "
+                        "eq. 10 can only take the coolant")
     i = engine.viscosity_exponent if viscosity_exponent is None else viscosity_exponent
     ua = engine.ua_w_per_k if ua_w_per_k is None else ua_w_per_k
     fmap, n, tau, fuelled = engine.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction
@@ -104,7 +113,9 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
         evo_factor = catalyst.evo_fuel_factor(advance_cold, advance_hot)
     with_evvt = with_ignition * evo_factor
 
-    walls = hardware.hardware_fuel_g_s(ua, hot.coolant_degc, cold.coolant_degc, engine.lhv_j_per_kg) * fuelled
+    wall_hot, wall_cold = (hot.head_degc, cold.head_degc) if wall_temperature == "head" else \
+        (hot.coolant_degc, cold.coolant_degc)
+    walls = hardware.hardware_fuel_g_s(ua, wall_hot, wall_cold, engine.lhv_j_per_kg) * fuelled
 
     effects = {
         "lubricant": with_lubricant - hot_g_s,
@@ -114,4 +125,5 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
     }
     op_g_s = operating_points.operating_points_fuel_g_s(fmap, scale, cold.speed_rpm, cold.torque_nm,
                                                         cold.fuelled_fraction, n, tau, fuelled)
-    return ModelResult(hot_raw, scale, hot_g_s, effects, dtau, evo_ref, ua, i, op_g_s, friction_temperature, evo_loss)
+    return ModelResult(hot_raw, scale, hot_g_s, effects, dtau, evo_ref, ua, i, op_g_s, friction_temperature, evo_loss,
+                       wall_temperature)

@@ -113,7 +113,8 @@ def _parameters(a: Analysis) -> str:
             ["viscosity exponent i (eq. 2)", f"{m.viscosity_exponent:g}"], ["UA (eq. 10)", f"{m.ua_w_per_k:g} W/K"],
             ["LHV", f"{e.lhv_j_per_kg / 1e6:g} MJ/kg"], ["hot EVO reference", escape(evo)],
             ["hot simulation scale", f"{m.hot_scale:.4f}"],
-            ["friction temperature / EVO loss", escape(f"{m.friction_temperature} / {m.evo_loss}")],
+            ["friction / wall temperature, EVO loss",
+             escape(f"{m.friction_temperature} / {m.wall_temperature}, {m.evo_loss}")],
             ["bag-closing UA (paper's fit, bounded)", escape(f"{a.closure().ua_w_per_k:.0f} W/K: {a.closure().note}")]]
     return _table(["parameter", "value"], rows)
 
