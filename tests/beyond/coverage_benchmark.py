@@ -1,9 +1,10 @@
 """Coverage of the share intervals over seeds: how often [lo, hi] holds the simulator's true share.
 
-    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich]
+    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--head]
 
 --rich: the simulated engine with every richer physics option on, analysed with its own
-engine file, the film temperature and the polytropic EVO loss. Prints per-share
+engine file, the film temperature and the polytropic EVO loss. --head: a head thermocouple
+on TC_Ch2 and eq. 10 on it (--wall-temperature head). Prints per-share
 coverage and the worst miss; ~5 CPU s per seed.
 """
 
@@ -27,25 +28,25 @@ from postproc.intervals import KEYS  # noqa: E402
 from postproc.pipeline import analyse  # noqa: E402
 
 
-def one(seed: int, rich: bool, root: str) -> dict[str, tuple[float, float, float, float]]:
+def one(seed: int, rich: bool, head: bool, root: str) -> dict[str, tuple[float, float, float, float]]:
     """Share -> (lo, share, hi, truth) for one seed."""
-    path = Path(root) / f"s{seed}_{int(rich)}.mcap"
-    write_run(simulate(SimConfig(seed=seed, physics=PHYSICS if rich else ())), path)
-    kw = {}
+    path = Path(root) / f"s{seed}_{int(rich)}{int(head)}.mcap"
+    write_run(simulate(SimConfig(seed=seed, physics=PHYSICS if rich else (), head_thermocouple=head)), path)
+    kw = {"wall_temperature": "head"} if head else {}
     if rich:
         engine = Path(root) / "engine_rich.toml"
-        kw = {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
+        kw |= {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
     a = analyse(path, **kw)
     truth = json.loads(testmeta.truth_path(path).read_text())["share_pct"]
     shares, intervals = a.shares_pct(), a.intervals_pct()
     return {k: (intervals[k][0], shares[k], intervals[k][1], truth[k]) for k in KEYS}
 
 
-def coverage(seeds: range, rich: bool, workers: int = 2, verbose: bool = False) -> dict[str, float]:
+def coverage(seeds: range, rich: bool, head: bool = False, workers: int = 2, verbose: bool = False) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as root:
         (Path(root) / "engine_rich.toml").write_text(characterization_toml(physics=PHYSICS))
         with ProcessPoolExecutor(workers) as pool:
-            results = list(pool.map(one, seeds, [rich] * len(seeds), [root] * len(seeds)))
+            results = list(pool.map(one, seeds, [rich] * len(seeds), [head] * len(seeds), [root] * len(seeds)))
     out = {}
     if verbose:
         for seed, r in zip(seeds, results):
@@ -55,7 +56,9 @@ def coverage(seeds: range, rich: bool, workers: int = 2, verbose: bool = False) 
         out[k] = sum(hits) / len(hits)
         worst = max((max(lo - t, t - hi, 0.0) for r in results for lo, _, hi, t in [r[k]]))
         width = sum(r[k][2] - r[k][0] for r in results) / len(results)
-        print(f"{k:20s} coverage {out[k]:.2f}  mean width {width:.2f} pt  worst miss {worst:.2f} pt")
+        error = sum(abs(r[k][1] - r[k][3]) for r in results) / len(results)
+        print(f"{k:20s} coverage {out[k]:.2f}  mean width {width:.2f} pt  worst miss {worst:.2f} pt  "
+              f"mean |share - truth| {error:.2f} pt")
     return out
 
 
@@ -63,9 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--rich", action="store_true")
+    p.add_argument("--head", action="store_true", help="a head thermocouple, and eq. 10 on it")
     p.add_argument("--verbose", action="store_true", help="every seed's (lo, share, hi, truth)")
     args = p.parse_args(argv)
-    cov = coverage(range(1, args.seeds + 1), args.rich, verbose=args.verbose)
+    cov = coverage(range(1, args.seeds + 1), args.rich, args.head, verbose=args.verbose)
     return 0 if min(cov.values()) >= 0.9 else 1
 
 
