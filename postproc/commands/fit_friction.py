@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from daq.errors import EXIT_DATA, DiskFullError
+from daq.errors import EXIT_DATA
 from postproc import names
 from postproc.fit_friction import fit_friction
+from postproc.output import write_json
 from postproc.progress import progress_bar
 
 
@@ -49,10 +49,7 @@ def run(args: argparse.Namespace) -> int:
     for note in fit.notes:
         print(f"  note: {note}")
     if args.json is not None:
-        try:
-            args.json.write_text(json.dumps(fit.as_dict(), indent=1))
-        except OSError as error:
-            raise DiskFullError(f"cannot write {args.json}: {error.strerror}") from None
+        write_json(args.json, fit.as_dict())
     if not fit.is_result:  # on a bound: the data cannot give the value
         print(f"postproc: error: {', '.join(sorted(fit.bounds))} on a physical bound: the fit is a diagnosis, "
               "not values for the engine file", file=sys.stderr)

@@ -1,18 +1,14 @@
-"""Simulated runs for the beyond-the-paper tests: written once per session, analysed once per option set."""
+"""Simulated runs for the beyond-the-paper tests, written once per session (analysis_of, truth_of: tests/conftest.py)."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from daq import testmeta
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
-from postproc.analysis import Analysis
-from postproc.pipeline import analyse
 
 
 @pytest.fixture(scope="session")
@@ -31,21 +27,3 @@ def sim_run(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
         return cache[key]
 
     return get
-
-
-@pytest.fixture(scope="session")
-def analysis_of() -> Callable[..., Analysis]:
-    cache: dict[tuple, Analysis] = {}
-
-    def get(path: Path, **kw) -> Analysis:
-        key = (path, tuple(sorted(kw.items())))
-        if key not in cache:
-            cache[key] = analyse(path, **kw)
-        return cache[key]
-
-    return get
-
-
-@pytest.fixture(scope="session")
-def truth_of() -> Callable[[Path], dict]:
-    return lambda path: json.loads(testmeta.truth_path(path).read_text())

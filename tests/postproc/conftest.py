@@ -6,7 +6,6 @@ the report and the CLI tests share them.
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 from collections.abc import Callable
@@ -20,8 +19,6 @@ from daq.io import open_writer
 from daq.records import FrameBatch, SignalBatch
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
-from postproc.analysis import Analysis
-from postproc.pipeline import analyse
 
 AMBIENTS = {10.0: ".mf4", 25.0: ".mcap", 35.0: ".mcap"}  # one of them through the MDF 4 writer and reader
 
@@ -42,23 +39,6 @@ def ftp_runs(runs_dir: Path) -> dict[float, Path]:
     return paths
 
 
-@pytest.fixture(scope="session")
-def analysis_of() -> Callable[[Path], Analysis]:
-    cache: dict[Path, Analysis] = {}
-
-    def get(path: Path, **kw) -> Analysis:
-        key = (path, tuple(sorted(kw.items())))
-        if key not in cache:
-            cache[key] = analyse(path, **kw)
-        return cache[key]
-
-    return get
-
-
-@pytest.fixture(scope="session")
-def truth_of() -> Callable[[Path], dict]:
-    """The simulator's known answer beside a run (NAME.truth.json)."""
-    return lambda path: json.loads(testmeta.truth_path(path).read_text())
 
 
 @pytest.fixture(scope="session")

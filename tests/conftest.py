@@ -1,0 +1,37 @@
+"""Fixtures the analysis suites share (tests/postproc, tests/beyond).
+
+Imports of the post-processor stay inside the fixtures: the SocketCAN suite's guest
+collects below this folder too, and Python under QEMU TCG is slow to import pandas.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def analysis_of() -> Callable[..., object]:
+    """``analysis_of(path, **analyse_options)`` -> postproc Analysis, once per run and option set."""
+    from postproc.pipeline import analyse
+
+    cache: dict[tuple, object] = {}
+
+    def get(path: Path, **kw) -> object:
+        key = (path, tuple(sorted(kw.items())))
+        if key not in cache:
+            cache[key] = analyse(path, **kw)
+        return cache[key]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def truth_of() -> Callable[[Path], dict]:
+    """The simulator's known answer beside a run (NAME.truth.json)."""
+    from daq import testmeta
+
+    return lambda path: json.loads(testmeta.truth_path(path).read_text())
