@@ -16,7 +16,7 @@ import pandas as pd
 
 from postproc.closure import Closure, bag_closing_ua
 from postproc.decode import FrameQuality
-from postproc.intervals import share_intervals
+from postproc.intervals import share_intervals, shares_at
 from postproc.engine_file import EngineData
 from postproc.load import Bags
 from postproc.measured import MeasuredFuel, measured_increase_curve_pct
@@ -61,8 +61,8 @@ class Analysis:
     frame_quality: dict[str, FrameQuality]  # file name -> what the checks found
     notes: list[str] = field(default_factory=list)  # data-quality notes, one sentence each
     alternatives: dict[str, dict[str, float]] = field(default_factory=dict)  # effect -> choice -> share, %
-    scenarios: dict[str, dict[str, float]] = field(default_factory=dict)  # intervals.scenario_shares
-    sampling_pt: float = 0.0  # intervals.sampling_halfwidth_pt: the operating points' row sampling
+    scenarios: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # intervals.scenario_curves
+    sampling_g: np.ndarray | None = None  # intervals.sampling_halfwidth_g: the operating points' row sampling
 
     @property
     def time_in_phase_s(self) -> np.ndarray:
@@ -102,12 +102,18 @@ class Analysis:
 
     def intervals_pct(self) -> dict[str, tuple[float, float]]:
         """[lo, hi] of every effect's and the operating points' share, % of the hot bag (postproc/intervals.py)."""
-        if not self.scenarios:
-            return {}
         c = self.closure()
         closing = None if c.bound == "upper" or not np.isfinite(c.unbounded_ua_w_per_k) else max(c.gap_pct, 0.0)
-        return share_intervals(self.scenarios, self.shares_pct()["measured"], closing,
-                               {"operating_points": self.sampling_pt})
+        return self._intervals_at(-1, self.bags.hot_g, self.shares_pct()["measured"], closing)
+
+    def _intervals_at(self, row: int, hot_g: float, measured_pct: float | None,
+                      closing_hardware_pct: float | None) -> dict[str, tuple[float, float]]:
+        """The intervals over the phase up to the end of ``row``, % of ``hot_g`` (the hot fuel over that stretch)."""
+        if not self.scenarios:
+            return {}
+        sampling = {} if self.sampling_g is None else {"operating_points": float(self.sampling_g[row] / hot_g * 100.0)}
+        return share_intervals(shares_at(self.scenarios, row, hot_g), measured_pct or 0.0, closing_hardware_pct,
+                               sampling)
 
     def measured_curve_pct(self) -> np.ndarray | None:
         if self.cold_ecu is None or self.hot_ecu is None:
@@ -134,7 +140,8 @@ class Analysis:
         hot_cum_g = np.cumsum(self.model.hot_g_s) * self.dt_s
         ends = [float(d) for d in DISTANCES_KM if d < distance[-1]] + [float(distance[-1])]
         measured = self.measured_curve_pct()
-        intervals, shares = self.intervals_pct(), self.shares_pct()
+        op = self.model.operating_points_g_s
+        closes = self.closure().bound != "upper"  # as intervals_pct: a closure on its upper bound is no estimate
         out = []
         for d in ends:
             row = min(int(np.searchsorted(distance, d - 1e-9)), distance.size - 1)
@@ -143,12 +150,17 @@ class Analysis:
             for e in EFFECTS:
                 entry[f"{e}_pct"] = float(np.sum(self.model.effect_g_s[e][:row + 1]) * self.dt_s / hot_g * 100.0)
             entry["total_pct"] = sum(entry[f"{e}_pct"] for e in EFFECTS)
-            for e, (lo, hi) in intervals.items():  # the whole phase's relative interval, scaled to this stretch
-                if e in EFFECTS and shares[e] != 0.0:
-                    ends = (entry[f"{e}_pct"] * lo / shares[e], entry[f"{e}_pct"] * hi / shares[e])
-                    entry[f"{e}_lo_pct"], entry[f"{e}_hi_pct"] = min(ends), max(ends)
+            closing = None
             if measured is not None:
                 entry["measured_pct"] = float(measured[row] * self.bags.hot_g / hot_g)
+                if op is not None and closes:  # the hardware term closing the model on the measured curve so far
+                    others = entry["total_pct"] - entry["engine_hardware_pct"] + float(
+                        np.sum(op[:row + 1]) * self.dt_s / hot_g * 100.0)
+                    closing = max(entry["measured_pct"] - others, 0.0)
+            # Every scenario evaluated over this stretch (intervals.py), not the phase's interval scaled.
+            for e, (lo, hi) in self._intervals_at(row, hot_g, entry.get("measured_pct"), closing).items():
+                if e in EFFECTS:
+                    entry[f"{e}_lo_pct"], entry[f"{e}_hi_pct"] = lo, hi
             out.append(entry)
         return out
 

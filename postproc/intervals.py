@@ -23,7 +23,7 @@ Each interval here is the envelope of the shares under:
   in transients. Each phase's map fuel is evaluated again with every row moved half a
   row later (the mean of two neighbours, the other half of the bins); the change per
   phase is its sampling error, and the two are combined in quadrature because the
-  phases' errors need not cancel (sampling_halfwidth_pt; on the simulated vehicle the
+  phases' errors need not cancel (sampling_halfwidth_g; on the simulated vehicle the
   change is 0.2-0.35 g per phase, its true errors 0.25-0.37 g);
 - the recorded signals' resolution and the 100 ms rows: at least RESOLUTION_FRACTION of
   the share either side (on the simulated vehicle, shares from the 10 Hz rows differ from
@@ -50,24 +50,24 @@ FLOOR_PT = 0.02
 KEYS = (*EFFECTS, "operating_points")
 
 
-def _shares(model, hot_bag_g: float, dt_s: float) -> dict[str, float]:
-    out = {e: float(model.effect_g_s[e].sum() * dt_s / hot_bag_g * 100.0) for e in EFFECTS}
-    out["operating_points"] = float(model.operating_points_g_s.sum() * dt_s / hot_bag_g * 100.0)
-    return out
+def _cumulative_g(model, dt_s: float) -> dict[str, np.ndarray]:
+    """Each share's fuel from the start of the phase to the end of each row, g."""
+    flows = {e: model.effect_g_s[e] for e in EFFECTS} | {"operating_points": model.operating_points_g_s}
+    return {k: np.cumsum(v) * dt_s for k, v in flows.items()}
 
 
-def scenario_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float, evo_reference: str,
+def scenario_curves(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float, evo_reference: str,
                     viscosity_exponent: float, ua_w_per_k: float | None, choices: dict[str, str],
-                    i_sigma: float) -> dict[str, dict[str, float]]:
-    """Scenario name -> shares (% of the hot bag) of every effect and the operating points;
-    ``choices``: run_model's friction_temperature, evo_loss and wall_temperature."""
+                    i_sigma: float) -> dict[str, dict[str, np.ndarray]]:
+    """Scenario name -> every share's cumulative fuel per row (g), so that an interval can be had at
+    any distance (shares_at); ``choices``: run_model's friction_temperature, evo_loss and wall_temperature."""
     base = dict(choices)
     chosen = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k, **base)
-    out = {"chosen": _shares(chosen, hot_bag_g, dt_s)}
+    out = {"chosen": _cumulative_g(chosen, dt_s)}
     for sign in (-1, +1):
         i = float(np.clip(viscosity_exponent + sign * Z95 * i_sigma, *I_RANGE))
-        out[f"i={i:.3f}"] = _shares(run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, i, ua_w_per_k,
-                                              **base), hot_bag_g, dt_s)
+        out[f"i={i:.3f}"] = _cumulative_g(run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, i, ua_w_per_k,
+                                                    **base), dt_s)
     others = [("friction_temperature", "film" if base["friction_temperature"] == "sump" else "sump"),
               ("evo_loss", "polytropic" if base["evo_loss"] == "linear" else "linear")]
     if cold.head_degc is not None and hot.head_degc is not None:
@@ -75,22 +75,27 @@ def scenario_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: floa
     for key, other in others:
         m = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k,
                       **(base | {key: other}))
-        out[f"{key}={other}"] = _shares(m, hot_bag_g, dt_s)
+        out[f"{key}={other}"] = _cumulative_g(m, dt_s)
     fmap = engine.fuel_map
     for name, cols in (("map, even torque points", slice(None, None, 2)), ("map, odd torque points", slice(1, None, 2))):
         coarse = replace(engine, fuel_map=FuelMap(fmap.speed_rpm, fmap.torque_nm[cols], fmap.fuel_g_per_s[:, cols]))
-        out[name] = _shares(run_model(cold, hot, coarse, hot_bag_g, dt_s, evo_reference, viscosity_exponent,
-                                      ua_w_per_k, **base), hot_bag_g, dt_s)
+        out[name] = _cumulative_g(run_model(cold, hot, coarse, hot_bag_g, dt_s, evo_reference, viscosity_exponent,
+                                            ua_w_per_k, **base), dt_s)
     # Every effect on the cold phase's operating points, the hot map on the same bag scale.
     moved = replace(hot, speed_rpm=cold.speed_rpm, torque_nm=cold.torque_nm, fuelled_fraction=cold.fuelled_fraction)
     raw_g = float(hot_fuel_g_s(engine.fuel_map, moved.speed_rpm, moved.torque_nm, moved.fuelled_fraction).sum() * dt_s)
     m = run_model(cold, moved, engine, chosen.hot_scale * raw_g, dt_s, evo_reference, viscosity_exponent,
                   ua_w_per_k, **base)
-    at_cold = _shares(m, hot_bag_g, dt_s)
+    at_cold = _cumulative_g(m, dt_s)
     at_cold["operating_points"] = out["chosen"]["operating_points"] + sum(
         out["chosen"][e] - at_cold[e] for e in EFFECTS)  # what is left of the same total for the operating points
     out["effects at the cold points"] = at_cold
     return out
+
+
+def shares_at(curves: dict[str, dict[str, np.ndarray]], row: int, hot_g: float) -> dict[str, dict[str, float]]:
+    """Scenario name -> shares (% of ``hot_g``, the hot fuel over the same stretch) up to the end of ``row``."""
+    return {name: {k: float(v[row] / hot_g * 100.0) for k, v in shares.items()} for name, shares in curves.items()}
 
 
 def _half_row_later(values: np.ndarray) -> np.ndarray:
@@ -99,16 +104,17 @@ def _half_row_later(values: np.ndarray) -> np.ndarray:
     return moved
 
 
-def sampling_halfwidth_pt(cold: PhaseInputs, hot: PhaseInputs, fuel_map: FuelMap, hot_scale: float,
-                          hot_bag_g: float, dt_s: float) -> float:
-    """Half-width (% of the hot bag) the 100 ms rows leave on the operating points (module docstring)."""
+def sampling_halfwidth_g(cold: PhaseInputs, hot: PhaseInputs, fuel_map: FuelMap, hot_scale: float,
+                         dt_s: float) -> np.ndarray:
+    """Half-width (g, from the start of the phase to the end of each row) the 100 ms rows leave on
+    the operating points (module docstring)."""
     changes_g = []
     for phase in (cold, hot):
         rows = hot_fuel_g_s(fuel_map, phase.speed_rpm, phase.torque_nm, phase.fuelled_fraction)
         moved = hot_fuel_g_s(fuel_map, _half_row_later(phase.speed_rpm), _half_row_later(phase.torque_nm),
                              phase.fuelled_fraction)
-        changes_g.append(float(np.nansum(moved - rows)) * dt_s * hot_scale)
-    return float(np.hypot(*changes_g) / hot_bag_g * 100.0)
+        changes_g.append(np.cumsum(np.nan_to_num(moved - rows)) * dt_s * hot_scale)
+    return np.hypot(*changes_g)
 
 
 def share_intervals(scenarios: dict[str, dict[str, float]], measured_pct: float,

@@ -20,7 +20,7 @@ from postproc import names, quality
 from postproc.align import DT_S
 from postproc.analysis import Analysis
 from postproc.engine_file import load_engine
-from postproc.intervals import I_RANGE, sampling_halfwidth_pt, scenario_shares
+from postproc.intervals import I_RANGE, sampling_halfwidth_g, scenario_curves
 from postproc.load import bags_of
 from postproc.measured import ecu_fuel
 from postproc.models.cold_phase import PhaseInputs, run_model
@@ -150,9 +150,9 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
                           **choices)
     alternatives = alternative_shares(cold_in, hot_in, engine, bags.hot_g, evo_reference, viscosity_exponent,
                                       ua_w_per_k, choices)
-    scenarios = scenario_shares(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, model.viscosity_exponent,
+    scenarios = scenario_curves(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, model.viscosity_exponent,
                                 ua_w_per_k, choices, engine.viscosity_exponent_sigma)
-    sampling_pt = sampling_halfwidth_pt(cold_in, hot_in, engine.fuel_map, model.hot_scale, bags.hot_g, DT_S)
+    sampling_g = sampling_halfwidth_g(cold_in, hot_in, engine.fuel_map, model.hot_scale, DT_S)
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
 
     notes = _notes(cold_file, hot_file, cold_phase, hot_phase, cold, hot, engine.evo_hot_deg, bags,
@@ -169,7 +169,7 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
         qualities[hot_path.name] = hot_file.decoded.quality
     report("done", 1.0)
     return Analysis(cold_path, hot_path, engine, bags, DT_S, cold_phase, hot_phase, cold, hot, model,
-                    cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_pt)
+                    cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g)
 
 
 def alternative_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, evo_reference: str,

@@ -3,7 +3,8 @@
     python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--head]
 
 --rich: the simulated engine with every richer physics option on, analysed with its own
-engine file, the film temperature and the polytropic EVO loss. --head: a head thermocouple
+engine file, the film temperature and the polytropic EVO loss. Per-distance rows (Fig. 8) are
+checked too, in grams of fuel over the first d km. --head: a head thermocouple
 on TC_Ch2 and eq. 10 on it (--wall-temperature head). Prints per-share
 coverage and the worst miss; ~5 CPU s per seed.
 """
@@ -17,6 +18,8 @@ import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # this checkout, not whatever is pip-installed
 
 from daq import testmeta  # noqa: E402
@@ -25,6 +28,7 @@ from daq.sim.engine import PHYSICS  # noqa: E402
 from daq.sim.output import write_run  # noqa: E402
 from daq.sim.simulator import SimConfig, simulate  # noqa: E402
 from postproc.intervals import KEYS  # noqa: E402
+from postproc.models.cold_phase import EFFECTS  # noqa: E402
 from postproc.pipeline import analyse  # noqa: E402
 
 
@@ -37,9 +41,22 @@ def one(seed: int, rich: bool, head: bool, root: str) -> dict[str, tuple[float, 
         engine = Path(root) / "engine_rich.toml"
         kw |= {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
     a = analyse(path, **kw)
-    truth = json.loads(testmeta.truth_path(path).read_text())["share_pct"]
+    truth_all = json.loads(testmeta.truth_path(path).read_text())
+    truth = truth_all["share_pct"]
     shares, intervals = a.shares_pct(), a.intervals_pct()
-    return {k: (intervals[k][0], shares[k], intervals[k][1], truth[k]) for k in KEYS}
+    out = {k: (intervals[k][0], shares[k], intervals[k][1], truth[k]) for k in KEYS}
+    # Per driven distance (Fig. 8): in grams, so the two sides' different hot denominators cancel.
+    curve = truth_all["cumulative_share_pct"]
+    hot_true_g = truth_all["phases"]["phase3"]["fuel_g"]
+    hot_cum_g = np.cumsum(a.model.hot_g_s) * a.dt_s
+    for entry in a.per_distance()[:-1]:  # the phase's end is the row above
+        row = int(round(entry["time_in_phase_s"] / a.dt_s)) - 1
+        to_g = hot_cum_g[row] / 100.0
+        for e in EFFECTS:
+            true_g = float(np.interp(entry["time_in_phase_s"], curve["time_in_phase_s"], curve[e])) * hot_true_g / 100
+            out[f"{e} @ {entry['distance_km']:g} km"] = (entry[f"{e}_lo_pct"] * to_g, entry[f"{e}_pct"] * to_g,
+                                                        entry[f"{e}_hi_pct"] * to_g, true_g)
+    return out
 
 
 def coverage(seeds: range, rich: bool, head: bool = False, workers: int = 2, verbose: bool = False) -> dict[str, float]:
@@ -51,14 +68,15 @@ def coverage(seeds: range, rich: bool, head: bool = False, workers: int = 2, ver
     if verbose:
         for seed, r in zip(seeds, results):
             print(seed, {k: tuple(round(x, 3) for x in v) for k, v in r.items()})
-    for k in KEYS:
+    for k in results[0]:
         hits = [lo <= t <= hi for r in results for lo, _, hi, t in [r[k]]]
         out[k] = sum(hits) / len(hits)
         worst = max((max(lo - t, t - hi, 0.0) for r in results for lo, _, hi, t in [r[k]]))
         width = sum(r[k][2] - r[k][0] for r in results) / len(results)
         error = sum(abs(r[k][1] - r[k][3]) for r in results) / len(results)
-        print(f"{k:20s} coverage {out[k]:.2f}  mean width {width:.2f} pt  worst miss {worst:.2f} pt  "
-              f"mean |share - truth| {error:.2f} pt")
+        unit = "g " if "@" in k else "pt"
+        print(f"{k:28s} coverage {out[k]:.2f}  mean width {width:.2f} {unit}  worst miss {worst:.2f} {unit}  "
+              f"mean |share - truth| {error:.2f} {unit}")
     return out
 
 

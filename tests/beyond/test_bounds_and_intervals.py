@@ -11,7 +11,7 @@ from daq.sim.characterization import characterization_toml
 from daq.sim.engine import PHYSICS
 from postproc.closure import UA_MAX_W_PER_K, bag_closing_ua
 from postproc.engine_file import FuelMap
-from postproc.intervals import KEYS, sampling_halfwidth_pt
+from postproc.intervals import KEYS, sampling_halfwidth_g
 from postproc.models.cold_phase import PhaseInputs
 from postproc.report.summary import summary
 
@@ -87,8 +87,8 @@ def test_row_sampling_halfwidth_is_zero_on_a_linear_map_and_the_jensen_gap_on_a_
     kinked = FuelMap(speeds, np.array([0.0, 20.0, 40.0]), np.array([[0.0, 1.0, 4.0]] * 2))
     cold, hot = _phase(torque), _phase(torque)
     edge_g = (4.0 - 2.0) * 0.1  # the last row has no neighbour: it keeps 4 g/s where the moved rows read 2
-    assert sampling_halfwidth_pt(cold, hot, linear, 1.0, 1000.0, 0.1) == pytest.approx(
-        np.sqrt(2.0) * edge_g / 1000.0 * 100.0, rel=1e-9)
+    assert sampling_halfwidth_g(cold, hot, linear, 1.0, 0.1)[-1] == pytest.approx(np.sqrt(2.0) * edge_g, rel=1e-9)
     per_phase_g = (torque.size - 1) * (2.0 - 1.0) * 0.1 - edge_g
-    assert sampling_halfwidth_pt(cold, hot, kinked, 1.0, 1000.0, 0.1) == pytest.approx(
-        np.sqrt(2.0) * per_phase_g / 1000.0 * 100.0, rel=1e-9)
+    halfwidth_g = sampling_halfwidth_g(cold, hot, kinked, 1.0, 0.1)
+    assert halfwidth_g[-1] == pytest.approx(np.sqrt(2.0) * per_phase_g, rel=1e-9)
+    assert halfwidth_g[99] == pytest.approx(np.sqrt(2.0) * 100 * (2.0 - 1.0) * 0.1, rel=1e-9)  # after 100 rows
