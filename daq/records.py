@@ -26,12 +26,20 @@ DLC_TO_LENGTH = np.array([0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64]
 
 
 def payload_lengths(dlc: np.ndarray, flags: np.ndarray) -> np.ndarray:
-    """Bytes of payload per frame: DLC as is for classic frames, the FD table for FD frames."""
+    """Bytes of payload per frame: DLC as is for classic frames, the FD table for FD frames, none
+    for remote frames. An error frame keeps its (classic) payload: SocketCAN puts the controller
+    state, the protocol violation and the error counters there, what a bus problem is read from."""
     dlc = np.asarray(dlc, dtype=np.uint8)
+    flags = np.asarray(flags)
     classic = np.minimum(dlc, 8)
     fd = DLC_TO_LENGTH[np.minimum(dlc, 15)]
-    lengths = np.where((np.asarray(flags) & FLAG_FD) != 0, fd, classic)
-    return np.where((np.asarray(flags) & (FLAG_REMOTE | FLAG_ERROR)) != 0, 0, lengths).astype(np.uint8)
+    lengths = np.where(((flags & FLAG_FD) != 0) & ((flags & FLAG_ERROR) == 0), fd, classic)
+    return np.where((flags & FLAG_REMOTE) != 0, 0, lengths).astype(np.uint8)
+
+
+def payload_lengths_without_errors(dlc: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    """The lengths of files written before error frames kept their payload (they had none)."""
+    return np.where((np.asarray(flags) & FLAG_ERROR) != 0, 0, payload_lengths(dlc, flags)).astype(np.uint8)
 
 
 @dataclass

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daq.records import FLAG_FD, FrameBatch, SignalBatch, XcpDaqBatch, payload_lengths
+from daq.records import FLAG_FD, FrameBatch, SignalBatch, XcpDaqBatch, payload_lengths, payload_lengths_without_errors
 
 FRAME_SCHEMA_NAME = "coldphase_msgs/msg/CanFrameBatch"
 FRAME_SCHEMA = """\
@@ -163,7 +163,10 @@ def decode_frames(data: bytes) -> FrameBatch:
         raise CdrError("frame columns have different lengths")
     lengths = payload_lengths(dlc, flags)
     if int(lengths.sum(dtype=np.int64)) != payload.size:
-        raise CdrError(f"{payload.size} payload bytes for frames that carry {int(lengths.sum())}")
+        older = payload_lengths_without_errors(dlc, flags)  # a file from before error payloads were kept
+        if int(older.sum(dtype=np.int64)) != payload.size:
+            raise CdrError(f"{payload.size} payload bytes for frames that carry {int(lengths.sum())}")
+        lengths = older
     width = 64 if np.any(flags & FLAG_FD) else 8
     table = np.zeros((n, width), np.uint8)
     table[_payload_mask(lengths, width)] = payload

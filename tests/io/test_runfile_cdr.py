@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from runfile_synth import frames, signals, xcp
 
-from daq.io import open_writer
+from daq.io import cdr, open_writer, read_run
 from daq.io.cdr import CdrError, decode_frames, decode_signals, encode_frames
+from daq.records import FLAG_ERROR, FLAG_RX, FrameBatch
 
 mcap_ros2_reader = pytest.importorskip("mcap_ros2.reader")
 
@@ -59,3 +60,41 @@ def test_malformed_messages_raise_cdr_error_not_anything_else() -> None:
             decode_frames(bad)
     with pytest.raises(CdrError):
         decode_signals(good, "10ms")  # a frame batch is not a signal batch
+
+
+def _bus_with_errors() -> FrameBatch:
+    """Two data frames around a SocketCAN error frame: controller RX warning (data[1] = 0x04),
+    bit-stuffing violation (data[2] = 0x04), error counters TX 96 / RX 128 (data[6:8])."""
+    data = np.zeros((3, 8), np.uint8)
+    data[0, :2] = 1, 2
+    data[1] = [0, 0x04, 0x04, 0, 0, 0, 96, 128]
+    data[2, :3] = 7, 8, 9
+    return FrameBatch(np.array([1_760_000_000_000_000_000, 1_760_000_000_000_100_000, 1_760_000_000_000_200_000]),
+                      np.zeros(3, np.uint8), np.array([0x100, 0x20000004 & 0x1FFFFFFF, 0x101], np.uint32),
+                      np.array([FLAG_RX, FLAG_RX | FLAG_ERROR, FLAG_RX], np.uint8), np.array([2, 8, 3], np.uint8), data)
+
+
+@pytest.mark.parametrize("suffix", [".mcap", ".mf4"])
+def test_an_error_frame_keeps_its_payload_the_controller_state_and_counters(tmp_path: Path, suffix: str) -> None:
+    batch = _bus_with_errors()
+    path = tmp_path / f"errors{suffix}"
+    with open_writer(path) as writer:
+        writer.write_frames(batch)
+    back = read_run(path).frames
+    np.testing.assert_array_equal(back.flags, batch.flags)
+    np.testing.assert_array_equal(back.data[:, :8], batch.data)
+
+
+def test_a_file_from_before_error_payloads_were_kept_still_reads() -> None:
+    """Then an error frame's bytes were not written: the message is shorter by them, and reads back
+    with the error frame's payload empty."""
+    batch = _bus_with_errors()
+    old = cdr._Writer()
+    old.array(batch.timestamp_ns.view(np.uint64), "<u8")
+    for column, dtype in ((batch.channel, "u1"), (batch.arbitration_id, "<u4"), (batch.flags, "u1"),
+                          (batch.dlc, "u1")):
+        old.array(column, dtype)
+    old.array(np.concatenate([batch.data[0, :2], batch.data[2, :3]]), "u1")
+    back = decode_frames(old.bytes())
+    np.testing.assert_array_equal(back.data[[0, 2]], batch.data[[0, 2]])
+    assert not back.data[1].any()

@@ -40,8 +40,9 @@ def mixed(n: int) -> list[can.Message]:
         elif kind == 3:
             messages.append(can.Message(arbitration_id=0x300, is_remote_frame=True, dlc=i % 9, is_extended_id=False))
         elif kind == 4:
-            messages.append(can.Message(arbitration_id=0x40, is_error_frame=True, dlc=8, data=bytes(8),
-                                        is_extended_id=False))
+            # bus-off class; controller RX warning, bit-stuffing violation, error counters (linux/can/error.h)
+            messages.append(can.Message(arbitration_id=0x40, is_error_frame=True, dlc=8,
+                                        data=bytes([0, 0x04, 0x04, 0, 0, 0, i % 256, 128]), is_extended_id=False))
         elif kind == 5:
             messages.append(can.Message(arbitration_id=0x7FF, data=b"", is_extended_id=False))
         else:

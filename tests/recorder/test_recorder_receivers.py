@@ -55,7 +55,7 @@ def test_socketcan_frames_of_every_kind_become_columns() -> None:
         _can_frame(0x123, b"\x01\x02\x03"),
         _can_frame(0x80000000 | 0x18FEF100, bytes(range(8))),
         _can_frame(0x40000000 | 0x55, b"\x00" * 4),  # remote, DLC 4
-        _can_frame(0x20000000 | 0x40, bytes(8)),  # error frame: bus-off class
+        _can_frame(0x20000000 | 0x40, bytes([0, 0x04, 0, 0, 0, 0, 96, 128])),  # error: bus-off, RX warning, counters
         _can_frame(0x7FF, bytes(range(8)), len8_dlc=12),  # classic frame with DLC 12 on the wire
         _canfd_frame(0x200, bytes(range(12)), flags=0x01),  # FD, BRS
         _canfd_frame(0x80000000 | 0x1ABCDE, bytes(range(64)), flags=0x02),  # FD, ESI, extended
@@ -68,8 +68,9 @@ def test_socketcan_frames_of_every_kind_become_columns() -> None:
                                     FLAG_RX, FLAG_RX | FLAG_FD | FLAG_BRS,
                                     FLAG_RX | FLAG_FD | FLAG_ESI | FLAG_EXTENDED]
     assert batch.dlc.tolist() == [3, 8, 4, 8, 12, 9, 15]
-    assert batch.lengths().tolist() == [3, 8, 0, 0, 8, 12, 64]
+    assert batch.lengths().tolist() == [3, 8, 0, 8, 8, 12, 64]  # an error frame keeps its payload
     assert batch.data.shape == (7, 64)
+    assert batch.data[3, :8].tolist() == [0, 0x04, 0, 0, 0, 0, 96, 128]
     assert batch.data[0, :4].tolist() == [1, 2, 3, 0] and batch.data[6].tolist() == list(range(64))
     assert batch.timestamp_ns.tolist() == [now + i for i in range(7)]
     assert set(batch.channel.tolist()) == {3}
