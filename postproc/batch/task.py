@@ -30,6 +30,9 @@ class BatchOptions:
     viscosity_exponent: float | None = None
     ua_w_per_k: float | None = None
     evo_reference: str = "engine"
+    friction_temperature: str = "sump"
+    evo_loss: str = "linear"
+    wall_temperature: str = "coolant"
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -58,9 +61,8 @@ def analyse_run(run: RunRef, options: BatchOptions) -> dict[str, Any]:
     started, cpu_started = time.perf_counter(), time.process_time()
     meta, missing = run_metadata(run.path)
     try:
-        row = analysis_row(analyse(run.path, options.engine, evo_reference=options.evo_reference,
-                                   viscosity_exponent=options.viscosity_exponent, ua_w_per_k=options.ua_w_per_k),
-                           meta)
+        kw = {k: v for k, v in options.as_dict().items() if k != "engine"}
+        row = analysis_row(analyse(run.path, options.engine, **kw), meta)
         if missing:
             row["dq_notes"] = [*row["dq_notes"], missing]
             row["dq_note_count"] += 1

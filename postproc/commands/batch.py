@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from daq.errors import BadInputError, DataError
+from postproc.model_options import add_model_options, model_options
 
 if TYPE_CHECKING:
     from postproc.batch.task import BatchOptions
@@ -38,10 +39,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                        help="worker processes of the LocalCluster (default 2)")
     p.add_argument("--engine", type=Path, metavar="TOML",
                    help="engine characterization for every run; default: the simulated vehicle's")
-    p.add_argument("--viscosity-exponent", type=float, metavar="I", help="override the engine file's i")
-    p.add_argument("--ua", type=float, metavar="W_PER_K", help="override the engine file's UA")
-    p.add_argument("--evo-reference", choices=("engine", "hot"), default="engine",
-                   help="hot EVO: the engine file's evo_hot_deg, or each hot phase's measured ExhValveOpen")
+    add_model_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary lines")
     p.set_defaults(func=run)
 
@@ -51,14 +49,11 @@ def _options(args: argparse.Namespace) -> BatchOptions:
 
     if args.workers < 1:
         raise BadInputError("--workers must be at least 1")
-    if args.viscosity_exponent is not None and not 0 < args.viscosity_exponent < 1:
-        raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
-    if args.ua is not None and args.ua < 0:
-        raise BadInputError("--ua must not be negative")
+    options = model_options(args)
     if args.engine is not None and not args.engine.is_file():
         raise BadInputError(f"engine file {args.engine} does not exist")
     engine = str(args.engine.resolve()) if args.engine is not None else None
-    return BatchOptions(engine, args.viscosity_exponent, args.ua, args.evo_reference)
+    return BatchOptions(engine, **options)
 
 
 def _stop(signum: int, frame: object) -> None:

@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from daq.errors import BadInputError, DiskFullError
+from daq.errors import DiskFullError
+from postproc.model_options import add_model_options, model_options
 from postproc.pipeline import analyse
 from postproc.progress import progress_bar
 from postproc.report.html import write_html
@@ -24,31 +25,15 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
     p.add_argument("--engine", type=Path, metavar="TOML",
                    help="engine characterization (docs/engine-file.md); default: the simulated vehicle's")
-    p.add_argument("--viscosity-exponent", type=float, metavar="I", help="override the engine file's i")
-    p.add_argument("--ua", type=float, metavar="W_PER_K", help="override the engine file's UA")
-    p.add_argument("--evo-reference", choices=("engine", "hot"), default="engine",
-                   help="hot EVO: the engine file's evo_hot_deg, or the hot phase's measured ExhValveOpen")
-    p.add_argument("--friction-temperature", choices=("sump", "film"), default="sump",
-                   help="oil temperature of eq. 2: the sump (the paper) or the engine file's film estimate")
-    p.add_argument("--evo-loss", choices=("linear", "polytropic"), default="linear",
-                   help="early-EVO loss: the paper's 1 - d_evvt/180, or the polytropic expansion work lost")
-    p.add_argument("--wall-temperature", choices=("coolant", "head"), default="coolant",
-                   help="wall temperature of eq. 10: the coolant (the paper) or a cylinder-head thermocouple on "
-                        "TC_Ch2, which leads the coolant while the engine warms")
+    add_model_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.viscosity_exponent is not None and not 0 < args.viscosity_exponent < 1:
-        raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
-    if args.ua is not None and args.ua < 0:
-        raise BadInputError("--ua must not be negative")
+    options = model_options(args)
     with progress_bar(not args.quiet) as report:
-        analysis = analyse(args.run, args.engine, hot_path=args.hot, evo_reference=args.evo_reference,
-                           viscosity_exponent=args.viscosity_exponent, ua_w_per_k=args.ua, progress=report,
-                           friction_temperature=args.friction_temperature, evo_loss=args.evo_loss,
-                           wall_temperature=args.wall_temperature)
+        analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from daq.errors import BadInputError, DiskFullError
+from postproc.model_options import add_model_options, model_options
 from postproc.pipeline import analyse
 from postproc.progress import progress_bar
 from postproc.residual.loop import MAX_FINAL_PCT, MAX_RMS_PCT, close_loop
@@ -26,10 +27,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
     p.add_argument("--engine", type=Path, metavar="TOML", help="engine characterization (default: the simulated "
                                                                "vehicle's)")
-    p.add_argument("--viscosity-exponent", type=float, metavar="I", help="override the engine file's i (as in report)")
-    p.add_argument("--ua", type=float, metavar="W_PER_K", help="override the engine file's UA (as in report)")
-    p.add_argument("--evo-reference", choices=("engine", "hot"), default="engine",
-                   help="hot EVO: the engine file's evo_hot_deg, or the hot phase's measured ExhValveOpen")
+    add_model_options(p)
     p.add_argument("--min-gain", type=float, default=MIN_GAIN, metavar="SHARE",
                    help=f"share of the out-of-sample error a candidate must remove to enter (default {MIN_GAIN:g})")
     p.add_argument("--max-rms", type=float, default=MAX_RMS_PCT, metavar="PT",
@@ -44,10 +42,6 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
-    if args.viscosity_exponent is not None and not 0 < args.viscosity_exponent < 1:
-        raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
-    if args.ua is not None and args.ua < 0:
-        raise BadInputError("--ua must not be negative")
     if not 0.0 < args.min_gain < 1.0:
         raise BadInputError("--min-gain must be between 0 and 1 (a share of the out-of-sample error)")
     for name in ("max_rms", "max_final"):
@@ -77,9 +71,9 @@ def _print(r: ResidualResult, table: list) -> None:
 
 def run(args: argparse.Namespace) -> int:
     _check(args)
+    options = model_options(args)
     with progress_bar(not args.quiet) as report:
-        analysis = analyse(args.run, args.engine, hot_path=args.hot, evo_reference=args.evo_reference,
-                           viscosity_exponent=args.viscosity_exponent, ua_w_per_k=args.ua, progress=report)
+        analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
         report("closing the loop", 1.0)
         result = close_loop(analysis, args.min_gain, args.max_rms, args.max_final)
     _print(result, result.table(analysis))
