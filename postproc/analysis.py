@@ -20,7 +20,7 @@ from postproc.intervals import share_intervals, shares_at
 from postproc.engine_file import EngineData
 from postproc.load import Bags
 from postproc.measured import MeasuredFuel, measured_increase_curve_pct
-from postproc.models.cold_phase import EFFECTS, ModelResult
+from postproc.models.cold_phase import EFFECTS, ModelResult, PhaseInputs
 from postproc.phases import Phase
 
 DISTANCES_KM = (1.0, 2.0, 3.0, 4.0, 5.0)  # plus the end of the phase: six in all
@@ -63,6 +63,7 @@ class Analysis:
     alternatives: dict[str, dict[str, float]] = field(default_factory=dict)  # effect -> choice -> share, %
     scenarios: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # intervals.scenario_curves
     sampling_g: np.ndarray | None = None  # intervals.sampling_halfwidth_g: the operating points' row sampling
+    inputs: tuple[PhaseInputs, PhaseInputs] | None = None  # what the model read of the cold and the hot phase
 
     @property
     def time_in_phase_s(self) -> np.ndarray:
@@ -197,18 +198,18 @@ class Analysis:
         if op is None:
             return []
         g = float(op.sum() * self.dt_s)
-        rows = [self._alternative_row(effect, chosen, EFFECT_LABELS[effect], what)
-                for effect, chosen, what in (("lubricant", self.model.friction_temperature, "friction temperature"),
-                                             ("catalyst_evvt", self.model.evo_loss, "EVO loss"),
-                                             ("engine_hardware", self.model.wall_temperature, "wall temperature"))
-                if effect in self.alternatives]
+        rows = [row for effect, chosen, what in (("lubricant", self.model.friction_temperature, "friction temperature"),
+                                                 ("catalyst_evvt", self.model.evo_loss, "EVO loss"),
+                                                 ("engine_hardware", self.model.wall_temperature, "wall temperature"))
+                if effect in self.alternatives
+                for row in self._alternative_rows(effect, chosen, EFFECT_LABELS[effect], what)]
         return rows + [TableRow("operating points (beyond the paper)", g, g / self.bags.hot_g * 100.0,
                          "hot map along the cold phase's speed and torque minus along the hot phase's, same time "
                          "in phase, scaled to the hot bag: raised idle, converter slip, other gears")]
 
-    def _alternative_row(self, effect: str, chosen: str, label: str, what: str) -> TableRow:
-        """The share under the choice not taken, beside the one in Table 1 (not added to anything)."""
-        (other, share), = [(k, v) for k, v in self.alternatives[effect].items() if k != chosen]
-        moved = share - self.alternatives[effect][chosen]
-        return TableRow(f"{label} with {what} = {other} (side by side)", share * self.bags.hot_g / 100.0, share,
-                        f"{moved:+.2f} pt against the {chosen} form used above")
+    def _alternative_rows(self, effect: str, chosen: str, label: str, what: str) -> list[TableRow]:
+        """The share under each choice not taken, beside the one in Table 1 (not added to anything)."""
+        used = self.alternatives[effect][chosen]
+        return [TableRow(f"{label} with {what} = {other} (side by side)", share * self.bags.hot_g / 100.0, share,
+                         f"{share - used:+.2f} pt against the {chosen} form used above")
+                for other, share in self.alternatives[effect].items() if other != chosen]

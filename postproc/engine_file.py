@@ -48,6 +48,16 @@ class FuelMap:
 
 
 @dataclass(frozen=True)
+class WallNode:
+    """The cylinder walls as one thermal node between the fuel's heat, the coolant and the oil,
+    each rate per unit of the walls' heat capacity (postproc/models/wall_estimate.py)."""
+
+    heat_k_per_kj: float  # K the walls gain per kJ of fuel burned
+    to_coolant_per_s: float  # conductance to the coolant over the heat capacity, 1/s
+    to_oil_per_s: float
+
+
+@dataclass(frozen=True)
 class EngineData:
     """Everything the dyno lab handed over for one engine."""
 
@@ -79,6 +89,7 @@ class EngineData:
     expansion_polytropic: float = 1.3
     mbt_cold_shift_deg_per_k: float = 0.0
     mbt_shift_warm_coolant_degc: float = 90.0
+    wall_node: WallNode | None = None  # [heat.wall]: the wall temperature estimate of eq. 10
 
     def mbt_cold_shift_deg(self, coolant_degc: np.ndarray) -> np.ndarray:
         """How much earlier the true MBT is than the ECU's IgnAngleMbt in a cold engine (dyno MBT sweeps)."""
@@ -185,7 +196,17 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         ua_w_per_k=_number(heat, "ua_w_per_k", "heat", 0, 10_000),
         path=path,
         **_beyond(friction, spark, valves),
+        wall_node=_wall_node(heat),
     )
+
+
+def _wall_node(heat: dict[str, Any]) -> WallNode | None:
+    wall = heat.get("wall")
+    if not isinstance(wall, dict):
+        return None
+    return WallNode(_number(wall, "heat_k_per_kj", "heat.wall", 0.0, 1.0),
+                    _number(wall, "to_coolant_per_s", "heat.wall", 0.0, 1.0),
+                    _number(wall, "to_oil_per_s", "heat.wall", 0.0, 1.0))
 
 
 def _optional(table: dict[str, Any], key: str, where: str, low: float, high: float, default: float) -> float:

@@ -26,7 +26,7 @@ and is never given as a result.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -36,9 +36,10 @@ from daq.errors import DataError
 from postproc import names
 from postproc.align import DT_S
 from postproc.closure import UA_MAX_W_PER_K
-from postproc.engine_file import EngineData, load_engine
+from postproc.engine_file import EngineData, WallNode, load_engine
 from postproc.intervals import I_RANGE
 from postproc.models.lubricant import extra_friction_nm
+from postproc.models.wall_estimate import fit_wall_node
 from postproc.prepare import Progress, prepare, silent
 
 EXPONENT_GRID = np.arange(0.0, 1.2001, 0.01)  # wider than I_RANGE: to say what a fit beyond a bound asks for
@@ -72,6 +73,8 @@ class FrictionFit:
     unbounded_ua_w_per_k: float
     bounds: dict[str, str] = field(default_factory=dict)  # "viscosity_exponent" / "ua_w_per_k" -> "lower" | "upper"
     notes: list[str] = field(default_factory=list)
+    wall_node: WallNode | None = None  # fitted where the wall channel is a thermocouple, not the coolant
+    wall_node_rms_k: float | None = None  # how closely the node then follows the wall channel
 
     @property
     def is_result(self) -> bool:
@@ -88,7 +91,9 @@ class FrictionFit:
                 "naive_exponent": self.naive_exponent, "rms_residual_g_s": self.rms_residual_g_s,
                 "unbounded_exponent": self.unbounded_exponent, "unbounded_ua_w_per_k": self.unbounded_ua_w_per_k,
                 "bounds": {"viscosity_exponent": list(I_RANGE), "ua_w_per_k": [0.0, UA_MAX_W_PER_K]},
-                "at_bound": self.bounds, "is_result": self.is_result, "notes": self.notes}
+                "at_bound": self.bounds, "is_result": self.is_result, "notes": self.notes,
+                "wall_node": None if self.wall_node is None else asdict(self.wall_node),
+                "wall_node_rms_k": self.wall_node_rms_k}
 
 
 @dataclass(frozen=True)
@@ -98,6 +103,7 @@ class _Data:
     torque_nm: np.ndarray
     oil_degc: np.ndarray
     wall_degc: np.ndarray
+    coolant_degc: np.ndarray
     hot: np.ndarray  # rows of the hot end
 
 
@@ -208,8 +214,10 @@ def _data(table: pd.DataFrame, wall_channel: str, fuel_scale: float, source: Pat
         raise DataError(f"{source}: no {names.INJ_FUEL} in the dyno recording")
     fuel_g_s = rows[names.INJ_FUEL].interpolate(limit_direction="both").to_numpy()
     hot = rows["time_s"].to_numpy() >= rows["time_s"].iloc[-1] - HOT_END_S
+    coolant = rows[names.COOLANT].interpolate(limit_direction="both").to_numpy() if names.COOLANT in rows \
+        else rows[wall_channel].to_numpy()
     return _Data(fuel_g_s * fuel_scale, rows[names.ENGINE_SPEED].to_numpy(), rows[names.ENGINE_TORQUE].to_numpy(),
-                 rows[names.OIL].to_numpy(), rows[wall_channel].to_numpy(), hot), rows
+                 rows[names.OIL].to_numpy(), rows[wall_channel].to_numpy(), coolant, hot), rows
 
 
 def _bag_scale(prepared, notes: list[str]) -> float:
@@ -266,9 +274,13 @@ def fit_friction(run_path: str | Path, engine_path: str | Path | None = None, wa
         notes.append("walls taken as the coolant (eq. 10): the thermostat holds the coolant while the cylinder "
                      "walls still warm with the oil, which reads as friction and biases i high; a wall "
                      "thermocouple (--wall-temp) removes that")
+    node, node_rms = None, None
+    if wall_channel != names.COOLANT:  # the walls measured: the node that estimates them from coolant and fuel
+        node, node_rms = fit_wall_node(data.wall_degc, data.fuel_g_s / G_PER_KG * engine.lhv_j_per_kg,
+                                       data.coolant_degc, data.oil_degc, DT_S)
     report("done", 1.0)
     return FrictionFit(prepared.path, wall_channel, float(np.median(data.speed_rpm)), float(np.median(data.torque_nm)),
                        float(time_s[-1] - time_s[0] + DT_S), (float(data.oil_degc[0]), float(data.oil_degc[-1])),
                        (float(data.wall_degc[0]), float(data.wall_degc[-1])), i, sigma, sigma_stat, halves, ua,
                        float(np.hypot(ua_stat, 0.5 * abs(ua_at[1] - ua_at[0]))), s, naive,
-                       float(np.sqrt(np.mean(residual ** 2))), i_free, ua_free, bounds, notes)
+                       float(np.sqrt(np.mean(residual ** 2))), i_free, ua_free, bounds, notes, node, node_rms)

@@ -5,8 +5,9 @@ Each interval here is the envelope of the shares under:
 
 - the viscosity exponent i at +- 1.96 sigma (engine file ``viscosity_exponent_sigma``),
   clipped to the documented range I_RANGE;
-- the other friction temperature (sump or film estimate), the other EVO loss form and,
-  where a head thermocouple reads, the other wall temperature of eq. 10 (coolant or head);
+- the other friction temperature (sump or film estimate), the other EVO loss form and
+  every other wall temperature of eq. 10 the run allows (coolant, head thermocouple,
+  the wall node's estimate);
 - the fuel map's resolution: the shares on the map with every other torque point (the
   even and the odd ones), an upper estimate of the full map's interpolation error (it is
   largest near the zero-fuel kink at negative torque, where coasting runs);
@@ -39,7 +40,7 @@ from postproc.engine_file import FuelMap
 
 import numpy as np
 
-from postproc.models.cold_phase import EFFECTS, PhaseInputs, run_model
+from postproc.models.cold_phase import EFFECTS, PhaseInputs, run_model, wall_temperatures
 from postproc.models.hot_map import hot_fuel_g_s
 
 Z95 = 1.96
@@ -70,8 +71,7 @@ def scenario_curves(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: floa
                                                     **base), dt_s)
     others = [("friction_temperature", "film" if base["friction_temperature"] == "sump" else "sump"),
               ("evo_loss", "polytropic" if base["evo_loss"] == "linear" else "linear")]
-    if cold.head_degc is not None and hot.head_degc is not None:
-        others.append(("wall_temperature", "head" if base["wall_temperature"] == "coolant" else "coolant"))
+    others += [("wall_temperature", w) for w in wall_temperatures(cold, hot) if w != base["wall_temperature"]]
     for key, other in others:
         m = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k,
                       **(base | {key: other}))

@@ -24,8 +24,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--evo-loss", choices=EVO_LOSSES, default="linear",
                    help="early-EVO loss: the paper's 1 - d_evvt/180, or the polytropic expansion work lost")
     p.add_argument("--wall-temperature", choices=WALL_TEMPERATURES, default="coolant",
-                   help="wall temperature of eq. 10: the coolant (the paper) or a cylinder-head thermocouple on "
-                        "TC_Ch2, which leads the coolant while the engine warms")
+                   help="wall temperature of eq. 10: the coolant (the paper), a cylinder-head thermocouple on "
+                        "TC_Ch2, or the engine file's wall node driven by coolant, oil and fuel ([heat.wall], "
+                        "fitted by fit-friction); the walls lead the coolant while the engine warms")
 
 
 def model_options(args: argparse.Namespace) -> dict[str, Any]:

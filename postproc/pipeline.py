@@ -19,11 +19,12 @@ from daq.errors import DataError
 from postproc import names, quality
 from postproc.align import DT_S
 from postproc.analysis import Analysis
-from postproc.engine_file import load_engine
+from postproc.engine_file import EngineData, load_engine
 from postproc.intervals import I_RANGE, sampling_halfwidth_g, scenario_curves
 from postproc.load import bags_of
-from postproc.measured import ecu_fuel
-from postproc.models.cold_phase import PhaseInputs, run_model
+from postproc.measured import MeasuredFuel, ecu_fuel
+from postproc.models.cold_phase import PhaseInputs, run_model, wall_temperatures
+from postproc.models.wall_estimate import G_PER_KG, wall_degc
 from postproc.phases import Phase, find_phase, find_phases, following
 from postproc.prepare import Prepared, Progress, prepare, silent
 from postproc.schedule import KMH_PER_MPS
@@ -55,16 +56,21 @@ def _checked(rows: pd.DataFrame, role: str, source: Path) -> dict[str, int]:
     return filled
 
 
-def _inputs(rows: pd.DataFrame) -> PhaseInputs:
+def _inputs(rows: pd.DataFrame, engine: EngineData, fuel: MeasuredFuel | None, bag_g: float) -> PhaseInputs:
+    """What the model reads of one phase; ``fuel`` (the ECU's, scaled to ``bag_g``) drives the wall estimate."""
     speed = rows[names.ENGINE_SPEED].to_numpy()
     if names.ENGINE_RUNNING in rows:
         running = np.nan_to_num(rows[names.ENGINE_RUNNING].to_numpy())
     else:
         running = (speed > RUNNING_RPM).astype(np.float64)
     cut = np.nan_to_num(rows[names.FUEL_CUTOFF].to_numpy()) if names.FUEL_CUTOFF in rows else 0.0
-    return PhaseInputs(speed, rows[names.ENGINE_TORQUE].to_numpy(), running * (1.0 - cut),
-                       rows[names.OIL].to_numpy(), rows[names.COOLANT].to_numpy(),
-                       rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy(), _head_degc(rows))
+    oil, coolant = rows[names.OIL].to_numpy(), rows[names.COOLANT].to_numpy()
+    estimate = None
+    if engine.wall_node is not None and fuel is not None and fuel.ecu_total_g > 0:
+        fuel_power_w = fuel.ecu_g_s * (bag_g / fuel.ecu_total_g) / G_PER_KG * engine.lhv_j_per_kg
+        estimate = wall_degc(engine.wall_node, fuel_power_w, coolant, oil, DT_S)
+    return PhaseInputs(speed, rows[names.ENGINE_TORQUE].to_numpy(), running * (1.0 - cut), oil, coolant,
+                       rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy(), _head_degc(rows), estimate)
 
 
 HEAD_READING_FRACTION = 0.95  # a head thermocouple open for longer is not a wall temperature for eq. 10
@@ -143,7 +149,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     filled_hot = _checked(hot, "hot", hot_path)
 
     report("running the model", 0.9)
-    cold_in, hot_in = _inputs(cold), _inputs(hot)
+    cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
+    cold_in, hot_in = _inputs(cold, engine, cold_ecu, bags.cold_g), _inputs(hot, engine, hot_ecu, bags.hot_g)
     choices = {"friction_temperature": friction_temperature, "evo_loss": evo_loss, "wall_temperature": wall_temperature}
     with _naming_file(cold_path):
         model = run_model(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, viscosity_exponent, ua_w_per_k,
@@ -153,7 +160,6 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     scenarios = scenario_curves(cold_in, hot_in, engine, bags.hot_g, DT_S, evo_reference, model.viscosity_exponent,
                                 ua_w_per_k, choices, engine.viscosity_exponent_sigma)
     sampling_g = sampling_halfwidth_g(cold_in, hot_in, engine.fuel_map, model.hot_scale, DT_S)
-    cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
 
     notes = _notes(cold_file, hot_file, cold_phase, hot_phase, cold, hot, engine.evo_hot_deg, bags,
                    cold_ecu, hot_ecu, filled_cold, filled_hot)
@@ -169,19 +175,20 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
         qualities[hot_path.name] = hot_file.decoded.quality
     report("done", 1.0)
     return Analysis(cold_path, hot_path, engine, bags, DT_S, cold_phase, hot_phase, cold, hot, model,
-                    cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g)
+                    cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, (cold_in, hot_in))
 
 
 def alternative_shares(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, evo_reference: str,
                        viscosity_exponent: float | None, ua_w_per_k: float | None,
                        choices: dict[str, str]) -> dict[str, dict[str, float]]:
-    """Lubricant share under each friction temperature, EVVT share under each EVO form and, where a
-    head thermocouple reads, hardware share under each wall temperature, % of the hot bag: how much a
-    share moves with a modelling choice the paper does not offer."""
+    """Lubricant share under each friction temperature, EVVT share under each EVO form and hardware
+    share under each wall temperature the phases allow, % of the hot bag: how much a share moves
+    with a modelling choice the paper does not offer."""
     options = [("friction_temperature", "lubricant", ("sump", "film")),
                ("evo_loss", "catalyst_evvt", ("linear", "polytropic"))]
-    if cold.head_degc is not None and hot.head_degc is not None:
-        options.append(("wall_temperature", "engine_hardware", ("coolant", "head")))
+    walls = wall_temperatures(cold, hot)
+    if len(walls) > 1:
+        options.append(("wall_temperature", "engine_hardware", walls))
     out: dict[str, dict[str, float]] = {effect: {} for _, effect, _ in options}
     for key, effect, values in options:
         for choice in values:

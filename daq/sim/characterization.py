@@ -31,6 +31,12 @@ def _vogel_nu_mm2_s(t_degc: float) -> float:
     return 0.15 * np.exp(1018.74 / (125.91 + t_degc))
 
 
+# What `postproc fit-friction` fits on `daq simulate --cycle dyno` (head thermocouple on TC_Ch2), as the lab
+# would: the node is a reduced model of the simulator's thermal network, not one of its parameters
+# (tests/beyond/test_wall_temperature.py checks the two agree).
+WALL_NODE = (0.01631, 0.04265, 0.00476)  # heat_k_per_kj, to_coolant_per_s, to_oil_per_s
+
+
 def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...] = ()) -> str:
     """The engine file; ``physics`` (daq.sim.engine.PHYSICS) is what the dyno would find on an engine
     built with it: the viscous share of friction and the cold MBT shift. The rest is always written,
@@ -99,6 +105,11 @@ def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...
         "",
         "[heat]",
         f"ua_w_per_k = {p.ua_w_per_k:.6g}  # paper eq. 10",
+        "",
+        "[heat.wall]  # the wall node for eq. 10's --wall-temperature estimate: postproc fit-friction on the dyno run",
+        f"heat_k_per_kj = {WALL_NODE[0]:.6g}",
+        f"to_coolant_per_s = {WALL_NODE[1]:.6g}",
+        f"to_oil_per_s = {WALL_NODE[2]:.6g}",
         "",
     ]
     return "\n".join(lines)

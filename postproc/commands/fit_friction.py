@@ -46,6 +46,11 @@ def run(args: argparse.Namespace) -> int:
           f"rms residual {fit.rms_residual_g_s * 1000:.2f} mg/s)")
     print(f"  naive i with UA = 0: {fit.naive_exponent:.3f} (a diagnosis, not a result: counts the warming walls "
           "as friction)")
+    if fit.wall_node is not None:
+        w = fit.wall_node
+        print(f"  wall node (eq. 10 --wall-temperature estimate): follows {fit.wall_channel} within "
+              f"{fit.wall_node_rms_k:.2f} K rms; engine file, [heat.wall]: heat_k_per_kj = {w.heat_k_per_kj:.4g}, "
+              f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}")
     for note in fit.notes:
         print(f"  note: {note}")
     if args.json is not None:

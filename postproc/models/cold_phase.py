@@ -23,7 +23,7 @@ from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operati
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
 FRICTION_TEMPERATURES = ("sump", "film")  # which oil temperature eq. 2 takes (engine_file.film_degc)
-WALL_TEMPERATURES = ("coolant", "head")  # which temperature eq. 10 takes: the paper's, or a head thermocouple
+WALL_TEMPERATURES = ("coolant", "head", "estimate")  # eq. 10's: the paper's, a head thermocouple, the wall node
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,7 @@ class PhaseInputs:
     spark_retard_deg: np.ndarray
     evo_deg: np.ndarray
     head_degc: np.ndarray | None = None  # a cylinder-head thermocouple, where one reads the whole phase
+    wall_estimate_degc: np.ndarray | None = None  # models/wall_estimate.py, where the engine file has the node
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,12 @@ class ModelResult:
     wall_temperature: str = "coolant"
 
 
+def wall_temperatures(cold: PhaseInputs, hot: PhaseInputs) -> tuple[str, ...]:
+    """The wall temperatures eq. 10 can take for this pair of phases."""
+    return tuple(w for w, field in zip(WALL_TEMPERATURES, ("coolant_degc", "head_degc", "wall_estimate_degc"))
+                 if getattr(cold, field) is not None and getattr(hot, field) is not None)
+
+
 def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g: float, dt_s: float,
               evo_reference: str = "engine", viscosity_exponent: float | None = None,
               ua_w_per_k: float | None = None, *, friction_temperature: str = "sump",
@@ -69,7 +76,8 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
     are its form): ``friction_temperature`` "film" takes the engine file's film estimate
     instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
     ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
-    (the walls warm ahead of the coolant, and run hotter than it in the hot phase); the engine file's oil datasheet, viscous fraction and cold MBT shift are always used
+    (the walls warm ahead of the coolant, and run hotter than it in the hot phase), "estimate"
+    the wall node of models/wall_estimate.py; the engine file's oil datasheet, viscous fraction and cold MBT shift are always used
     (absent, they are the paper's).
     """
     if friction_temperature not in FRICTION_TEMPERATURES:
@@ -80,7 +88,10 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
         raise BadInputError(f"wall temperature {wall_temperature!r}: use {' or '.join(WALL_TEMPERATURES)}")
     if wall_temperature == "head" and (cold.head_degc is None or hot.head_degc is None):
         raise DataError("wall temperature head: no head thermocouple (TC_Ch2) reads through both phases; "
-                        "eq. 10 can only take the coolant")
+                        "eq. 10 can take the coolant or the estimate")
+    if wall_temperature == "estimate" and (cold.wall_estimate_degc is None or hot.wall_estimate_degc is None):
+        raise DataError("wall temperature estimate: needs the engine file's [heat.wall] node (postproc fit-friction "
+                        "on a dyno warm-up with a head thermocouple) and the ECU's fuel in both phases")
     i = engine.viscosity_exponent if viscosity_exponent is None else viscosity_exponent
     ua = engine.ua_w_per_k if ua_w_per_k is None else ua_w_per_k
     fmap, n, tau, fuelled = engine.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction
@@ -113,8 +124,8 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
         evo_factor = catalyst.evo_fuel_factor(advance_cold, advance_hot)
     with_evvt = with_ignition * evo_factor
 
-    wall_hot, wall_cold = (hot.head_degc, cold.head_degc) if wall_temperature == "head" else \
-        (hot.coolant_degc, cold.coolant_degc)
+    wall_hot, wall_cold = {"coolant": (hot.coolant_degc, cold.coolant_degc), "head": (hot.head_degc, cold.head_degc),
+                           "estimate": (hot.wall_estimate_degc, cold.wall_estimate_degc)}[wall_temperature]
     walls = hardware.hardware_fuel_g_s(ua, wall_hot, wall_cold, engine.lhv_j_per_kg) * fuelled
 
     effects = {

@@ -1,11 +1,11 @@
 """Coverage of the share intervals over seeds: how often [lo, hi] holds the simulator's true share.
 
-    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--head]
+    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall coolant|head|estimate]
 
 --rich: the simulated engine with every richer physics option on, analysed with its own
 engine file, the film temperature and the polytropic EVO loss. Per-distance rows (Fig. 8) are
-checked too, in grams of fuel over the first d km. --head: a head thermocouple
-on TC_Ch2 and eq. 10 on it (--wall-temperature head). Prints per-share
+checked too, in grams of fuel over the first d km. --wall: eq. 10's wall temperature (head:
+with a head thermocouple on TC_Ch2). Prints per-share
 coverage and the worst miss; ~5 CPU s per seed.
 """
 
@@ -32,11 +32,11 @@ from postproc.models.cold_phase import EFFECTS  # noqa: E402
 from postproc.pipeline import analyse  # noqa: E402
 
 
-def one(seed: int, rich: bool, head: bool, root: str) -> dict[str, tuple[float, float, float, float]]:
+def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, float, float, float]]:
     """Share -> (lo, share, hi, truth) for one seed."""
-    path = Path(root) / f"s{seed}_{int(rich)}{int(head)}.mcap"
-    write_run(simulate(SimConfig(seed=seed, physics=PHYSICS if rich else (), head_thermocouple=head)), path)
-    kw = {"wall_temperature": "head"} if head else {}
+    path = Path(root) / f"s{seed}_{int(rich)}{wall}.mcap"
+    write_run(simulate(SimConfig(seed=seed, physics=PHYSICS if rich else (), head_thermocouple=wall == "head")), path)
+    kw = {"wall_temperature": wall}
     if rich:
         engine = Path(root) / "engine_rich.toml"
         kw |= {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
@@ -59,11 +59,12 @@ def one(seed: int, rich: bool, head: bool, root: str) -> dict[str, tuple[float, 
     return out
 
 
-def coverage(seeds: range, rich: bool, head: bool = False, workers: int = 2, verbose: bool = False) -> dict[str, float]:
+def coverage(seeds: range, rich: bool, wall: str = "coolant", workers: int = 2,
+             verbose: bool = False) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as root:
         (Path(root) / "engine_rich.toml").write_text(characterization_toml(physics=PHYSICS))
         with ProcessPoolExecutor(workers) as pool:
-            results = list(pool.map(one, seeds, [rich] * len(seeds), [head] * len(seeds), [root] * len(seeds)))
+            results = list(pool.map(one, seeds, [rich] * len(seeds), [wall] * len(seeds), [root] * len(seeds)))
     out = {}
     if verbose:
         for seed, r in zip(seeds, results):
@@ -84,10 +85,11 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--rich", action="store_true")
-    p.add_argument("--head", action="store_true", help="a head thermocouple, and eq. 10 on it")
+    p.add_argument("--wall", choices=("coolant", "head", "estimate"), default="coolant",
+                   help="eq. 10's wall temperature (head: with a head thermocouple on TC_Ch2)")
     p.add_argument("--verbose", action="store_true", help="every seed's (lo, share, hi, truth)")
     args = p.parse_args(argv)
-    cov = coverage(range(1, args.seeds + 1), args.rich, args.head, verbose=args.verbose)
+    cov = coverage(range(1, args.seeds + 1), args.rich, args.wall, verbose=args.verbose)
     return 0 if min(cov.values()) >= 0.9 else 1
 
 

@@ -1,9 +1,11 @@
-"""Eq. 10 on a cylinder-head thermocouple: the hardware share the coolant misses because the walls lead it.
+"""Eq. 10 on the walls rather than the coolant: the hardware share the coolant misses because the walls lead it.
 
-The simulated lab keeps its dyno head thermocouple on TC_Ch2 for the drive (``head_thermocouple``).
 With eq. 10 on the coolant (the paper) the hardware share reads ~0.9 point below the simulator's
-truth; on the head it lands within 0.25 point. Wiring the thermocouple changes nothing unless
-it is chosen, and choosing it where none reads is one line and exit 5.
+truth. The simulated lab can keep its dyno head thermocouple on TC_Ch2 for the drive
+(``head_thermocouple``): on the head the share lands within 0.25 point. Without one, the wall
+node fitted on the dyno warm-up (engine file ``[heat.wall]``) estimates the walls from coolant,
+oil and fuel: within 0.5 point. Wiring the thermocouple changes nothing unless it is chosen,
+and choosing what the run or the engine file lacks is one line and exit 5.
 """
 
 from __future__ import annotations
@@ -15,6 +17,10 @@ import pytest
 
 from daq.sim.characterization import characterization_toml
 from daq.sim.engine import PHYSICS
+from daq.sim.output import write_run
+from daq.sim.simulator import SimConfig, simulate
+from postproc.engine_file import load_engine
+from postproc.fit_friction import fit_friction
 from postproc.models.cold_phase import EFFECTS
 
 RICH = {"friction_temperature": "film", "evo_loss": "polytropic"}
@@ -36,8 +42,10 @@ def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run,
     assert on_head.shares_pct()["engine_hardware"] == pytest.approx(truth, abs=0.25)
     lo, hi = on_head.intervals_pct()["engine_hardware"]
     assert lo <= truth <= hi and lo <= on_coolant  # the other wall temperature is inside the interval
-    assert on_head.alternatives["engine_hardware"] == pytest.approx(
-        {"coolant": on_coolant, "head": on_head.shares_pct()["engine_hardware"]})
+    alternatives = on_head.alternatives["engine_hardware"]
+    assert sorted(alternatives) == ["coolant", "estimate", "head"]
+    assert alternatives["coolant"] == pytest.approx(on_coolant)
+    assert alternatives["head"] == pytest.approx(on_head.shares_pct()["engine_hardware"])
     rows = [r.label for r in on_head.beyond_rows()]
     assert "engine hardware with wall temperature = coolant (side by side)" in rows
 
@@ -55,3 +63,42 @@ def test_the_head_without_a_head_thermocouple_is_one_line_and_exit_5(sim_run, tm
     assert done.returncode == 5, done.stderr
     assert done.stderr.count("\n") == 1 and "no head thermocouple (TC_Ch2)" in done.stderr
     assert not (tmp_path / "report" / "summary.json").exists()
+
+
+@pytest.mark.parametrize("physics", [(), PHYSICS], ids=["paper physics", "rich physics"])
+@pytest.mark.parametrize("ambient_degc", [25.0, 10.0])
+def test_the_wall_estimate_brings_the_hardware_share_near_the_truth(sim_run, analysis_of, truth_of,
+                                                                    tmp_path_factory, physics, ambient_degc):
+    run = sim_run(physics=physics, ambient_degc=ambient_degc)
+    kw = {}
+    if physics:
+        engine = tmp_path_factory.mktemp("engine") / "engine_rich.toml"
+        engine.write_text(characterization_toml(physics=PHYSICS))
+        kw = {"engine_path": engine, **RICH}
+    truth = truth_of(run)["share_pct"]["engine_hardware"]
+    on_coolant = analysis_of(run, **kw).shares_pct()["engine_hardware"]
+    estimated = analysis_of(run, wall_temperature="estimate", **kw)
+    share = estimated.shares_pct()["engine_hardware"]
+    assert abs(share - truth) < 0.5 < truth - on_coolant
+    lo, hi = estimated.intervals_pct()["engine_hardware"]
+    assert lo <= truth <= hi and lo <= on_coolant
+
+
+def test_the_engine_files_wall_node_is_what_fit_friction_finds_on_the_dyno(tmp_path):
+    dyno = tmp_path / "dyno.mcap"
+    write_run(simulate(SimConfig(cycle="dyno")), dyno)
+    fit = fit_friction(dyno)
+    assert fit.wall_channel == "TC_Ch2" and fit.wall_node_rms_k < 0.5  # one node follows the head within 0.5 K
+    node = load_engine().wall_node
+    assert (fit.wall_node.heat_k_per_kj, fit.wall_node.to_coolant_per_s, fit.wall_node.to_oil_per_s) == \
+        pytest.approx((node.heat_k_per_kj, node.to_coolant_per_s, node.to_oil_per_s), rel=0.01)
+
+
+def test_the_estimate_without_a_wall_node_is_one_line_and_exit_5(sim_run, tmp_path):
+    engine = tmp_path / "no_wall.toml"
+    engine.write_text(characterization_toml().split("[heat.wall]")[0])
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(sim_run()), "--out",
+                           str(tmp_path / "report"), "--engine", str(engine), "--wall-temperature", "estimate",
+                           "--quiet"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 5, done.stderr
+    assert done.stderr.count("\n") == 1 and "[heat.wall]" in done.stderr

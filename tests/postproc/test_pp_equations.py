@@ -92,7 +92,7 @@ def test_shipped_engine_file_is_the_documented_layout():
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda t: t.replace("[heat]", "[heat_x]"), "missing [heat]"),
+    (lambda t: t.replace("[heat]", "[heat_x]").replace("[heat.wall]", "[heat_x.wall]"), "missing [heat]"),
     (lambda t: t.replace("torque_nm = [-40, -30,", "torque_nm = [-30,"), "expected 23x25"),
     (lambda t: t.replace("viscosity_exponent = 0.25", "viscosity_exponent = 3"), "viscosity_exponent"),
     (lambda t: t.replace("[fuel_map]", "[fuel_map\n"), "not valid TOML"),
