@@ -157,7 +157,7 @@ def _events(xcp: dict[str, Any]) -> list[A2lEvent]:
 def _eth(block: list[Any] | None) -> tuple[str, int] | None:
     if not block:
         return None
-    _version, port, where = block[0], block[1], block[2] if len(block) > 2 else {}
+    port, where = block[1], block[2] if len(block) > 2 else {}  # block[0]: the protocol version
     host = where.get("ADDRESS") or where.get("HOST_NAME") or "localhost"
     return str(host), int(port)
 

@@ -18,7 +18,7 @@ import numpy as np
 from daq.sim.cycles import Segment, schedule
 from daq.sim.drivetrain import Drivetrain
 from daq.sim.effects import EffectContext, make_effects
-from daq.sim.engine import Engine, interp, rad_per_s
+from daq.sim.engine import Engine, rad_per_s
 from daq.sim.params import LHV_E22_J_PER_KG, VehicleModel
 from daq.sim.thermal import ThermalModel, ThermalState
 
