@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from daq.sim.characterization import characterization_toml
+from daq.sim.engine import PHYSICS
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
 
@@ -27,3 +29,21 @@ def sim_run(tmp_path_factory: pytest.TempPathFactory) -> Callable[..., Path]:
         return cache[key]
 
     return get
+
+
+RICH = {"friction_temperature": "film", "evo_loss": "polytropic"}  # the choices that match the richer physics
+
+
+@pytest.fixture(scope="session")
+def rich_engine(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The engine file of the simulated engine with every richer physics option on."""
+    path = tmp_path_factory.mktemp("engine") / "engine_rich.toml"
+    path.write_text(characterization_toml(physics=PHYSICS))
+    return path
+
+
+@pytest.fixture(scope="session")
+def options_for(rich_engine: Path) -> Callable[[tuple[str, ...]], dict]:
+    """``analyse()``'s options for a run simulated with ``physics``: none for the paper's, else its
+    own engine file and the matching choices."""
+    return lambda physics: {"engine_path": rich_engine, **RICH} if physics else {}

@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from daq.sim.characterization import characterization_toml
 from daq.sim.engine import PHYSICS
 from postproc.closure import UA_MAX_W_PER_K, bag_closing_ua
 from postproc.engine_file import FuelMap
@@ -46,13 +45,9 @@ def test_summary_reports_intervals_around_each_share_and_never_an_unbounded_fit(
 
 
 @pytest.mark.parametrize("physics", [(), PHYSICS])
-def test_intervals_hold_the_true_share_on_a_few_seeds(sim_run, analysis_of, truth_of, tmp_path_factory, physics):
+def test_intervals_hold_the_true_share_on_a_few_seeds(sim_run, analysis_of, truth_of, options_for, physics):
     """The 20-seed coverage check is tests/beyond/coverage_benchmark.py; here three seeds, every share."""
-    kw = {}
-    if physics:
-        engine = tmp_path_factory.mktemp("engine") / "engine_rich.toml"
-        engine.write_text(characterization_toml(physics=PHYSICS))
-        kw = {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
+    kw = options_for(physics)
     misses = []
     for seed in (2, 3, 4):
         path = sim_run(seed=seed, physics=physics)

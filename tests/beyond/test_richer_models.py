@@ -13,16 +13,8 @@ from postproc.engine_file import load_engine, vogel_from_datasheet
 from postproc.models.cold_phase import EFFECTS
 from postproc.models.lubricant import SAE_5W40
 
-RICH = {"friction_temperature": "film", "evo_loss": "polytropic"}
 NEW_KEYS = ("viscous_fraction", "mbt_cold_shift_deg_per_k", "mbt_shift_warm_coolant_degc", "compression_ratio",
             "expansion_polytropic")
-
-
-@pytest.fixture(scope="module")
-def rich_engine(tmp_path_factory):
-    path = tmp_path_factory.mktemp("engine") / "engine_rich.toml"
-    path.write_text(characterization_toml(physics=PHYSICS))
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +23,7 @@ def paper_engine(tmp_path_factory):
     kept, skip = [], False
     for line in characterization_toml().splitlines():
         if line.startswith("["):
-            skip = line.startswith(("[friction.oil]", "[friction.film]"))
+            skip = line.startswith(("[friction.oil]", "[friction.film]", "[heat.wall]"))
         if not skip and not re.match(rf"({'|'.join(NEW_KEYS)}) =", line):
             kept.append(line)
     path = tmp_path_factory.mktemp("engine") / "engine_paper.toml"
@@ -40,10 +32,10 @@ def paper_engine(tmp_path_factory):
 
 
 def test_every_share_within_a_point_of_the_truth_where_the_paper_form_misses(sim_run, analysis_of, truth_of,
-                                                                               rich_engine):
+                                                                               options_for):
     path = sim_run(physics=PHYSICS)
     true = truth_of(path)["share_pct"]
-    rich = analysis_of(path, engine_path=rich_engine, **RICH).shares_pct()
+    rich = analysis_of(path, **options_for(PHYSICS)).shares_pct()
     paper = analysis_of(path).shares_pct()
     for effect in (*EFFECTS, "operating_points"):
         assert rich[effect] == pytest.approx(true[effect], abs=1.0), effect
@@ -61,8 +53,8 @@ def test_with_the_richer_physics_off_results_equal_the_paper_form(sim_run, analy
         assert ours[key] == pytest.approx(paper[key], abs=0.01), key
 
 
-def test_choices_are_reported_side_by_side(sim_run, analysis_of, rich_engine):
-    a = analysis_of(sim_run(physics=PHYSICS), engine_path=rich_engine, **RICH)
+def test_choices_are_reported_side_by_side(sim_run, analysis_of, options_for):
+    a = analysis_of(sim_run(physics=PHYSICS), **options_for(PHYSICS))
     shares = a.shares_pct()
     assert a.alternatives["lubricant"]["film"] == pytest.approx(shares["lubricant"])
     assert a.alternatives["lubricant"]["sump"] > shares["lubricant"] + 0.3  # the sump lags the film

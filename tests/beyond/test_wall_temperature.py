@@ -23,18 +23,11 @@ from postproc.engine_file import load_engine
 from postproc.fit_friction import fit_friction
 from postproc.models.cold_phase import EFFECTS
 
-RICH = {"friction_temperature": "film", "evo_loss": "polytropic"}
-
-
 @pytest.mark.parametrize("physics", [(), PHYSICS], ids=["paper physics", "rich physics"])
-def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run, analysis_of, truth_of,
-                                                                        tmp_path_factory, physics):
+def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run, analysis_of, truth_of, options_for,
+                                                                        physics):
     run = sim_run(head_thermocouple=True, physics=physics)
-    kw = {}
-    if physics:
-        engine = tmp_path_factory.mktemp("engine") / "engine_rich.toml"
-        engine.write_text(characterization_toml(physics=PHYSICS))
-        kw = {"engine_path": engine, **RICH}
+    kw = options_for(physics)
     truth = truth_of(run)["share_pct"]["engine_hardware"]
     on_coolant = analysis_of(run, **kw).shares_pct()["engine_hardware"]
     on_head = analysis_of(run, wall_temperature="head", **kw)
@@ -67,14 +60,10 @@ def test_the_head_without_a_head_thermocouple_is_one_line_and_exit_5(sim_run, tm
 
 @pytest.mark.parametrize("physics", [(), PHYSICS], ids=["paper physics", "rich physics"])
 @pytest.mark.parametrize("ambient_degc", [25.0, 10.0])
-def test_the_wall_estimate_brings_the_hardware_share_near_the_truth(sim_run, analysis_of, truth_of,
-                                                                    tmp_path_factory, physics, ambient_degc):
+def test_the_wall_estimate_brings_the_hardware_share_near_the_truth(sim_run, analysis_of, truth_of, options_for,
+                                                                    physics, ambient_degc):
     run = sim_run(physics=physics, ambient_degc=ambient_degc)
-    kw = {}
-    if physics:
-        engine = tmp_path_factory.mktemp("engine") / "engine_rich.toml"
-        engine.write_text(characterization_toml(physics=PHYSICS))
-        kw = {"engine_path": engine, **RICH}
+    kw = options_for(physics)
     truth = truth_of(run)["share_pct"]["engine_hardware"]
     on_coolant = analysis_of(run, **kw).shares_pct()["engine_hardware"]
     estimated = analysis_of(run, wall_temperature="estimate", **kw)
