@@ -12,6 +12,7 @@ EXIT_BAD_INPUT = 3      # a file that is missing, unreadable, malformed or of th
 EXIT_DEVICE = 4         # a bus, interface or ECU that cannot be reached or went away for good
 EXIT_DATA = 5           # the data cannot answer the question (no hot phase, missing signals, bad bags)
 EXIT_DISK = 6           # the disk is full or not writable; what was recorded is closed and kept
+EXIT_MISSING_PART = 7   # an optional part of coldphase is not installed (the line names the pip extra)
 EXIT_INTERRUPTED = 130  # stopped by Ctrl-C / SIGTERM after closing files cleanly
 
 
@@ -40,3 +41,7 @@ class DataError(UserError):
 
 class DiskFullError(UserError):
     exit_code = EXIT_DISK
+
+
+class MissingPartError(UserError):
+    exit_code = EXIT_MISSING_PART

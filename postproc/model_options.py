@@ -10,8 +10,7 @@ import argparse
 from typing import Any
 
 from daq.errors import BadInputError
-from postproc.models.cold_phase import FRICTION_TEMPERATURES, WALL_TEMPERATURES
-from postproc.models.evo import FORMS as EVO_LOSSES
+from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
 
 
 def add_model_options(p: argparse.ArgumentParser) -> None:

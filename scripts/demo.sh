@@ -4,10 +4,12 @@
 # explains the cold-phase fuel penalty. About 3 minutes. Output: runs/demo.mcap and out/demo/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh --runtime
+export PATH="$PWD/.venv/bin:$PATH"    # daq and postproc from the repo's own virtual environment
 GROUP=239.74.163.20
 SPEEDUP=20
 mkdir -p runs out
+trap 'kill $(jobs -p) 2>/dev/null || true' EXIT     # a failed step leaves no car or recorder running
 daq simulate --out runs/demo-truth.mcap --quiet               # the same run, written directly (its truth too)
 cp runs/demo-truth.test.toml runs/demo.test.toml
 # The car serves its ECU over XCP on UDP and waits for the recorder before it drives off.

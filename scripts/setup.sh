@@ -1,9 +1,37 @@
 #!/usr/bin/env bash
-# Installs coldphase and what its tests need on a fresh Debian machine: the Python package with its
-# test extras, and the Debian packages of the SocketCAN VM suite (QEMU, busybox, a kernel package).
+# Sets coldphase up on a fresh machine in the repo's own virtual environment (.venv, made without
+# system site packages, so nothing the machine's Python happens to have can hide a missing
+# dependency): the package (editable) with its test extras, and with --with-vm the Debian packages
+# and kernel image of the SocketCAN VM suite (QEMU, busybox). Afterwards: `source .venv/bin/activate`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python3 -m pip install --quiet --disable-pip-version-check -e '.[test]'
-if [ "${1:-}" = "--with-vm" ] && [ -x tests/vm/ci-setup.sh ]; then
+with_vm=0
+extras=test
+for arg in "$@"; do
+    case "$arg" in
+        --with-vm) with_vm=1 ;;
+        --runtime) extras="" ;;   # only what `daq` and `postproc` need (the demo)
+        *) echo "setup.sh: unknown option $arg (use --with-vm, --runtime)" >&2; exit 2 ;;
+    esac
+done
+if [ ! -x .venv/bin/python ]; then
+    if ! python3 -m venv .venv 2>/dev/null; then
+        # Debian and Ubuntu ship venv in a package of its own.
+        if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+            apt-get update -qq
+            DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null
+            rm -rf .venv
+            python3 -m venv .venv
+        else
+            echo "setup.sh: python3 cannot make a virtual environment: install python3-venv" >&2
+            exit 1
+        fi
+    fi
+fi
+spec="."
+[ -n "$extras" ] && spec=".[${extras}]"
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
+.venv/bin/python -m pip install --quiet --disable-pip-version-check -e "$spec"
+if [ "$with_vm" = 1 ] && [ -x tests/vm/ci-setup.sh ]; then
     bash tests/vm/ci-setup.sh
 fi

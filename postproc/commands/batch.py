@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from daq.errors import BadInputError, DataError
+from daq.errors import BadInputError, DataError, MissingPartError
 from postproc.model_options import add_model_options, model_options
 
 if TYPE_CHECKING:
@@ -61,7 +61,18 @@ def _stop(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _require_dask() -> None:
+    """Dask is an optional part (`coldphase[batch]`): without it, one line naming what to install."""
+    try:
+        import dask  # noqa: F401
+        import distributed  # noqa: F401
+    except ImportError as error:
+        raise MissingPartError(f"postproc batch needs Dask ({error.name} is not installed): "
+                               "pip install 'coldphase[batch]'") from None
+
+
 def run(args: argparse.Namespace) -> int:
+    _require_dask()
     from postproc.batch.cluster import open_client
     from postproc.batch.runner import run_batch
     from postproc.batch.runs import find_runs

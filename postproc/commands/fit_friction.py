@@ -1,4 +1,8 @@
-"""``postproc fit-friction DYNO_RUN``: the viscosity exponent i and UA from a dyno warm-up (eqs. 4-7, 10)."""
+"""``postproc fit-friction DYNO_RUN``: the viscosity exponent i and UA from a dyno warm-up (eqs. 4-7, 10).
+
+The analysis loads in ``run()``: every ``postproc`` command imports this module to register
+its options, and ``--help`` must not pay for numpy, pandas, scipy and matplotlib.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +12,6 @@ from pathlib import Path
 
 from daq.errors import EXIT_DATA
 from postproc import names
-from postproc.fit_friction import fit_friction
-from postproc.output import write_json
-from postproc.progress import progress_bar
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -29,6 +30,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from postproc.fit_friction import fit_friction
+    from postproc.output import write_json
+    from postproc.progress import progress_bar
+
     with progress_bar(not args.quiet) as report:
         fit = fit_friction(args.run, args.engine, args.wall_temp, progress=report)
     print(f"{fit.source.name}: {fit.speed_rpm:.0f} rpm / {fit.torque_nm:.0f} Nm for {fit.duration_s:.0f} s, "

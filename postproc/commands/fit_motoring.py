@@ -1,4 +1,8 @@
-"""``postproc fit-motoring RUN``: the viscous fraction of hot friction from motoring tests at two oil temperatures."""
+"""``postproc fit-motoring RUN``: the viscous fraction of hot friction from motoring tests at two oil temperatures.
+
+The analysis loads in ``run()``: every ``postproc`` command imports this module to register
+its options, and ``--help`` must not pay for numpy, pandas, scipy and matplotlib.
+"""
 
 from __future__ import annotations
 
@@ -7,10 +11,7 @@ import sys
 from pathlib import Path
 
 from daq.errors import EXIT_DATA
-from postproc.fit_motoring import fit_motoring
-from postproc.models.cold_phase import FRICTION_TEMPERATURES
-from postproc.output import write_json
-from postproc.progress import progress_bar
+from postproc.choices import FRICTION_TEMPERATURES
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -31,6 +32,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from postproc.fit_motoring import fit_motoring
+    from postproc.output import write_json
+    from postproc.progress import progress_bar
+
     with progress_bar(not args.quiet) as report:
         fit = fit_motoring(args.run, args.engine, args.friction_temperature, progress=report)
     pairs = fit.pairs

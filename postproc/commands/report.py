@@ -1,4 +1,8 @@
-"""``postproc report RUN --out DIR``: the paper's cold-phase analysis as HTML, JSON and CSV."""
+"""``postproc report RUN --out DIR``: the paper's cold-phase analysis as HTML, JSON and CSV.
+
+The analysis loads in ``run()``: every ``postproc`` command imports this module to register
+its options, and ``--help`` must not pay for numpy, pandas, scipy and matplotlib.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +12,6 @@ from pathlib import Path
 
 from daq.errors import DiskFullError
 from postproc.model_options import add_model_options, model_options
-from postproc.pipeline import analyse
-from postproc.progress import progress_bar
-from postproc.report.html import write_html
-from postproc.report.summary import write_csvs, write_summary
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -31,6 +31,11 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from postproc.pipeline import analyse
+    from postproc.progress import progress_bar
+    from postproc.report.html import write_html
+    from postproc.report.summary import write_csvs, write_summary
+
     options = model_options(args)
     with progress_bar(not args.quiet) as report:
         analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)

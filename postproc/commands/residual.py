@@ -1,4 +1,8 @@
-"""``postproc residual RUN``: what the paper's model leaves of the measured curve, and what explains it."""
+"""``postproc residual RUN``: what the paper's model leaves of the measured curve, and what explains it.
+
+The analysis loads in ``run()``: every ``postproc`` command imports this module to register
+its options, and ``--help`` must not pay for numpy, pandas, scipy and matplotlib.
+"""
 
 from __future__ import annotations
 
@@ -6,14 +10,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from daq.errors import BadInputError, DiskFullError
 from postproc.model_options import add_model_options, model_options
-from postproc.pipeline import analyse
-from postproc.progress import progress_bar
-from postproc.residual.loop import MAX_FINAL_PCT, MAX_RMS_PCT, close_loop
-from postproc.residual.result import ResidualResult
-from postproc.residual.select import MIN_GAIN
+from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN
+
+if TYPE_CHECKING:
+    from postproc.residual.result import ResidualResult
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -70,6 +74,10 @@ def _print(r: ResidualResult, table: list) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from postproc.pipeline import analyse
+    from postproc.progress import progress_bar
+    from postproc.residual.loop import close_loop
+
     _check(args)
     options = model_options(args)
     with progress_bar(not args.quiet) as report:

@@ -17,13 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from postproc.choices import FRICTION_TEMPERATURES, WALL_TEMPERATURES
 from postproc.engine_file import EngineData
 from daq.errors import BadInputError, DataError
 from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operating_points
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
-FRICTION_TEMPERATURES = ("sump", "film")  # which oil temperature eq. 2 takes (engine_file.film_degc)
-WALL_TEMPERATURES = ("coolant", "head", "estimate")  # eq. 10's: the paper's, a head thermocouple, the wall node
 
 
 @dataclass(frozen=True)

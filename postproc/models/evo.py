@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-FORMS = ("linear", "polytropic")
+from postproc.choices import EVO_LOSSES
+
+FORMS = EVO_LOSSES
 
 
 def _work_done(theta_deg_atdc: np.ndarray, compression_ratio: float, polytropic: float) -> np.ndarray:

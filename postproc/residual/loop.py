@@ -19,12 +19,11 @@ from postproc.residual.curve import Residual, residual_of
 from postproc.residual.drive import drive_shift_g_s
 from postproc.residual.fit import bin_grams, fit_curve
 from postproc.residual.result import AddedEffect, CandidateOutcome, ResidualResult
-from postproc.residual.select import MIN_GAIN, Step, forward_select
+from postproc.residual.select import Step, forward_select
 from postproc.residual.shape import describe
+from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN
 
 MIN_SIGNAL_PCT = 0.1  # points of the hot bag: a signature that cannot move the curve by this is not in play
-MAX_RMS_PCT = 1.0  # a residual inside both is within the paper's model's own accuracy and the bags'
-MAX_FINAL_PCT = 1.5
 
 
 def _signatures(pair: PhasePair, hot_bag_g: float, library: tuple[Candidate, ...]

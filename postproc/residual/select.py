@@ -21,8 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from postproc.residual.fit import Score, score
-
-MIN_GAIN = 0.5
+from postproc.residual.thresholds import MIN_GAIN
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 from runfile_synth import frames, signals, xcp
 
+from mcap_ros2.reader import read_ros2_messages  # the reference ROS 2 decoder (a test extra)
+
 from daq.io import cdr, open_writer, read_run
 from daq.io.cdr import CdrError, decode_frames, decode_signals, encode_frames
 from daq.records import FLAG_ERROR, FLAG_RX, FrameBatch
 
-mcap_ros2_reader = pytest.importorskip("mcap_ros2.reader")
 
 
 def test_reference_decoder_reads_our_frames_signals_and_packets(tmp_path: Path) -> None:
@@ -29,7 +30,7 @@ def test_reference_decoder_reads_our_frames_signals_and_packets(tmp_path: Path) 
             writer.write_signals(s)
         writer.write_xcp(packets)
 
-    decoded = {m.channel.topic: m.ros_msg for m in mcap_ros2_reader.read_ros2_messages(
+    decoded = {m.channel.topic: m.ros_msg for m in read_ros2_messages(
         str(path), topics=["/can/frames", "/ecu/10ms", "/ecu/100ms", "/xcp/daq"], log_time_order=False)}
 
     msg = decoded["/can/frames"]

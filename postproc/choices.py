@@ -1,0 +1,11 @@
+"""The model's named choices, in a module that imports nothing heavy.
+
+Every ``postproc`` command registers its options from these when the CLI starts, so
+``postproc --help`` must not pay for numpy, pandas or scipy to learn them.
+"""
+
+from __future__ import annotations
+
+FRICTION_TEMPERATURES = ("sump", "film")  # which oil temperature eq. 2 takes (engine_file.film_degc)
+WALL_TEMPERATURES = ("coolant", "head", "estimate")  # eq. 10's: the paper's, a head thermocouple, the wall node
+EVO_LOSSES = ("linear", "polytropic")  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
