@@ -25,8 +25,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from daq.codec import load_dbc
-from daq.records import FrameBatch
+from coldphase.codec import load_dbc
+from coldphase.records import FrameBatch
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from postproc.decode import decode

@@ -117,7 +117,7 @@ def _start(recorder: str, path: Path, env: dict[str, str]) -> subprocess.Popen:
 
 def _count(recorder: str, path: Path) -> int:
     if RECORDERS[recorder][1] == "coldphase":
-        from daq.io import read_run
+        from coldphase.runfile import read_run
         return len(read_run(path).frames)
     import can
     with can.LogReader(str(path)) as reader:

@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from daq import testmeta
-from daq.codec import DEFAULT_DBC
-from daq.io import open_writer, read_run
-from daq.records import FrameBatch, SignalBatch
+from coldphase import testsheet
+from coldphase.codec import DEFAULT_DBC
+from coldphase.runfile import open_writer, read_run
+from coldphase.records import FrameBatch, SignalBatch
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
 from postproc.pipeline import analyse
@@ -62,7 +62,7 @@ def repeated_recording(source: Path, times: int, out: Path) -> Path:
                 writer.write_frames(frames.take(slice(start, start + BATCH)))
             for b in run.signals.values():
                 writer.write_signals(SignalBatch(b.raster, b.names, b.timestamp_ns + k * span, b.values, b.units))
-    testmeta.sidecar_path(out).write_text(run.metadata["test_toml"])
+    testsheet.sidecar_path(out).write_text(run.metadata["test_toml"])
     return out
 
 

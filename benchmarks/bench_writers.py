@@ -24,8 +24,8 @@ from pathlib import Path
 
 import can
 
-from daq.io import open_writer
-from daq.records import FLAG_EXTENDED, FLAG_RX, FrameBatch
+from coldphase.runfile import open_writer
+from coldphase.records import FLAG_EXTENDED, FLAG_RX, FrameBatch
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 

@@ -31,8 +31,8 @@ from xcp_ecu_driver import values  # noqa: E402
 
 from daq.a2l import load_a2l  # noqa: E402
 from daq.experiment import parse_measure_option  # noqa: E402
-from daq.io import open_writer  # noqa: E402
-from daq.records import RecorderEvent, SignalBatch, XcpDaqBatch  # noqa: E402
+from coldphase.runfile import open_writer  # noqa: E402
+from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch  # noqa: E402
 from daq.sources.xcp_source import XcpSource, XcpSourceConfig  # noqa: E402
 
 FAST = ["IgnAngleAct", "IgnAngleMbt", "ExhValveOpen", "LambdaAct", "InjFuelMassFlow"]

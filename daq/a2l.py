@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 
 # A2L datatype -> pyxcp DaqList type code and numpy dtype (little-endian; pyxcp swaps per the slave).
 DATATYPES: dict[str, tuple[str, str]] = {

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from daq import commands
-from daq.cli_base import run
+from coldphase.cli import run
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 
 TRANSPORTS = ("can", "udp", "tcp")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from daq.cli_base import run
+from coldphase.cli import run
 from postproc import commands
 
 

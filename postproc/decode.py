@@ -1,7 +1,7 @@
 """Raw frames -> physical signals through the DBC, with the contract's quality checks.
 
 Vectorized per message: all frames of one id are checked and decoded at once with
-numpy (``daq.codec``), never one cantools call per frame (~430k frames/s, field
+numpy (``coldphase.codec``), never one cantools call per frame (~430k frames/s, field
 notes; an hour of bus would take minutes). Frames with a wrong DLC or checksum are
 counted and dropped before decoding; alive-counter jumps count lost frames; a
 silence of more than ``GAP_S`` (key-off, a recorder stop) is a gap, not a loss.
@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from cantools.database.can import Database, Message, Signal
 
-from daq.codec import decode_signal, extract_raw
-from daq.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FrameBatch, SignalBatch, payload_lengths
+from coldphase.codec import decode_signal, extract_raw
+from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FrameBatch, SignalBatch, payload_lengths
 from postproc import names
 
 GAP_S = 2.0
@@ -129,7 +129,7 @@ def _raw(word: np.ndarray, payload: Callable[[], np.ndarray], signal: Signal,
 
 def _physical(word: np.ndarray, payload: Callable[[], np.ndarray], signal: Signal, scratch: np.ndarray) -> np.ndarray:
     """Physical values of one signal. Intel integers inside the first 8 bytes come straight
-    from the payload's u64 (one shift and mask); anything else goes through ``daq.codec``
+    from the payload's u64 (one shift and mask); anything else goes through ``coldphase.codec``
     on the frames x bytes table ``payload()``."""
     if not _in_word(signal):
         return decode_signal(payload(), signal)

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
+from coldphase.shipped import SIM_ENGINE
 
-DEFAULT_ENGINE = Path(__file__).resolve().parents[1] / "runs" / "sim-vehicle" / "engine.toml"
+DEFAULT_ENGINE = SIM_ENGINE
 
 
 def _interp_clamped(x: np.ndarray, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

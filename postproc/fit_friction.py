@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc import names
 from postproc.align import DT_S
 from postproc.closure import UA_MAX_W_PER_K

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from daq.errors import BadInputError, DataError
+from coldphase.errors import BadInputError, DataError
 from postproc import names
 from postproc.align import DT_S
 from postproc.engine_file import EngineData, load_engine

@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 from cantools.database.can import Database
 
-from daq.codec import load_dbc
-from daq.errors import BadInputError, DataError
-from daq.io import read_run
-from daq.io.base import DBC_NAME
-from daq.records import FrameBatch, SignalBatch
+from coldphase.codec import load_dbc
+from coldphase.errors import BadInputError, DataError
+from coldphase.runfile import read_run
+from coldphase.runfile.base import DBC_NAME
+from coldphase.records import FrameBatch, SignalBatch
 
 
 @dataclass

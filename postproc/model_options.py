@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
 
 

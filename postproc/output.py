@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from daq.errors import DiskFullError
+from coldphase.errors import DiskFullError
 
 
 def write_json(path: Path, data: Any) -> None:

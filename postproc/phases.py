@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc import names
 from postproc.decode import GAP_S, Series
 from postproc.schedule import KMH_PER_MPS, phase1_kmh

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc import names, quality
 from postproc.align import DT_S
 from postproc.analysis import Analysis

@@ -32,6 +32,6 @@ def analysis_of() -> Callable[..., object]:
 @pytest.fixture(scope="session")
 def truth_of() -> Callable[[Path], dict]:
     """The simulator's known answer beside a run (NAME.truth.json)."""
-    from daq import testmeta
+    from coldphase import testsheet
 
-    return lambda path: json.loads(testmeta.truth_path(path).read_text())
+    return lambda path: json.loads(testsheet.truth_path(path).read_text())

@@ -4,7 +4,7 @@ dependency is used.
 CI once passed on a machine whose Python already had scipy while a fresh machine's
 ``postproc report`` died on ``import scipy``: this test reads the imports themselves (every
 ``import`` statement, at module level or inside a function) instead of trusting what the
-machine has. Modules in ``daq/`` and ``postproc/`` must be covered by the runtime
+machine has. Modules in ``coldphase/``, ``daq/`` and ``postproc/`` must be covered by the runtime
 dependencies or an optional extra they name in one line; ``tests/`` and ``benchmarks/`` may
 also use the test extras.
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PRODUCT = ("daq", "postproc")
+PRODUCT = ("coldphase", "daq", "postproc")
 DEVELOPMENT = ("tests", "benchmarks")
 
 # Declared dependencies that are used without an import statement of their own, each with the
@@ -117,7 +117,7 @@ def test_tests_and_benchmarks_import_only_declared_dependencies() -> None:
 
 
 def test_optional_parts_of_the_product_are_imported_only_behind_a_one_line_error() -> None:
-    """A module of an extra (not a runtime dependency) is imported in daq/ or postproc/ only where
+    """A module of an extra (not a runtime dependency) is imported in coldphase/, daq/ or postproc/ only where
     a missing install becomes one line naming the extra, never a traceback."""
     runtime, _, extras = _declared()
     for module, files in _third_party(PRODUCT).items():

@@ -13,8 +13,8 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from daq.errors import EXIT_INTERRUPTED, BadInputError, DeviceError
-from daq.io.base import parse_test_toml
+from coldphase.errors import EXIT_INTERRUPTED, BadInputError, DeviceError
+from coldphase.runfile.base import parse_test_toml
 from daq.sources import xcp_options
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -54,8 +54,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from daq.codec import load_dbc
-    from daq.io import open_writer
+    from coldphase.codec import load_dbc
+    from coldphase.runfile import open_writer
     from daq.recorder.checks import FrameChecker
     from daq.recorder.session import Recorder
     from daq.sources.can_bus import resolve

@@ -17,7 +17,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from daq.io import recover_run  # here, not at the top: every `daq` command imports this module
+    from coldphase.runfile import recover_run  # here, not at the top: every `daq` command imports this module
 
     result = recover_run(args.file, args.out)
     if result.already_closed:

@@ -8,7 +8,7 @@ import sys
 import threading
 from pathlib import Path
 
-from daq.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError
 from daq.sim.cycles import TRACES
 from daq.sim.effects import EFFECTS
 from daq.sim.engine import PHYSICS

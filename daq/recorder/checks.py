@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 from cantools.database.can import Database, Signal
 
-from daq.codec import extract_raw
-from daq.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_REMOTE, FrameBatch
+from coldphase.codec import extract_raw
+from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_REMOTE, FrameBatch
 
 CHECKSUM_NAME = re.compile(r"(^|_)(checksum|chksum|crc)$", re.IGNORECASE)
 COUNTER_NAME = re.compile(r"(^|_)(alive_?)?(counter|cnt|ctr)$", re.IGNORECASE)

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from daq.errors import DiskFullError
-from daq.io import RunWriter
+from coldphase.errors import DiskFullError
+from coldphase.runfile import RunWriter
 from daq.recorder.checks import FrameChecker
 from daq.recorder.writer_loop import WriterLoop
 from daq.sources.base import Source

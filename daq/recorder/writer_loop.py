@@ -16,10 +16,10 @@ import threading
 import time
 from typing import Any, Callable
 
-from daq.errors import DiskFullError
-from daq.io import RunWriter
+from coldphase.errors import DiskFullError
+from coldphase.runfile import RunWriter
 from daq.recorder.checks import FrameChecker
-from daq.records import FrameBatch, RecorderEvent, SignalBatch, XcpDaqBatch
+from coldphase.records import FrameBatch, RecorderEvent, SignalBatch, XcpDaqBatch
 from daq.sources.base import Record
 
 _STOP = object()

@@ -16,8 +16,9 @@ import numpy as np
 
 from daq.sim.engine import Engine
 from daq.sim.params import FUEL_DENSITY_KG_PER_L, LHV_E22_J_PER_KG, EngineParams
+from coldphase.shipped import SIM_ENGINE
 
-DEFAULT_PATH = Path(__file__).resolve().parents[2] / "runs" / "sim-vehicle" / "engine.toml"
+DEFAULT_PATH = SIM_ENGINE
 MAP_RPM = tuple(range(700, 6201, 250))
 MAP_TORQUE_NM = tuple(range(-40, 211, 10))
 

@@ -7,7 +7,7 @@ from importlib import resources
 
 import numpy as np
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 
 TRACES = ("udds", "hwfet", "us06", "wltc_3b")
 FTP75_PHASE1_END_S = 505.0

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 
 
 @dataclass

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from daq.sim.params import LHV_E22_J_PER_KG, EngineParams
 
 PA_PER_BAR = 1e5

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from daq import testmeta
-from daq.codec import DEFAULT_DBC
-from daq.records import FrameBatch, SignalBatch
+from coldphase import testsheet
+from coldphase.codec import DEFAULT_DBC
+from coldphase.records import FrameBatch, SignalBatch
 from daq.sim.signals import broadcast_frames, ecu_samples, test_metadata
 from daq.sim.simulator import SimulatedRun
 
@@ -33,24 +33,24 @@ def _jsonable(value: object) -> object:
 
 
 def write_truth(run: SimulatedRun, path: Path) -> Path:
-    target = testmeta.truth_path(path)
+    target = testsheet.truth_path(path)
     target.write_text(json.dumps(_jsonable(run.truth), indent=1))
     return target
 
 
 def write_run(run: SimulatedRun, path: str | Path, command: str = "daq simulate") -> list[Path]:
     """The run file, ``NAME.test.toml`` and ``NAME.truth.json``; returns the paths written."""
-    from daq.io import open_writer
+    from coldphase.runfile import open_writer
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    meta_text = testmeta.dumps(test_metadata(run))
+    meta_text = testsheet.dumps(test_metadata(run))
     frames = broadcast_frames(run)
     signals = ecu_samples(run)
     recorder = {"recorder": "coldphase simulated vehicle", "command": command, "source": "simulation"}
     with open_writer(path, dbc=DEFAULT_DBC, test_toml=meta_text, recorder=recorder) as writer:
         _write_interleaved(writer, frames, signals)
-    sidecar = testmeta.sidecar_path(path)
+    sidecar = testsheet.sidecar_path(path)
     sidecar.write_text(meta_text)
     return [path, sidecar, write_truth(run, path)]
 

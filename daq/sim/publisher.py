@@ -18,8 +18,8 @@ from typing import Protocol
 import can
 import numpy as np
 
-from daq.errors import DeviceError
-from daq.records import FLAG_EXTENDED, FrameBatch, SignalBatch
+from coldphase.errors import DeviceError
+from coldphase.records import FLAG_EXTENDED, FrameBatch, SignalBatch
 from daq.sim.ecu_memory import EcuMemory
 
 TICK_NS = 10_000_000

@@ -1,7 +1,7 @@
 """What the simulated car publishes: DBC frames at their periods and ECU variables at their rasters.
 
 Sampled from the 10 Hz physics by interpolation, all frames of one message at once;
-encoding goes through the DBC's own layout (``daq.codec``), so a frame decodes with
+encoding goes through the DBC's own layout (``coldphase.codec``), so a frame decodes with
 cantools to the simulated value within the signal's resolution.
 """
 
@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from daq.codec import encode_message, load_dbc
-from daq.records import FrameBatch, SignalBatch
+from coldphase.codec import encode_message, load_dbc
+from coldphase.records import FrameBatch, SignalBatch
 from daq.sim.ecu_memory import ECU_VARIABLES
 from daq.sim.params import FUEL_DENSITY_KG_PER_L
 from daq.sim.simulator import DYNO_CYCLE, SimulatedRun

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import can
 
-from daq.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError
 from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT, generate_a2l
 from daq.sim.ecu_memory import EcuMemory
 from daq.sim.xcp_slave import XcpSlave

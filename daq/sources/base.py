@@ -1,7 +1,7 @@
 """What every source of the recorder looks like: ``start(sink)``, then records into the sink, then ``stop()``.
 
 A source (CAN frames, XCP DAQ, ...) runs its own thread and hands columnar records
-(``daq/records.py``) to one callable sink; the recorder's sink queues them for the
+(``coldphase/records.py``) to one callable sink; the recorder's sink queues them for the
 single writer thread, so the file format never knows how many sources there are and
 a new transport is one new module.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Callable, Protocol
 
-from daq.records import FrameBatch, RecorderEvent, SignalBatch, XcpDaqBatch
+from coldphase.records import FrameBatch, RecorderEvent, SignalBatch, XcpDaqBatch
 
 Record = FrameBatch | SignalBatch | XcpDaqBatch | RecorderEvent
 Sink = Callable[[Record], None]

@@ -16,7 +16,7 @@ from typing import Any
 
 import can
 
-from daq.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError
 
 # Keys of the resolved configuration that are not options of the backend's constructor.
 _NOT_BACKEND = {"interface", "channel"}

@@ -15,8 +15,8 @@ import threading
 import time
 from typing import Callable
 
-from daq.errors import DeviceError
-from daq.records import RecorderEvent
+from coldphase.errors import DeviceError
+from coldphase.records import RecorderEvent
 from daq.sources.base import Record, Sink
 from daq.sources.can_bus import BusConfig
 from daq.sources.receiver import BusGone, Receiver

@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from daq.records import FrameBatch
+from coldphase.records import FrameBatch
 
 
 class BusGone(Exception):

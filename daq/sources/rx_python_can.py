@@ -13,7 +13,7 @@ import time
 import can
 import numpy as np
 
-from daq.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
+from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
 from daq.sources.can_bus import BusConfig, open_bus
 from daq.sources.receiver import BusGone, payload_table

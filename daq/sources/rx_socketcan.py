@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from daq.errors import DeviceError
-from daq.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
+from coldphase.errors import DeviceError
+from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
 from daq.sources.can_bus import BusConfig, open_bus
 from daq.sources.socket_drain import (SO_TIMESTAMPING, SO_TIMESTAMPNS, Drain, enlarge_receive_buffer,

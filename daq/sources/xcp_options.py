@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from daq.experiment import TRANSPORTS, load_experiment, parse_measure_option
 
 if TYPE_CHECKING:

@@ -17,7 +17,7 @@ from pyxcp.daq_stim.optimize import make_continuous_blocks
 from pyxcp.daq_stim.optimize.binpacking import first_fit_decreasing
 
 from daq.a2l import A2lDatabase, A2lEvent, A2lMeasurement
-from daq.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest
 
 ABSOLUTE_PID_LIMIT = 0xFC  # PIDs 0xFC..0xFF are reserved for SERV/EV/ERR/RES

@@ -23,7 +23,7 @@ import numpy as np
 from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
 from pyxcp.transport.base import FrameCategory
 
-from daq.records import XcpDaqBatch
+from coldphase.records import XcpDaqBatch
 
 EV_SESSION_TERMINATED = b"\x07"  # event code after the EV PID 0xFD: the slave ended the session
 _ID_LAYOUT = {  # identification field -> (size, DAQ list number format after the ODT byte, offset)

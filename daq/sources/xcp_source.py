@@ -40,9 +40,9 @@ from pyxcp.config import create_application_from_config
 from pyxcp.master import Master
 
 from daq.a2l import A2lDatabase, load_a2l
-from daq.errors import BadInputError, DeviceError, UserError
+from coldphase.errors import BadInputError, DeviceError, UserError
 from daq.experiment import TRANSPORTS, MeasureRequest
-from daq.records import RecorderEvent, SignalBatch, XcpDaqBatch
+from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch
 from daq.sources.base import Sink
 from daq.sources.clock_map import ClockMap
 from daq.sources.xcp_plan import PlannedList, check_limits, plan_lists

@@ -18,7 +18,7 @@ import dask
 from distributed import Client, LocalCluster
 from distributed.utils import silence_logging_cmgr
 
-from daq.errors import DeviceError
+from coldphase.errors import DeviceError
 
 CONNECT_TIMEOUT = "10s"
 # Dask's defaults for worker processes, undone for a run's pipeline (benchmarks/bench_batch.py):

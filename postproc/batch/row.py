@@ -9,9 +9,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from daq.errors import UserError
-from daq.io import read_run, sidecar_path
-from daq.io.base import parse_test_toml
+from coldphase.errors import UserError
+from coldphase.runfile import read_run, sidecar_path
+from coldphase.runfile.base import parse_test_toml
 from postproc import names
 from postproc.analysis import DISTANCES_KM, Analysis
 from postproc.batch.schema import DISTANCE_SHARES, RESIDUAL_METRICS, SHARES, distance_column

@@ -19,7 +19,7 @@ from distributed import Client, as_completed
 from distributed.client import FutureCancelledError
 from distributed.scheduler import KilledWorker
 
-from daq.errors import DeviceError
+from coldphase.errors import DeviceError
 from postproc.batch.runs import RunRef
 from postproc.batch.store import ResultStore
 from postproc.batch.task import BatchOptions, analyse_run

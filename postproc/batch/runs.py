@@ -11,7 +11,7 @@ import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 
 
 @dataclass(frozen=True)

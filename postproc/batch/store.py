@@ -17,7 +17,7 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from daq.errors import BadInputError, DiskFullError
+from coldphase.errors import BadInputError, DiskFullError
 from postproc.batch.runs import RunRef
 from postproc.batch.schema import SCHEMA
 from postproc.batch.task import BatchOptions

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from daq.errors import UserError
+from coldphase.errors import UserError
 from postproc.batch.row import analysis_row, run_metadata
 from postproc.batch.runs import RunRef
 from postproc.pipeline import analyse

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from daq.errors import BadInputError, DataError, MissingPartError
+from coldphase.errors import BadInputError, DataError, MissingPartError
 from postproc.model_options import add_model_options, model_options
 
 if TYPE_CHECKING:

@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from daq.errors import EXIT_DATA
+from coldphase.errors import EXIT_DATA
 from postproc.choices import FRICTION_TEMPERATURES
 
 

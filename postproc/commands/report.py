@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from daq.errors import DiskFullError
+from coldphase.errors import DiskFullError
 from postproc.model_options import add_model_options, model_options
 
 

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from daq.errors import BadInputError, DiskFullError
+from coldphase.errors import BadInputError, DiskFullError
 from postproc.model_options import add_model_options, model_options
 from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from postproc.choices import FRICTION_TEMPERATURES, WALL_TEMPERATURES
 from postproc.engine_file import EngineData
-from daq.errors import BadInputError, DataError
+from coldphase.errors import BadInputError, DataError
 from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operating_points
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")

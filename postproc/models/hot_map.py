@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc.engine_file import FuelMap
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc.analysis import Analysis
 
 

@@ -11,7 +11,7 @@ import base64
 from html import escape
 from typing import Any
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc.report.markup import table as _table
 from postproc.analysis import Analysis
 from postproc.residual.loop import close_loop

@@ -15,7 +15,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from daq.errors import EXIT_BAD_INPUT, EXIT_DATA, EXIT_DEVICE, EXIT_DISK, EXIT_INTERRUPTED
+from coldphase.errors import EXIT_BAD_INPUT, EXIT_DATA, EXIT_DEVICE, EXIT_DISK, EXIT_INTERRUPTED
 from postproc.batch import cluster
 from postproc.cli import main
 

@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # this checkout, not whatever is pip-installed
 
-from daq import testmeta  # noqa: E402
+from coldphase import testsheet  # noqa: E402
 from daq.sim.characterization import characterization_toml  # noqa: E402
 from daq.sim.engine import PHYSICS  # noqa: E402
 from daq.sim.output import write_run  # noqa: E402
@@ -41,7 +41,7 @@ def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, f
         engine = Path(root) / "engine_rich.toml"
         kw |= {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
     a = analyse(path, **kw)
-    truth_all = json.loads(testmeta.truth_path(path).read_text())
+    truth_all = json.loads(testsheet.truth_path(path).read_text())
     truth = truth_all["share_pct"]
     shares, intervals = a.shares_pct(), a.intervals_pct()
     out = {k: (intervals[k][0], shares[k], intervals[k][1], truth[k]) for k in KEYS}

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from daq import testmeta
-from daq.errors import DataError
+from coldphase import testsheet
+from coldphase.errors import DataError
 from daq.sim.motoring import MotoringSchedule, motoring_test
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, Simulator, simulate
@@ -40,7 +40,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_partly_viscous_friction_fits_the_simulators_share(runs, tmp_path: Path):
-    true = json.loads(testmeta.truth_path(runs["partly"]).read_text())["motoring"]["viscous_fraction"]
+    true = json.loads(testsheet.truth_path(runs["partly"]).read_text())["motoring"]["viscous_fraction"]
     assert true == 0.6
     out = tmp_path / "fit.json"
     done = _fit_motoring_cli(str(runs["partly"]), "--json", str(out))

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from daq.sim.characterization import characterization_toml
 from daq.sim.engine import PHYSICS
 from postproc.engine_file import load_engine, vogel_from_datasheet

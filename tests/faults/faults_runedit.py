@@ -1,4 +1,4 @@
-"""Data faults made from a real ``daq simulate --out`` run: read with daq.io, edited, written back with daq.io."""
+"""Data faults made from a real ``daq simulate --out`` run: read with coldphase.runfile, edited, written back with coldphase.runfile."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from typing import Callable
 
 import numpy as np
 
-from daq import testmeta
-from daq.io import open_writer, read_run
-from daq.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch, SignalBatch
+from coldphase import testsheet
+from coldphase.runfile import open_writer, read_run
+from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch, SignalBatch
 
 TC_ID = 0x6E0  # TCM_Thermo: channel 1 = oil sump, raw 0x7FFF = open thermocouple
 
@@ -31,7 +31,7 @@ def rewrite(source: Path, target: Path, *, frames: Callable[[FrameBatch, int], F
         for raster in rasters.values():
             if len(raster):
                 writer.write_signals(raster)
-    testmeta.sidecar_path(target).write_text(toml)
+    testsheet.sidecar_path(target).write_text(toml)
     return target
 
 

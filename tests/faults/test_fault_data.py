@@ -17,8 +17,8 @@ import sys
 import pytest
 
 import faults_runedit as R
-from daq import testmeta
-from daq.errors import EXIT_BAD_INPUT, EXIT_DATA
+from coldphase import testsheet
+from coldphase.errors import EXIT_BAD_INPUT, EXIT_DATA
 from faults_helpers import REPO, one_line_error
 from postproc.cli import main
 
@@ -49,7 +49,7 @@ def _report(path, capsys):
 def _with_bags(base, name, edit):
     target = base.with_name(name)
     shutil.copy(base, target)
-    testmeta.sidecar_path(target).write_text(edit(testmeta.sidecar_path(base).read_text()))
+    testsheet.sidecar_path(target).write_text(edit(testsheet.sidecar_path(base).read_text()))
     return target
 
 
@@ -97,7 +97,7 @@ BAGS = [
 @pytest.mark.parametrize("key, name, edit, message, fault", BAGS, ids=[b[0] for b in BAGS])
 def test_impossible_bags_are_one_line_and_exit_5(base, capsys, fault_row, key, name, edit, message, fault):
     path = _with_bags(base, name, edit)
-    assert "337.01" in testmeta.sidecar_path(base).read_text()
+    assert "337.01" in testsheet.sidecar_path(base).read_text()
     code, err = _report(path, capsys)
     assert code == EXIT_DATA, err
     assert message in one_line_error(err)
@@ -155,7 +155,7 @@ def test_damaged_runs_through_the_report_are_one_line_or_a_report(base, capsys, 
                 damaged[rng.randrange(len(damaged))] ^= 1 << rng.randrange(8)
         path = base.with_name(f"damaged{k}.mcap")
         path.write_bytes(bytes(damaged))
-        testmeta.sidecar_path(path).write_text(testmeta.sidecar_path(base).read_text())
+        testsheet.sidecar_path(path).write_text(testsheet.sidecar_path(base).read_text())
         code, err = _report(path, capsys)
         if code == 0:
             summary = json.loads((path.parent / f"damaged{k}_report" / "summary.json").read_text())

@@ -16,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from daq.io import read_run
+from coldphase.runfile import read_run
 from faults_helpers import BUS, DBC, as_batch, assert_same_frames, bus_env, daq, mixed, start_record, start_sender
 
 TRIALS, SETTLED, N, RATE, SEED, PARALLEL = 20, 4, 10_000, 10_000, 2026, 4

@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from daq.errors import EXIT_DISK, EXIT_INTERRUPTED
-from daq.io import read_run
+from coldphase.errors import EXIT_DISK, EXIT_INTERRUPTED
+from coldphase.runfile import read_run
 from faults_helpers import BUS, DBC, as_batch, assert_same_frames, bus_env, daq, one_line_error, start_record, \
     start_sender, stop
 from rec_sender import frames as sender_frames

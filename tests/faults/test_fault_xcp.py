@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from daq.errors import EXIT_DEVICE, EXIT_INTERRUPTED
-from daq.io import read_run
+from coldphase.errors import EXIT_DEVICE, EXIT_INTERRUPTED
+from coldphase.runfile import read_run
 from faults_helpers import BUS, DBC, REPO, as_batch, assert_same_frames, bus_env, daq, free_udp_port, mixed, \
     one_line_error, start_record, start_sender, stop
 

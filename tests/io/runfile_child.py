@@ -12,8 +12,8 @@ from pathlib import Path
 
 from runfile_synth import frames, signals
 
-from daq.io import open_writer
-from daq.records import SignalBatch
+from coldphase.runfile import open_writer
+from coldphase.records import SignalBatch
 
 
 def main(path: str, flushes: int, per_flush: int) -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daq.records import (FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX,
+from coldphase.records import (FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX,
                          FrameBatch, SignalBatch, XcpDaqBatch)
 
 T0_NS = 1_760_000_000_123_456_789  # an epoch time with every digit significant

@@ -16,8 +16,8 @@ import pytest
 from asammdf import MDF
 from runfile_synth import T0_NS, assert_frames_equal, frames
 
-from daq.io import open_writer, read_run
-from daq.records import FLAG_BRS, FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch
+from coldphase.runfile import open_writer, read_run
+from coldphase.records import FLAG_BRS, FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch
 
 DBC = Path(__file__).resolve().parents[2] / "dbc" / "vehicle.dbc"
 

@@ -2,7 +2,7 @@
 
 mcap-ros2-support is the reference decoder Foxglove-style tools follow; it parses the
 schemas we embed and walks the bytes element by element, so any alignment or length
-mistake in daq/io/cdr.py shows up here.
+mistake in coldphase/runfile/cdr.py shows up here.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from runfile_synth import frames, signals, xcp
 
 from mcap_ros2.reader import read_ros2_messages  # the reference ROS 2 decoder (a test extra)
 
-from daq.io import cdr, open_writer, read_run
-from daq.io.cdr import CdrError, decode_frames, decode_signals, encode_frames
-from daq.records import FLAG_ERROR, FLAG_RX, FrameBatch
+from coldphase.runfile import cdr, open_writer, read_run
+from coldphase.runfile.cdr import CdrError, decode_frames, decode_signals, encode_frames
+from coldphase.records import FLAG_ERROR, FLAG_RX, FrameBatch
 
 
 

@@ -16,9 +16,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from runfile_synth import assert_frames_equal, assert_signals_equal, frames, signals, write_all
 
-from daq.errors import BadInputError
-from daq.io import open_writer, read_run, recover_run
-from daq.io.base import RunData
+from coldphase.errors import BadInputError
+from coldphase.runfile import open_writer, read_run, recover_run
+from coldphase.runfile.base import RunData
 
 N_FRAMES = 6_000
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from runfile_synth import assert_frames_equal, frames, signals
 
-from daq.errors import BadInputError
-from daq.io import open_writer, read_run
+from coldphase.errors import BadInputError
+from coldphase.runfile import open_writer, read_run
 
 HERE = Path(__file__).resolve().parent
 FLUSHES, PER_FLUSH = 5, 4_000

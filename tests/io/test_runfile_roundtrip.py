@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from runfile_synth import T0_NS, assert_frames_equal, assert_signals_equal, frames, signals, write_all, xcp
 
-from daq.errors import BadInputError
-from daq.io import open_writer, read_run
-from daq.io.base import concat_xcp
+from coldphase.errors import BadInputError
+from coldphase.runfile import open_writer, read_run
+from coldphase.runfile.base import concat_xcp
 
 DBC = Path(__file__).resolve().parents[2] / "dbc" / "vehicle.dbc"
 TEST_TOML = '[test]\ncycle = "FTP-75"\nambient_degC = -7.0\nsoak_s = 600\n\n[bags]\nphase1_fuel_g = 310.5\n'

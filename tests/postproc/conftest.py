@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from daq import testmeta
-from daq.codec import DEFAULT_DBC
-from daq.io import open_writer
-from daq.records import FrameBatch, SignalBatch
+from coldphase import testsheet
+from coldphase.codec import DEFAULT_DBC
+from coldphase.runfile import open_writer
+from coldphase.records import FrameBatch, SignalBatch
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
 
@@ -58,7 +58,7 @@ def _write_recording(path: Path, frames: FrameBatch, signals: dict[str, SignalBa
         for event in events:
             writer.write_event(*event)
     if sidecar and test_toml is not None:
-        testmeta.sidecar_path(path).write_text(test_toml)
+        testsheet.sidecar_path(path).write_text(test_toml)
     return path
 
 

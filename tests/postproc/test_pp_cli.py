@@ -11,8 +11,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from daq import testmeta
-from daq.errors import EXIT_BAD_INPUT, EXIT_DATA
+from coldphase import testsheet
+from coldphase.errors import EXIT_BAD_INPUT, EXIT_DATA
 from postproc.cli import main
 from postproc.models.cold_phase import EFFECTS
 
@@ -80,7 +80,7 @@ def test_missing_run_is_one_line_and_exit_3(tmp_path: Path):
 def test_run_without_bags_is_a_data_error(ftp_runs, tmp_path: Path, capsys):
     run = tmp_path / "nobags.mcap"
     run.write_bytes(ftp_runs[25.0].read_bytes())
-    testmeta.sidecar_path(run).write_text('[test]\ncycle = "FTP-75"\n')  # the sidecar wins over the embedded copy
+    testsheet.sidecar_path(run).write_text('[test]\ncycle = "FTP-75"\n')  # the sidecar wins over the embedded copy
     assert main(["report", str(run), "--out", str(tmp_path / "out"), "--quiet"]) == EXIT_DATA
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "[bags]" in err

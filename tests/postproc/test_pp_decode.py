@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from daq.codec import load_dbc
-from daq.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
+from coldphase.codec import load_dbc
+from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from postproc import names

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from postproc.engine_file import FuelMap, load_engine
 from postproc.models.catalyst import eq9_efficiency, evo_advance_deg, evo_fuel_factor, spark_fuel_factor
 from postproc.models.hardware import hardware_fuel_g_s

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc.fit_friction import fit_friction
 
 TRUE_EXPONENT, TRUE_UA = 0.22, 140.0

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from asammdf import MDF, Signal
 
-from daq import testmeta
-from daq.errors import DataError
-from daq.io import read_run
-from daq.records import FrameBatch, SignalBatch
+from coldphase import testsheet
+from coldphase.errors import DataError
+from coldphase.runfile import read_run
+from coldphase.records import FrameBatch, SignalBatch
 from postproc.decode import decode
-from daq.codec import load_dbc
+from coldphase.codec import load_dbc
 from postproc.models.cold_phase import EFFECTS
 from postproc.pipeline import analyse
 
@@ -45,7 +45,7 @@ def split_files(ftp_runs, runs_dir, write_recording) -> tuple[Path, Path]:
     only its own bag: the hot phase recorded on another day, say."""
     source = ftp_runs[25.0]
     run = read_run(source)
-    test = testmeta.loads(testmeta.sidecar_path(source).read_text())
+    test = testsheet.loads(testsheet.sidecar_path(source).read_text())
     cut = int(run.frames.timestamp_ns[0] + SOAK_START_S * 1e9)
     paths = []
     for name, keep, bag in (("cold", lambda t: t < cut, "phase1_fuel_g"), ("hot", lambda t: t >= cut, "phase3_fuel_g")):
@@ -53,7 +53,7 @@ def split_files(ftp_runs, runs_dir, write_recording) -> tuple[Path, Path]:
         signals = {k: SignalBatch(b.raster, b.names, b.timestamp_ns[keep(b.timestamp_ns)],
                                   b.values[keep(b.timestamp_ns)], b.units) for k, b in run.signals.items()}
         meta = {**test, "bags": {bag: test["bags"][bag]}}
-        paths.append(write_recording(runs_dir / f"split_{name}.mcap", frames, signals, testmeta.dumps(meta)))
+        paths.append(write_recording(runs_dir / f"split_{name}.mcap", frames, signals, testsheet.dumps(meta)))
     return paths[0], paths[1]
 
 
@@ -84,7 +84,7 @@ def test_recording_of_a_20x_sped_up_source_is_stretched_back(ftp_runs, analysis_
     frames = FrameBatch(squeeze(f.timestamp_ns), f.channel, f.arbitration_id, f.flags, f.dlc, f.data)
     signals = {k: SignalBatch(b.raster, b.names, squeeze(b.timestamp_ns), b.values, b.units)
                for k, b in run.signals.items()}
-    path = write_recording(runs_dir / "fast20.mcap", frames, signals, testmeta.sidecar_path(source).read_text(),
+    path = write_recording(runs_dir / "fast20.mcap", frames, signals, testsheet.sidecar_path(source).read_text(),
                            recorder={"recorder": "daq record", "time_scale": "20"},
                            events=((int(squeeze(np.array([t0 + 100_000_000_000]))[0]), "xcp_gap", "0.5 s"),))
     fast, real = analyse(path), analysis_of(source)
@@ -116,7 +116,7 @@ def inca_mf4(ftp_runs, runs_dir) -> Path:
     path = runs_dir / "inca_physical.mf4"
     mdf.save(path, overwrite=True)
     mdf.close()
-    testmeta.sidecar_path(path).write_text(testmeta.sidecar_path(source).read_text())
+    testsheet.sidecar_path(path).write_text(testsheet.sidecar_path(source).read_text())
     return path
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import can
 import numpy as np
 
-from daq.records import FLAG_RX, FrameBatch
+from coldphase.records import FLAG_RX, FrameBatch
 from daq.sources.rx_python_can import messages_to_frames
 
 

@@ -7,9 +7,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from rec_frames import as_batch, ems, faulty
 
-from daq.codec import load_dbc
+from coldphase.codec import load_dbc
 from daq.recorder.checks import FrameChecker, key_label, rules_from_dbc
-from daq.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
+from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 

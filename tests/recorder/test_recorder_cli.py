@@ -13,9 +13,9 @@ from conftest import GROUP
 from rec_frames import as_batch, assert_same_frames, faulty, mixed
 from rec_proc import DBC, daq, send, start_record, start_sender, stop
 
-from daq.codec import decode_message, load_dbc
-from daq.io import read_run
-from daq.records import FLAG_RX
+from coldphase.codec import decode_message, load_dbc
+from coldphase.runfile import read_run
+from coldphase.records import FLAG_RX
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 

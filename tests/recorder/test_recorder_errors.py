@@ -12,8 +12,8 @@ from rec_proc import DBC, daq, one_line_error, start_record, start_sender
 from rec_sender import frames
 
 from daq.cli import main
-from daq.errors import EXIT_BAD_INPUT, EXIT_DEVICE, EXIT_DISK, EXIT_USAGE
-from daq.io import read_run
+from coldphase.errors import EXIT_BAD_INPUT, EXIT_DEVICE, EXIT_DISK, EXIT_USAGE
+from coldphase.runfile import read_run
 
 BUS = ("--interface", "udp_multicast", "--channel", GROUP)
 

@@ -16,7 +16,7 @@ from rec_frames import as_batch, faulty
 from rec_proc import DBC, REPO, send
 from rich.console import Console
 
-from daq.codec import load_dbc
+from coldphase.codec import load_dbc
 from daq.recorder.checks import FrameChecker
 from daq.recorder.live_view import LiveView, PlainProgress
 from daq.recorder.session import Status

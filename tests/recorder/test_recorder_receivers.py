@@ -13,8 +13,8 @@ import pytest
 from conftest import GROUP
 from rec_frames import as_batch, assert_same_frames, mixed
 
-from daq.errors import DeviceError
-from daq.records import FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch
+from coldphase.errors import DeviceError
+from coldphase.records import FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch
 from daq.sources import can_source
 from daq.sources.can_bus import BusConfig
 from daq.sources.can_source import CanSource

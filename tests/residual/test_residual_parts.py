@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from daq.errors import DataError
+from coldphase.errors import DataError
 from postproc.residual import html as residual_html
 from postproc.residual.candidates import converter, crankcase_vapour, gearbox_drag
 from postproc.residual.fit import fit_curve, score

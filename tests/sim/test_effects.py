@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from daq.sim.effects import EFFECTS, make_effects
 from daq.sim.simulator import SimConfig, simulate
 

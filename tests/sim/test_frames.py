@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from daq.codec import load_dbc
+from coldphase.codec import load_dbc
 from daq.sim.signals import SCHEDULE_MS, broadcast_frames, ecu_samples
 
 

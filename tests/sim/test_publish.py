@@ -146,7 +146,7 @@ def test_cli_writes_a_run_file_with_its_truth(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "daq.cli", "simulate", "--cycle", "ftp75", "--out", str(out),
                            "--quiet"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
-    from daq.io import read_run
+    from coldphase.runfile import read_run
     data = read_run(out)
     assert data.complete and len(data.frames) == 605_680
     assert data.metadata["test"]["bags"]["phase3_fuel_g"] > 200

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from daq.a2l import load_a2l
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_PORT, EVENT_BY_NAME, generate_a2l
 from daq.sim.ecu_memory import ECU_VARIABLES
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from daq.io import read_run
+from coldphase.runfile import read_run
 
 ROOT = Path(__file__).resolve().parents[2]
 GROUP = "239.74.163.23"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 from daq.experiment import MeasureRequest, load_experiment, parse_measure_option
 
 

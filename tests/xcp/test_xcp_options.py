@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from conftest import SHIPPED_A2L
 
-from daq.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest
 from daq.sources.xcp_options import add_arguments, source_from_args
 

@@ -13,7 +13,7 @@ import pytest
 from xcp_ecu_driver import values
 
 from daq.experiment import parse_measure_option
-from daq.records import SignalBatch
+from coldphase.records import SignalBatch
 from daq.sim.ecu_memory import ECU_VARIABLES
 from daq.sources.xcp_source import XcpSource, XcpSourceConfig
 

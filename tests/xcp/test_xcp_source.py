@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from xcp_ecu_driver import EcuDriver, values
 
-from daq.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest, parse_measure_option
-from daq.records import RecorderEvent, SignalBatch, XcpDaqBatch
+from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch
 from daq.sim.a2l_gen import generate_a2l
 from daq.sim.ecu_memory import ECU_VARIABLES, EcuMemory
 from daq.sim.xcp_slave import XcpSlave

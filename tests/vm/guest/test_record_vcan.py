@@ -31,8 +31,8 @@ from rec_proc import DBC, daq, one_line_error, start_record, stop  # noqa: E402
 can = pytest.importorskip("can")
 
 from daq.cli import main  # noqa: E402
-from daq.io import read_run  # noqa: E402
-from daq.records import FLAG_RX, FrameBatch  # noqa: E402
+from coldphase.runfile import read_run  # noqa: E402
+from coldphase.records import FLAG_RX, FrameBatch  # noqa: E402
 from daq.sim.signals import broadcast_frames  # noqa: E402
 from daq.sim.simulator import SimConfig, simulate  # noqa: E402
 

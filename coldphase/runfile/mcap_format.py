@@ -24,11 +24,11 @@ from mcap.stream_reader import MAGIC_SIZE, StreamReader, breakup_chunk
 from mcap.summary import Summary
 from mcap.writer import CompressionType, Writer
 
-from daq.errors import BadInputError, DiskFullError
-from daq.io import cdr
-from daq.io.base import (A2L_NAME, DBC_NAME, LIBRARY, TEST_NAME, Recovered, RunData, RunWriter, check_file,
+from coldphase.errors import BadInputError, DiskFullError
+from coldphase.runfile import cdr
+from coldphase.runfile.base import (A2L_NAME, DBC_NAME, LIBRARY, TEST_NAME, Recovered, RunData, RunWriter, check_file,
                          concat_xcp, parse_test_toml)
-from daq.records import FrameBatch, SignalBatch, XcpDaqBatch
+from coldphase.records import FrameBatch, SignalBatch, XcpDaqBatch
 
 MAGIC = b"\x89MCAP0\r\n"
 FOOTER_BYTES = 1 + 8 + 8 + 8 + 4  # opcode, length, summary_start, summary_offset_start, crc

@@ -12,7 +12,7 @@ import pkgutil
 import sys
 from types import ModuleType
 
-from daq.errors import EXIT_INTERRUPTED, UserError
+from coldphase.errors import EXIT_INTERRUPTED, UserError
 
 
 def build_parser(prog: str, description: str, commands: ModuleType) -> argparse.ArgumentParser:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daq.records import FLAG_FD, FrameBatch, SignalBatch, XcpDaqBatch, payload_lengths, payload_lengths_without_errors
+from coldphase.records import FLAG_FD, FrameBatch, SignalBatch, XcpDaqBatch, payload_lengths, payload_lengths_without_errors
 
 FRAME_SCHEMA_NAME = "coldphase_msgs/msg/CanFrameBatch"
 FRAME_SCHEMA = """\

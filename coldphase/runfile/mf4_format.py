@@ -28,11 +28,12 @@ from asammdf.blocks.v4_blocks import SourceInformation
 from asammdf.blocks.v4_constants import BUS_TYPE_CAN, FLAG_CG_BUS_EVENT, SOURCE_BUS
 from mcap.records import Channel, Message
 
-from daq.errors import BadInputError, DiskFullError
-from daq.io import cdr, mcap_format
-from daq.io.base import (A2L_NAME, DBC_NAME, JOURNAL_SUFFIX, LIBRARY, TEST_NAME, Recovered, RunData, RunWriter, check_file,
+from coldphase.errors import BadInputError, DiskFullError
+from coldphase.runfile import cdr, mcap_format
+from coldphase.testsheet import JOURNAL_SUFFIX
+from coldphase.runfile.base import (A2L_NAME, DBC_NAME, LIBRARY, TEST_NAME, Recovered, RunData, RunWriter, check_file,
                          concat_xcp, parse_test_toml)
-from daq.records import (FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX,
+from coldphase.records import (FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX,
                          DLC_TO_LENGTH, FrameBatch, SignalBatch, XcpDaqBatch, payload_lengths)
 
 EVENTS_NAME = "events.json"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
 
 
 def _value(v: object) -> str:
@@ -38,12 +38,21 @@ def loads(text: str, where: str = "test metadata") -> dict:
         raise BadInputError(f"malformed TOML in {where}: {error}") from None
 
 
-def sidecar_path(run_path: str | Path) -> Path:
-    """``runs/x.mcap`` -> ``runs/x.test.toml``."""
+JOURNAL_SUFFIX = ".journal.mcap"  # NAME.mf4.journal.mcap: the .mf4 writer's crash-safe journal
+
+
+def run_stem(run_path: str | Path) -> Path:
+    """``runs/NAME.mcap``, ``runs/NAME.mf4`` or its journal ``runs/NAME.mf4.journal.mcap`` -> ``runs/NAME``."""
     p = Path(run_path)
-    return p.with_name(p.name.rsplit(".", 1)[0] + ".test.toml")
+    name = p.name[: -len(JOURNAL_SUFFIX)] if p.name.lower().endswith(JOURNAL_SUFFIX) else p.name
+    return p.with_name(name.rsplit(".", 1)[0])
+
+
+def sidecar_path(run_path: str | Path) -> Path:
+    """The test sheet beside a run: ``runs/NAME.test.toml``."""
+    return run_stem(run_path).with_name(run_stem(run_path).name + ".test.toml")
 
 
 def truth_path(run_path: str | Path) -> Path:
-    p = Path(run_path)
-    return p.with_name(p.name.rsplit(".", 1)[0] + ".truth.json")
+    """The simulator's truth beside a run: ``runs/NAME.truth.json``."""
+    return run_stem(run_path).with_name(run_stem(run_path).name + ".truth.json")

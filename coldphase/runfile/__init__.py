@@ -11,15 +11,16 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from daq.errors import BadInputError
-from daq.io.base import JOURNAL_SUFFIX, Recovered, RunData, RunWriter, parse_test_toml
+from coldphase.errors import BadInputError
+from coldphase.testsheet import JOURNAL_SUFFIX, sidecar_path
+from coldphase.runfile.base import Recovered, RunData, RunWriter, parse_test_toml
 
 # Suffix -> (module, writer class). Modules load on first use: importing asammdf alone
 # takes ~0.45 s, which every ``daq`` command would pay otherwise.
 FORMATS: dict[str, tuple[str, str]] = {
-    ".mcap": ("daq.io.mcap_format", "McapRunWriter"),
-    ".mf4": ("daq.io.mf4_format", "Mf4RunWriter"),
-    ".mdf": ("daq.io.mf4_format", "Mf4RunWriter"),
+    ".mcap": ("coldphase.runfile.mcap_format", "McapRunWriter"),
+    ".mf4": ("coldphase.runfile.mf4_format", "Mf4RunWriter"),
+    ".mdf": ("coldphase.runfile.mf4_format", "Mf4RunWriter"),
 }
 
 __all__ = ["RunData", "RunWriter", "Recovered", "open_writer", "read_run", "recover_run", "sidecar_path"]
@@ -45,12 +46,6 @@ def open_writer(path: str | Path, **kw: Any) -> RunWriter:
     return _format(path)[1](path, **kw)
 
 
-def sidecar_path(path: Path) -> Path:
-    """``runs/NAME.mcap`` (or ``NAME.mf4``, or its journal) -> ``runs/NAME.test.toml``."""
-    name = path.name[: -len(JOURNAL_SUFFIX)] if _is_journal(path) else path.name
-    return path.with_name(Path(name).stem + ".test.toml")
-
-
 def read_run(path: str | Path) -> RunData:
     """Everything in a run file; damaged or unclosed files come back with ``complete`` False.
 
@@ -59,7 +54,7 @@ def read_run(path: str | Path) -> RunData:
     """
     path = Path(path)
     module, _ = _format(path)
-    run = importlib.import_module("daq.io.mcap_format").read(path) if _is_journal(path) else module.read(path)
+    run = importlib.import_module("coldphase.runfile.mcap_format").read(path) if _is_journal(path) else module.read(path)
     sidecar = sidecar_path(path)
     if sidecar.is_file():
         try:

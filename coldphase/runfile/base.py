@@ -15,16 +15,15 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from daq.errors import BadInputError
 import numpy as np
 
-from daq.records import FrameBatch, SignalBatch, XcpDaqBatch
+from coldphase.errors import BadInputError
+from coldphase.records import FrameBatch, SignalBatch, XcpDaqBatch
 
 # Attachment names (the same in every format, docs/file-format.md).
 DBC_NAME = "vehicle.dbc"
 A2L_NAME = "ecu.a2l"
 TEST_NAME = "test.toml"
-JOURNAL_SUFFIX = ".journal.mcap"  # NAME.mf4.journal.mcap: the .mf4 writer's crash-safe journal
 
 LIBRARY = f"coldphase {version('coldphase')}"  # names the writer inside each file
 

@@ -15,9 +15,10 @@ import cantools
 import numpy as np
 from cantools.database.can import Database, Message, Signal
 
-from daq.errors import BadInputError
+from coldphase.errors import BadInputError
+from coldphase.shipped import VEHICLE_DBC
 
-DEFAULT_DBC = Path(__file__).resolve().parents[1] / "dbc" / "vehicle.dbc"
+DEFAULT_DBC = VEHICLE_DBC
 
 
 def load_dbc(path: str | Path | None = None, text: str | None = None) -> Database:
