@@ -1,7 +1,7 @@
 """The fault campaign's row collector: every fault test records the row it measured.
 
 At the end of the session the rows are merged into ``out/faults.json`` (or
-``$COLDPHASE_FAULTS_JSON``), from which ``tests/faults/table.py`` renders the README table.
+``$COLDPHASE_FAULTS_JSON``), from which ``tests/faults/table.py`` renders the table in docs/faults.md.
 """
 
 from __future__ import annotations

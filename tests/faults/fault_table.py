@@ -1,9 +1,9 @@
-"""The README's fault table, rendered from what the fault tests measured.
+"""The fault table (docs/faults.md), rendered from what the fault tests measured.
 
 Each test in tests/faults records its row (``fault_row`` fixture, conftest.py) into
 ``out/faults.json`` at the end of the session; rows proven by tests elsewhere are listed
 in ``REFERENCED`` with the test that holds them. ``python -m tests.faults.fault_table`` prints
-the Markdown table; ``--check`` exits 1 when the README's table differs from it.
+the Markdown table; ``--check`` exits 1 when docs/faults.md differs from it.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-README = REPO / "README.md"
+README = REPO / "docs" / "faults.md"
 MEASURED = Path(os.environ.get("COLDPHASE_FAULTS_JSON", REPO / "out" / "faults.json"))
-SECTION = "## Faults and bad input"
+SECTION = "# Faults and bad input"
 HEADER = "| fault | trials | data recovered | outcome | test |\n|---|---|---|---|---|"
 
 # Rows measured by tests/faults, in table order: row id -> order key.
@@ -106,7 +106,7 @@ def main(argv: list[str]) -> int:
             print(f"not measured (run python -m pytest tests/faults): {', '.join(missing)}", file=sys.stderr)
             return 1
         if readme_table() != table:
-            print("README's fault table differs from what the tests measured", file=sys.stderr)
+            print("docs/faults.md differs from what the tests measured", file=sys.stderr)
             return 1
         return 0
     print(table)

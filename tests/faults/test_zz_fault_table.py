@@ -1,4 +1,4 @@
-"""The README's fault table is what this session's fault tests measured (runs last in tests/faults)."""
+"""The fault table in docs/faults.md is what this session's fault tests measured (runs last in tests/faults)."""
 
 from __future__ import annotations
 
@@ -13,5 +13,5 @@ def test_readme_table_matches_what_the_tests_measured(measured_rows):
         pytest.skip(f"not every fault test ran in this session (missing {', '.join(missing)})")
     want = fault_table.render(measured_rows)
     got = fault_table.readme_table()
-    assert got == want, "README's fault table is stale: run python -m pytest tests/faults, then " \
-                        "python -m tests.faults.fault_table and paste its output into the README\n" + want
+    assert got == want, "docs/faults.md is stale: run python -m pytest tests/faults, then " \
+                        "python -m tests.faults.fault_table and paste its output into docs/faults.md\n" + want
