@@ -317,13 +317,21 @@ def _read_quietly(path: Path) -> tuple[str, RunData | None]:
     try:
         mdf = MDF(path, process_bus_logging=False)  # its id map costs a full pass we do not use
     except Exception as error:  # noqa: BLE001 - asammdf raises anything on a damaged file
-        return f"not a readable MDF 4 file ({_why(error)})", None
+        return f"not a readable MDF file ({_why(error)})", None
+    version = str(mdf.version)
     try:
-        return "", _read_mdf(mdf, path)
+        if version < "4":  # MDF 3 (older INCA and CANape): asammdf's own conversion, then read as MDF 4
+            converted = mdf.convert("4.10")
+            mdf.close()
+            mdf = converted
+        run = _read_mdf(mdf, path)
     except Exception as error:  # noqa: BLE001 - damaged blocks surface while reading data
-        return f"damaged MDF 4 file ({_why(error)})", None
+        return f"damaged MDF {version} file ({_why(error)})", None
     finally:
         mdf.close()
+    if version < "4":
+        run.notes.append(f"MDF {version} file, read through asammdf's conversion to MDF 4.10")
+    return "", run
 
 
 def _why(error: Exception) -> str:

@@ -43,6 +43,11 @@ def _pct(value: float) -> str:
     return "-" if value is None or not np.isfinite(value) else f"{value:+.1f} %"
 
 
+def _text(value: object) -> str:
+    """A text cell; a test sheet without the field (None, or NaN in the Parquet table) shows "-"."""
+    return "-" if value is None or (isinstance(value, float) and np.isnan(value)) or value == "" else escape(str(value))
+
+
 def _pt(value: float) -> str:
     return f"{value:+.2f} pt" if np.isfinite(value) else "-"
 
@@ -148,9 +153,9 @@ def _runs(ok: pd.DataFrame) -> str:
     rows = []
     twelve = trips.penalty_pct(ok, "measured", 12.0)
     for k, r in ok.sort_values("ambient_degc").iterrows():
-        rows.append([escape(r["run_name"]), escape(str(r["vehicle"] or "-")),
+        rows.append([escape(r["run_name"]), _text(r["vehicle"]),
                      "-" if pd.isna(r["ambient_degc"]) else f"{r['ambient_degc']:.1f}",
-                     escape(r["test_effects"] or "-"), _pct(r["measured_pct"]), _pct(r["model_total_pct"]),
+                     _text(r["test_effects"]), _pct(r["measured_pct"]), _pct(r["model_total_pct"]),
                      *[f"{r[f'{e}_pct']:.2f}" for e in EFFECTS], _pct(twelve[k]), str(r["dq_note_count"])])
     return _table(head, rows)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -82,3 +84,12 @@ def test_page_without_ambients_says_so():
     page = render(table)
     assert "No analysed run has an ambient temperature" in page and "nan" not in page
     assert 'src="data:image/png' not in page
+
+
+def test_page_of_lab_runs_whose_sheets_have_no_effects_nor_vehicle():
+    """A lab's test sheet has only the bags: those cells come back from the Parquet table as NaN or None."""
+    table = _runs()
+    table["test_effects"] = [np.nan, None]
+    table["vehicle"] = np.nan
+    text = re.sub(r'src="data:image/png;base64,[^"]*"', "", render(table))
+    assert "<td>cold.mf4</td><td>-</td>" in text and ">nan<" not in text.lower()

@@ -111,7 +111,7 @@ def test_empty_file(tmp_path: Path, suffix: str) -> None:
 def test_wrong_file_type(tmp_path: Path, suffix: str, content: bytes | None) -> None:
     path = tmp_path / f"w{suffix}"
     path.write_bytes(_original(".mcap") if content is None else content)  # None: an MCAP named .mf4
-    with pytest.raises(BadInputError, match="not a readable MDF 4 file|not an MCAP file"):
+    with pytest.raises(BadInputError, match="not a readable MDF file|not an MCAP file"):
         read_run(path)
 
 

@@ -94,15 +94,16 @@ def test_recording_of_a_20x_sped_up_source_is_stretched_back(ftp_runs, analysis_
     _shares_close(fast.shares_pct(), real.shares_pct(), 0.02)
 
 
-@pytest.fixture(scope="module")
-def inca_mf4(ftp_runs, runs_dir) -> Path:
-    """An MDF 4 as INCA writes one without bus logging: every contract signal a physical channel,
-    named NAME\\DEVICE, one channel group per raster, no DBC attached; bags in the sidecar."""
+@pytest.fixture(scope="module", params=["4.10", "3.30"])
+def inca_mf4(ftp_runs, runs_dir, request) -> Path:
+    """An MDF as INCA writes one without bus logging: every contract signal a physical channel,
+    named NAME\\DEVICE, one channel group per raster, no DBC attached; bags in the sidecar. Older
+    INCA and CANape setups still write MDF 3.30 (``.mdf``), which must read the same."""
     source = ftp_runs[25.0]
     run = read_run(source)
     origin = int(run.frames.timestamp_ns[0])
     decoded = decode(run.frames, {}, load_dbc(), origin)
-    mdf = MDF(version="4.10")
+    mdf = MDF(version=request.param)
     for message in load_dbc().messages:
         group = [decoded.series[s.name] for s in message.signals if s.name in decoded.series]
         t = group[0].time_s
@@ -113,7 +114,7 @@ def inca_mf4(ftp_runs, runs_dir) -> Path:
         t = (batch.timestamp_ns - origin) / 1e9
         mdf.append([Signal(batch.values[:, k], t, name=f"{n}\\ETKC:1", unit=u)
                     for k, (n, u) in enumerate(zip(batch.names, batch.units))], acq_name=raster, common_timebase=True)
-    path = runs_dir / "inca_physical.mf4"
+    path = runs_dir / ("inca_physical.mf4" if request.param >= "4" else "inca_physical.mdf")
     mdf.save(path, overwrite=True)
     mdf.close()
     testsheet.sidecar_path(path).write_text(testsheet.sidecar_path(source).read_text())
@@ -124,5 +125,7 @@ def test_inca_mf4_with_physical_channels_only(inca_mf4, ftp_runs, analysis_of):
     inca, own = analyse(inca_mf4), analysis_of(ftp_runs[25.0])
     assert not inca.frame_quality[inca_mf4.name].messages  # nothing came as raw frames
     assert any("no DBC embedded" in n for n in inca.notes)
+    if inca_mf4.suffix == ".mdf":
+        assert any("MDF 3.30 file, read through asammdf's conversion" in n for n in inca.notes), inca.notes
     assert inca.hot_phase.start_s == pytest.approx(own.hot_phase.start_s, abs=0.02)
     _shares_close(inca.shares_pct(), own.shares_pct(), 0.05)
