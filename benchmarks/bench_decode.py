@@ -4,7 +4,7 @@ The log is the simulated vehicle's broadcast traffic of one FTP-75 (~605k frames
 6 ids, 3075 s with the soak). Times are CPU seconds of this process (best of R), so
 engineers' other jobs on the machine do not count: user + system for the rate against
 cantools, user alone for the growth (see ``_user_s``). cantools' ``decode_message`` is timed frame by frame on
-a slice of it (its rate does not depend on the slice); ``postproc.decode.decode``, with
+a slice of it (its rate does not depend on the slice); ``postproc.pipeline.decode.decode``, with
 its checksum, DLC, counter and range checks, on the whole log. Then the same log
 repeated 4 and 16 times back to back (shifted in time) shows how the cost grows.
 
@@ -29,7 +29,7 @@ from coldphase.codec import load_dbc
 from coldphase.records import FrameBatch
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
-from postproc.decode import decode
+from postproc.pipeline.decode import decode
 
 TARGET_RATIO = 20.0
 LINEARITY_LIMIT = 1.5

@@ -1,22 +1,23 @@
 """The model's options, as every analysing command offers them (report, residual, batch).
 
 One definition, so that `postproc residual` and `postproc batch` can be asked for exactly
-the analysis `postproc report` made.
+the analysis `postproc report` made. Each flag's ``dest`` is its ``ModelOptions`` field, so
+``model_options()`` builds the options from the flags without naming them again.
 """
 
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from dataclasses import fields
 
-from coldphase.errors import BadInputError
-from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from postproc.models.options import ModelOptions
 
 
 def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--viscosity-exponent", type=float, metavar="I", help="override the engine file's i")
-    p.add_argument("--ua", type=float, metavar="W_PER_K", help="override the engine file's UA")
-    p.add_argument("--evo-reference", choices=("engine", "hot"), default="engine",
+    p.add_argument("--ua", dest="ua_w_per_k", type=float, metavar="W_PER_K", help="override the engine file's UA")
+    p.add_argument("--evo-reference", choices=EVO_REFERENCES, default="engine",
                    help="hot EVO: the engine file's evo_hot_deg, or the hot phase's measured ExhValveOpen")
     p.add_argument("--friction-temperature", choices=FRICTION_TEMPERATURES, default="sump",
                    help="oil temperature of eq. 2: the sump (the paper) or the engine file's film estimate")
@@ -28,12 +29,6 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                         "fitted by fit-friction); the walls lead the coolant while the engine warms")
 
 
-def model_options(args: argparse.Namespace) -> dict[str, Any]:
-    """``analyse()``'s keyword arguments from the parsed options, checked."""
-    if args.viscosity_exponent is not None and not 0 < args.viscosity_exponent < 1:
-        raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
-    if args.ua is not None and args.ua < 0:
-        raise BadInputError("--ua must not be negative")
-    return {"viscosity_exponent": args.viscosity_exponent, "ua_w_per_k": args.ua,
-            "evo_reference": args.evo_reference, "friction_temperature": args.friction_temperature,
-            "evo_loss": args.evo_loss, "wall_temperature": args.wall_temperature}
+def model_options(args: argparse.Namespace) -> ModelOptions:
+    """The parsed flags as ``ModelOptions``, checked (a bad value is a one-line BadInputError)."""
+    return ModelOptions(**{f.name: getattr(args, f.name) for f in fields(ModelOptions)})

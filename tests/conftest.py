@@ -15,15 +15,17 @@ import pytest
 
 @pytest.fixture(scope="session")
 def analysis_of() -> Callable[..., object]:
-    """``analysis_of(path, **analyse_options)`` -> postproc Analysis, once per run and option set."""
-    from postproc.pipeline import analyse
+    """``analysis_of(path, engine_path=None, **model_options)`` -> postproc Analysis, once per run and option set
+    (the keywords are ``ModelOptions``' fields)."""
+    from postproc.models.options import ModelOptions
+    from postproc.pipeline.analyse import analyse
 
     cache: dict[tuple, object] = {}
 
-    def get(path: Path, **kw) -> object:
-        key = (path, tuple(sorted(kw.items())))
+    def get(path: Path, engine_path: Path | None = None, **options) -> object:
+        key = (path, engine_path, tuple(sorted(options.items())))
         if key not in cache:
-            cache[key] = analyse(path, **kw)
+            cache[key] = analyse(path, engine_path, options=ModelOptions(**options))
         return cache[key]
 
     return get

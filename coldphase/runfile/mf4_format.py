@@ -398,7 +398,7 @@ def _verify(stored: str | None, sums: _Checksums, notes: list[str]) -> bool:
     return not bad
 
 
-CLOCK_STEP_BACK_NS = 1_000_000_000  # as postproc.load's BACKWARD_LIMIT_S: further back is a clock set back
+CLOCK_STEP_BACK_NS = 1_000_000_000  # as postproc.pipeline.load's BACKWARD_LIMIT_S: further back is a clock set back
 
 
 def _merge(frames: list[FrameBatch]) -> FrameBatch:

@@ -1,5 +1,7 @@
 """One analysed run as one flat row of the fleet table, from the report's own ``summary()``.
 
+It reads the Analysis (the residual loop's result included) and computes nothing.
+
 Taking the numbers from ``summary()`` (not recomputing them) is what makes a batch row
 equal, to the digit, to the ``summary.json`` of ``postproc report`` on the same run.
 """
@@ -12,10 +14,8 @@ from typing import Any
 from coldphase.errors import UserError
 from coldphase.runfile import read_run, sidecar_path
 from coldphase.runfile.base import parse_test_toml
-from postproc import names
-from postproc.analysis import DISTANCES_KM, Analysis
+from postproc.results.analysis import DISTANCES_KM, Analysis
 from postproc.batch.schema import DISTANCE_SHARES, RESIDUAL_METRICS, SHARES, distance_column
-from postproc.quality import COLD_START_MAX_EXCESS_K
 from postproc.report.summary import summary
 
 
@@ -62,16 +62,13 @@ def _phase(role: str, phase: dict[str, Any]) -> dict[str, Any]:
 def _quality(a: Analysis, s: dict[str, Any], ambient_degc: float | None) -> dict[str, Any]:
     frames = s["data_quality"]["frames"].values()
     counts = {key: sum(f[key] for f in frames) for key in ("invalid", "lost", "error_frames", "unknown_id_frames")}
-    coolant = a.cold[names.COOLANT].dropna()
-    start = float(coolant.iloc[0]) if coolant.size else None
     phases = s["phases"]
     notes = s["data_quality"]["notes"]
-    return {"coolant_start_degc": start, "frames_invalid": counts["invalid"], "frames_lost": counts["lost"],
+    return {"coolant_start_degc": a.coolant_start_degc, "frames_invalid": counts["invalid"], "frames_lost": counts["lost"],
             "error_frames": counts["error_frames"], "unknown_id_frames": counts["unknown_id_frames"],
             "dq_frames_lost": counts["lost"] > 0, "dq_frames_invalid": counts["invalid"] > 0,
             "dq_off_schedule": phases["cold"]["outside_tolerance_s"] > 0 or phases["hot"]["outside_tolerance_s"] > 0,
-            "dq_not_cold_start": (start is not None and ambient_degc is not None
-                                  and start - ambient_degc > COLD_START_MAX_EXCESS_K),
+            "dq_not_cold_start": a.not_cold_start(ambient_degc),
             "dq_no_ecu_fuel": s["measured_source"] is None, "dq_note_count": len(notes), "dq_notes": notes}
 
 

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import pyarrow as pa
 
-from postproc.analysis import DISTANCES_KM
-from postproc.models.cold_phase import EFFECTS
+from postproc.results.analysis import DISTANCES_KM, EFFECTS
 from postproc.residual.candidates import LIBRARY
 
 # Analysis.shares_pct()'s keys; operating_points is beyond the paper, not in model_total
 SHARES = (*EFFECTS, "model_total", "measured", "operating_points")
-DISTANCE_SHARES = (*EFFECTS, "total", "measured")  # Analysis.per_distance()'s keys, without "_pct"
+DISTANCE_SHARES = (*EFFECTS, "total", "measured")  # Analysis.per_distance's keys, without "_pct"
 CANDIDATES = tuple(c.name for c in LIBRARY)  # the residual loop's effects beyond the paper
 RESIDUAL_METRICS = ("rms_before_pct", "rms_after_pct", "final_error_before_pct", "final_error_after_pct",
                     "drive_operating_points_pct")  # summary.json's "residual" numbers

@@ -12,14 +12,15 @@ import os
 import socket
 import time
 import traceback
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from coldphase.errors import UserError
 from postproc.batch.row import analysis_row, run_metadata
 from postproc.batch.runs import RunRef
-from postproc.pipeline import analyse
+from postproc.models.options import ModelOptions
+from postproc.pipeline.analyse import analyse
 
 
 @dataclass(frozen=True)
@@ -27,15 +28,11 @@ class BatchOptions:
     """``analyse()``'s options, the same for every run of a batch (kept in DIR/batch.json)."""
 
     engine: str | None = None
-    viscosity_exponent: float | None = None
-    ua_w_per_k: float | None = None
-    evo_reference: str = "engine"
-    friction_temperature: str = "sump"
-    evo_loss: str = "linear"
-    wall_temperature: str = "coolant"
+    model: ModelOptions = ModelOptions()
 
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """One flat dict, the engine file and every model option: what DIR/batch.json keeps."""
+        return {"engine": self.engine, **self.model.as_dict()}
 
 
 def _memory_mb() -> tuple[float | None, float | None]:
@@ -61,8 +58,7 @@ def analyse_run(run: RunRef, options: BatchOptions) -> dict[str, Any]:
     started, cpu_started = time.perf_counter(), time.process_time()
     meta, missing = run_metadata(run.path)
     try:
-        kw = {k: v for k, v in options.as_dict().items() if k != "engine"}
-        row = analysis_row(analyse(run.path, options.engine, **kw), meta)
+        row = analysis_row(analyse(run.path, options.engine, options=options.model), meta)
         if missing:
             row["dq_notes"] = [*row["dq_notes"], missing]
             row["dq_note_count"] += 1

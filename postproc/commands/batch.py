@@ -53,7 +53,7 @@ def _options(args: argparse.Namespace) -> BatchOptions:
     if args.engine is not None and not args.engine.is_file():
         raise BadInputError(f"engine file {args.engine} does not exist")
     engine = str(args.engine.resolve()) if args.engine is not None else None
-    return BatchOptions(engine, **options)
+    return BatchOptions(engine, options)
 
 
 def _stop(signum: int, frame: object) -> None:

@@ -30,7 +30,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from postproc.fit_friction import fit_friction
+    from postproc.fits.fit_friction import fit_friction
     from postproc.output import write_json
     from postproc.progress import progress_bar
 

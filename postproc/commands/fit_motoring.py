@@ -32,7 +32,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from postproc.fit_motoring import fit_motoring
+    from postproc.fits.fit_motoring import fit_motoring
     from postproc.output import write_json
     from postproc.progress import progress_bar
 

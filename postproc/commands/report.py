@@ -31,14 +31,14 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from postproc.pipeline import analyse
+    from postproc.pipeline.analyse import analyse
     from postproc.progress import progress_bar
     from postproc.report.html import write_html
     from postproc.report.summary import write_csvs, write_summary
 
     options = model_options(args)
     with progress_bar(not args.quiet) as report:
-        analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
+        analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, progress=report)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)

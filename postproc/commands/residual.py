@@ -12,9 +12,9 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from coldphase.errors import BadInputError, DiskFullError
+from coldphase.errors import BadInputError, DataError, DiskFullError
 from postproc.model_options import add_model_options, model_options
-from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN
+from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN, LoopOptions
 
 if TYPE_CHECKING:
     from postproc.residual.result import ResidualResult
@@ -74,16 +74,17 @@ def _print(r: ResidualResult, table: list) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from postproc.pipeline import analyse
+    from postproc.pipeline.analyse import analyse
     from postproc.progress import progress_bar
-    from postproc.residual.loop import close_loop
 
     _check(args)
     options = model_options(args)
+    loop = LoopOptions(args.min_gain, args.max_rms, args.max_final)
     with progress_bar(not args.quiet) as report:
-        analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
-        report("closing the loop", 1.0)
-        result = close_loop(analysis, args.min_gain, args.max_rms, args.max_final)
+        analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, loop=loop, progress=report)
+    result = analysis.residual
+    if result is None:
+        raise DataError(str(analysis.residual_error))
     _print(result, result.table(analysis))
     try:
         if args.json is not None:

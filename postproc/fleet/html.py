@@ -7,7 +7,6 @@ urban trips, and which runs to distrust or re-run.
 
 from __future__ import annotations
 
-import base64
 import datetime as _dt
 from html import escape
 from importlib.metadata import version
@@ -16,27 +15,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from postproc.analysis import EFFECT_LABELS
 from postproc.batch.schema import CANDIDATES
 from postproc.fleet import copert, plots, trips
-from postproc.models.cold_phase import EFFECTS
-from postproc.report.html import STYLE
+from postproc.report.render import STYLE, img as _img, table as _table
+from postproc.results.analysis import EFFECT_LABELS, EFFECTS
 
 FLEET_NAME = "fleet.html"
 DQ_FLAGS = {"dq_not_cold_start": "not a cold start (coolant > 10 K above ambient)",
             "dq_off_schedule": "speed outside the FTP's 2 mph / 1 s band", "dq_frames_lost": "CAN frames lost",
             "dq_frames_invalid": "invalid CAN frames (checksum, DLC)",
             "dq_no_ecu_fuel": "no ECU fuel signal (bags only, no curve)"}
-
-
-def _img(png: bytes, alt: str) -> str:
-    return f'<img alt="{escape(alt)}" src="data:image/png;base64,{base64.b64encode(png).decode()}">'
-
-
-def _table(head: list[str], rows: list[list[str]]) -> str:
-    header = "".join(f"<th>{escape(h)}</th>" for h in head)
-    body = "".join("<tr>" + "".join(f"<td>{cell}</td>" for cell in row) + "</tr>" for row in rows)
-    return f"<table><tr>{header}</tr>{body}</table>"
 
 
 def _pct(value: float) -> str:

@@ -7,32 +7,17 @@ measured (the cold phase), dashed where it is extrapolated (``trips``).
 
 from __future__ import annotations
 
-import io
+import numpy as np
+import pandas as pd
 
-import matplotlib
+from postproc.fleet import copert, trips
+from postproc.report.render import COLOURS, plt, png
+from postproc.results.analysis import DISTANCES_KM, EFFECT_LABELS, EFFECTS
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from postproc.analysis import DISTANCES_KM, EFFECT_LABELS  # noqa: E402
-from postproc.fleet import copert, trips  # noqa: E402
-from postproc.models.cold_phase import EFFECTS  # noqa: E402
-from postproc.report.plots import COLOURS  # noqa: E402
-
-DPI = 110
 MEASURED, MODEL, REFERENCE = "#1a1a1a", "#7f7f7f", "#1a9850"
 BAND_COLOURS = ("#2d6cb5", "#8c6bb1", "#c8462f")
 LONG_TRIPS_KM = (8.0, 12.0, 16.0, 20.0, 24.0)
 PANELS = (("measured", "measured (bags)"), ("total", "model total"), *((e, EFFECT_LABELS[e]) for e in EFFECTS))
-
-
-def _png(figure: plt.Figure) -> bytes:
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
-    plt.close(figure)
-    return buffer.getvalue()
 
 
 def _fit(axis: plt.Axes, x: np.ndarray, y: np.ndarray, colour: str) -> None:
@@ -72,7 +57,7 @@ def penalty_vs_ambient(ok: pd.DataFrame) -> bytes:
         axis.grid(alpha=0.3)
         axis.set_ylim(bottom=min(0.0, axis.get_ylim()[0]))
     figure.tight_layout()
-    return _png(figure)
+    return png(figure)
 
 
 def penalty_vs_distance(ok: pd.DataFrame) -> bytes:
@@ -112,4 +97,4 @@ def penalty_vs_distance(ok: pd.DataFrame) -> bytes:
     for axis in axes[:, 0]:
         axis.set_ylabel("excess [% of the same trip hot]")
     figure.tight_layout()
-    return _png(figure)
+    return png(figure)

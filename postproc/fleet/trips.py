@@ -1,7 +1,7 @@
 """The cold penalty of a trip of any length, from each run's per-distance shares.
 
 Within the cold phase (FTP-75 phase 1, 5.8 km) a trip of d km started cold pays the
-share measured over its first d km (``Analysis.per_distance()``). A longer trip is
+share measured over its first d km (``Analysis.per_distance``). A longer trip is
 assumed to be warm after the phase: it pays the phase's excess grams spread over d km,
 share * L / d. That is a lower bound, since warm-up goes on a little into phase 2.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from postproc.analysis import DISTANCES_KM
+from postproc.results.analysis import DISTANCES_KM
 from postproc.batch.schema import distance_column
 
 # Share of daily trips shorter than a length, for urban use (the issue's figures).

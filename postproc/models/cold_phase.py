@@ -17,10 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from postproc.choices import FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from coldphase.errors import DataError
+from postproc.choices import WALL_TEMPERATURES
 from postproc.engine_file import EngineData
-from coldphase.errors import BadInputError, DataError
 from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operating_points
+from postproc.models.options import ModelOptions
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
 
@@ -41,6 +42,16 @@ class PhaseInputs:
 
 
 @dataclass(frozen=True)
+class ModelInputs:
+    """What one run of the model reads: both phases row by row, the hot bag it is scaled to, the row step."""
+
+    cold: PhaseInputs
+    hot: PhaseInputs
+    hot_bag_g: float
+    dt_s: float
+
+
+@dataclass(frozen=True)
 class ModelResult:
     """Fuel flows of the hot simulation and of each effect's step, g/s per row."""
 
@@ -52,10 +63,8 @@ class ModelResult:
     evo_reference_deg: np.ndarray | float
     ua_w_per_k: float
     viscosity_exponent: float
-    operating_points_g_s: np.ndarray | None = None  # beyond the paper: map(cold points) - map(hot points)
-    friction_temperature: str = "sump"
-    evo_loss: str = "linear"
-    wall_temperature: str = "coolant"
+    operating_points_g_s: np.ndarray | None  # beyond the paper: map(cold points) - map(hot points)
+    options: ModelOptions  # what it was run with
 
 
 def wall_temperatures(cold: PhaseInputs, hot: PhaseInputs) -> tuple[str, ...]:
@@ -64,48 +73,64 @@ def wall_temperatures(cold: PhaseInputs, hot: PhaseInputs) -> tuple[str, ...]:
                  if getattr(cold, field) is not None and getattr(hot, field) is not None)
 
 
-def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g: float, dt_s: float,
-              evo_reference: str = "engine", viscosity_exponent: float | None = None,
-              ua_w_per_k: float | None = None, *, friction_temperature: str = "sump",
-              evo_loss: str = "linear", wall_temperature: str = "coolant") -> ModelResult:
-    """The cumulative chain hot map -> +lubricant -> +catalyst ignition -> +catalyst EVVT -> +hardware.
-
-    ``evo_reference`` "engine" takes the hot EVO from the engine file, "hot" the hot
-    phase's measured ExhValveOpen at the same time in phase. Beyond the paper (defaults
-    are its form): ``friction_temperature`` "film" takes the engine file's film estimate
-    instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
-    ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
-    (the walls warm ahead of the coolant, and run hotter than it in the hot phase), "estimate"
-    the wall node of models/wall_estimate.py; the engine file's oil datasheet, viscous fraction and cold MBT shift are always used
-    (absent, they are the paper's).
-    """
-    if friction_temperature not in FRICTION_TEMPERATURES:
-        raise BadInputError(f"friction temperature {friction_temperature!r}: use {' or '.join(FRICTION_TEMPERATURES)}")
-    if evo_loss not in evo.FORMS:
-        raise BadInputError(f"EVO loss {evo_loss!r}: use {' or '.join(evo.FORMS)}")
-    if wall_temperature not in WALL_TEMPERATURES:
-        raise BadInputError(f"wall temperature {wall_temperature!r}: use {' or '.join(WALL_TEMPERATURES)}")
+def _check_walls(cold: PhaseInputs, hot: PhaseInputs, wall_temperature: str) -> None:
+    """A wall temperature the phases do not read is a data error, said in one line."""
     if wall_temperature == "head" and (cold.head_degc is None or hot.head_degc is None):
         raise DataError("wall temperature head: no head thermocouple (TC_Ch2) reads through both phases; "
                         "eq. 10 can take the coolant or the estimate")
     if wall_temperature == "estimate" and (cold.wall_estimate_degc is None or hot.wall_estimate_degc is None):
         raise DataError("wall temperature estimate: needs the engine file's [heat.wall] node (postproc fit-friction "
                         "on a dyno warm-up with a head thermocouple) and the ECU's fuel in both phases")
-    i = engine.viscosity_exponent if viscosity_exponent is None else viscosity_exponent
-    ua = engine.ua_w_per_k if ua_w_per_k is None else ua_w_per_k
-    fmap, n, tau, fuelled = engine.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction
 
-    hot_raw = hot_map.hot_fuel_g_s(fmap, n, tau, fuelled)
-    scale = hot_map.bag_scale(float(hot_raw.sum() * dt_s), hot_bag_g)
-    hot_g_s = scale * hot_raw
 
+def _extra_friction_nm(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, i: float,
+                       friction_temperature: str) -> np.ndarray:
+    """Eqs. 1-3: the friction torque colder oil adds, on the sump's or the film's temperature."""
+    n = hot.speed_rpm
     t_cold, t_hot, t_ref = cold.oil_degc, hot.oil_degc, engine.reference_oil_degc
     if friction_temperature == "film":
         t_cold = engine.film_degc(cold.oil_degc, cold.coolant_degc, cold.speed_rpm)
         t_hot = engine.film_degc(hot.oil_degc, hot.coolant_degc, hot.speed_rpm)
         t_ref = engine.film_degc(np.full(n.size, engine.reference_oil_degc), engine.film_reference_coolant_degc, n)
-    dtau = lubricant.extra_friction_nm(engine.fmep_reference_bar(n), t_cold, t_hot, t_ref, i,
+    return lubricant.extra_friction_nm(engine.fmep_reference_bar(n), t_cold, t_hot, t_ref, i,
                                        engine.displacement_m3, engine.vogel_mm2_s_k_degc, engine.viscous_fraction)
+
+
+def _evo_factor(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData,
+                options: ModelOptions) -> tuple[np.ndarray, np.ndarray | float]:
+    """Eq. 9's early-EVO factor on the fuel, and the hot EVO it is measured from."""
+    evo_ref = hot.evo_deg if options.evo_reference == "hot" else engine.evo_hot_deg
+    advance_cold, advance_hot = catalyst.evo_advance_deg(evo_ref, cold.evo_deg), catalyst.evo_advance_deg(evo_ref,
+                                                                                                         hot.evo_deg)
+    if options.evo_loss == "polytropic":
+        return evo.polytropic_fuel_factor(advance_cold, advance_hot, engine.evo_hot_deg,
+                                          engine.compression_ratio, engine.expansion_polytropic), evo_ref
+    return catalyst.evo_fuel_factor(advance_cold, advance_hot), evo_ref
+
+
+def run_model(inputs: ModelInputs, engine: EngineData, options: ModelOptions) -> ModelResult:
+    """The cumulative chain hot map -> +lubricant -> +catalyst ignition -> +catalyst EVVT -> +hardware.
+
+    ``options.evo_reference`` "engine" takes the hot EVO from the engine file, "hot" the hot
+    phase's measured ExhValveOpen at the same time in phase. Beyond the paper (defaults
+    are its form): ``friction_temperature`` "film" takes the engine file's film estimate
+    instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
+    ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
+    (the walls warm ahead of the coolant, and run hotter than it in the hot phase), "estimate"
+    the wall node of models/wall_estimate.py; the engine file's oil datasheet, viscous fraction
+    and cold MBT shift are always used (absent, they are the paper's).
+    """
+    cold, hot, dt_s = inputs.cold, inputs.hot, inputs.dt_s
+    _check_walls(cold, hot, options.wall_temperature)
+    i = engine.viscosity_exponent if options.viscosity_exponent is None else options.viscosity_exponent
+    ua = engine.ua_w_per_k if options.ua_w_per_k is None else options.ua_w_per_k
+    fmap, n, tau, fuelled = engine.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction
+
+    hot_raw = hot_map.hot_fuel_g_s(fmap, n, tau, fuelled)
+    scale = hot_map.bag_scale(float(hot_raw.sum() * dt_s), inputs.hot_bag_g)
+    hot_g_s = scale * hot_raw
+
+    dtau = _extra_friction_nm(cold, hot, engine, i, options.friction_temperature)
     with_lubricant = hot_g_s + scale * lubricant.lubricant_fuel_g_s(fmap, n, tau, dtau, fuelled)
 
     spark = catalyst.spark_fuel_factor(  # the cold MBT shift is 0 unless the engine file gives one
@@ -113,18 +138,11 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
         engine.spark_eta_loss(hot.spark_retard_deg + engine.mbt_cold_shift_deg(hot.coolant_degc)))
     with_ignition = with_lubricant * spark
 
-    evo_ref = hot.evo_deg if evo_reference == "hot" else engine.evo_hot_deg
-    advance_cold, advance_hot = catalyst.evo_advance_deg(evo_ref, cold.evo_deg), catalyst.evo_advance_deg(evo_ref,
-                                                                                                         hot.evo_deg)
-    if evo_loss == "polytropic":
-        evo_factor = evo.polytropic_fuel_factor(advance_cold, advance_hot, engine.evo_hot_deg,
-                                                engine.compression_ratio, engine.expansion_polytropic)
-    else:
-        evo_factor = catalyst.evo_fuel_factor(advance_cold, advance_hot)
+    evo_factor, evo_ref = _evo_factor(cold, hot, engine, options)
     with_evvt = with_ignition * evo_factor
 
     wall_hot, wall_cold = {"coolant": (hot.coolant_degc, cold.coolant_degc), "head": (hot.head_degc, cold.head_degc),
-                           "estimate": (hot.wall_estimate_degc, cold.wall_estimate_degc)}[wall_temperature]
+                           "estimate": (hot.wall_estimate_degc, cold.wall_estimate_degc)}[options.wall_temperature]
     walls = hardware.hardware_fuel_g_s(ua, wall_hot, wall_cold, engine.lhv_j_per_kg) * fuelled
 
     effects = {
@@ -135,5 +153,4 @@ def run_model(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, hot_bag_g
     }
     op_g_s = operating_points.operating_points_fuel_g_s(fmap, scale, cold.speed_rpm, cold.torque_nm,
                                                         cold.fuelled_fraction, n, tau, fuelled)
-    return ModelResult(hot_raw, scale, hot_g_s, effects, dtau, evo_ref, ua, i, op_g_s, friction_temperature, evo_loss,
-                       wall_temperature)
+    return ModelResult(hot_raw, scale, hot_g_s, effects, dtau, evo_ref, ua, i, op_g_s, options)

@@ -11,39 +11,19 @@ from html import escape
 from importlib.metadata import version
 from pathlib import Path
 
-from postproc.report.markup import img as _img, table as _table
-from postproc.analysis import EFFECT_LABELS, Analysis
-from postproc.models.cold_phase import EFFECTS
 from postproc.report import plots
-from postproc.residual.html import section as residual_section
+from postproc.report.render import STYLE, img as _img, table as _table
+from postproc.report.residual import section as residual_section
+from postproc.results.analysis import EFFECT_LABELS, EFFECTS, Analysis
 from postproc.schedule import phase1_distance_km
 
 REPORT_NAME = "report.html"
-
-STYLE = """
-body { font-family: -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif; max-width: 1080px; margin: 2em auto;
-       padding: 0 1em; color: #222; line-height: 1.45; }
-h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { font-size: 1.25em; margin-top: 1.8em;
-     border-bottom: 1px solid #ddd; padding-bottom: 0.2em; }
-.sub { color: #666; margin-top: 0; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.93em; }
-th, td { padding: 0.3em 0.8em; border-bottom: 1px solid #e4e4e4; text-align: right; }
-th { background: #f4f4f4; } td:first-child, th:first-child { text-align: left; }
-tr.effect td { background: #fbfbfb; } tr.total td { font-weight: bold; border-top: 2px solid #999; }
-.key { display: flex; gap: 2.5em; flex-wrap: wrap; margin: 1em 0; }
-.key div { background: #f6f8fb; border-radius: 6px; padding: 0.6em 1em; }
-.key b { display: block; font-size: 1.5em; }
-img { max-width: 100%; } .note { color: #555; font-size: 0.9em; }
-ul.quality li { margin: 0.15em 0; }
-"""
-
-
 
 
 def _table1(a: Analysis) -> str:
     density = a.bags.density_kg_per_l or a.engine.density_kg_per_l
     rows, classes = [], []
-    intervals = a.intervals_pct()
+    intervals = a.intervals_pct
     for k, r in enumerate(a.table()):
         rows.append([escape(r.label), f"{r.fuel_g:.1f}", f"{r.fuel_g / 1000 / density:.3f}",
                      f"{r.increase_pct:+.2f}", escape(r.paper), escape(_with_interval(r.note, r.label, intervals))])
@@ -56,7 +36,7 @@ def _table1(a: Analysis) -> str:
 
 
 def _with_interval(note: str, label: str, intervals: dict[str, tuple[float, float]]) -> str:
-    """An effect row's note with its share's interval (postproc/intervals.py) in front."""
+    """An effect row's note with its share's interval (postproc/results/intervals.py) in front."""
     key = {f"+ {v}": k for k, v in EFFECT_LABELS.items()} | {"operating points (beyond the paper)": "operating_points"}
     if key.get(label) not in intervals:
         return note
@@ -73,7 +53,7 @@ def _key_numbers(a: Analysis) -> str:
 
 def _per_distance(a: Analysis) -> str:
     rows = []
-    for r in a.per_distance():
+    for r in a.per_distance:
         cells = [f"{r['distance_km']:.2f}", f"{r['time_in_phase_s']:.0f}"]
         cells += [f"{r[f'{e}_pct']:.2f}" for e in EFFECTS] + [f"{r['total_pct']:.2f}"]
         cells.append(f"{r['measured_pct']:.2f}" if "measured_pct" in r else "-")
@@ -114,8 +94,8 @@ def _parameters(a: Analysis) -> str:
             ["LHV", f"{e.lhv_j_per_kg / 1e6:g} MJ/kg"], ["hot EVO reference", escape(evo)],
             ["hot simulation scale", f"{m.hot_scale:.4f}"],
             ["friction / wall temperature, EVO loss",
-             escape(f"{m.friction_temperature} / {m.wall_temperature}, {m.evo_loss}")],
-            ["bag-closing UA (paper's fit, bounded)", escape(f"{a.closure().ua_w_per_k:.0f} W/K: {a.closure().note}")]]
+             escape(f"{m.options.friction_temperature} / {m.options.wall_temperature}, {m.options.evo_loss}")],
+            ["bag-closing UA (paper's fit, bounded)", escape(f"{a.closure.ua_w_per_k:.0f} W/K: {a.closure.note}")]]
     return _table(["parameter", "value"], rows)
 
 

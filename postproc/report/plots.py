@@ -6,30 +6,14 @@ Analysis alone, so the HTML can embed them and a notebook can call them the same
 
 from __future__ import annotations
 
-import io
+import numpy as np
 
-import matplotlib
+from postproc import names
+from postproc.report.render import COLOURS, plt, png
+from postproc.results.analysis import EFFECT_LABELS, EFFECTS, Analysis
+from postproc.schedule import phase1_kmh
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from postproc import names  # noqa: E402
-from postproc.analysis import EFFECT_LABELS, Analysis  # noqa: E402
-from postproc.models.cold_phase import EFFECTS  # noqa: E402
-from postproc.schedule import phase1_kmh  # noqa: E402
-
-COLOURS = {"lubricant": "#c7843b", "catalyst_ignition": "#b8433a", "catalyst_evvt": "#e39a8f",
-           "engine_hardware": "#4f7bb0"}
 COLD, HOT = "#2d6cb5", "#c8462f"
-DPI = 110
-
-
-def _png(figure: plt.Figure) -> bytes:
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
-    plt.close(figure)
-    return buffer.getvalue()
 
 
 def increase_over_time(a: Analysis) -> bytes:
@@ -52,12 +36,12 @@ def increase_over_time(a: Analysis) -> bytes:
         lambda x: np.interp(x, t, curves["cold_distance_km"]), lambda d: np.interp(d, curves["cold_distance_km"], t)))
     top.set_xticks(np.arange(0, np.floor(curves["cold_distance_km"].iloc[-1]) + 1))  # none past the end
     top.set_xlabel("cold-phase distance [km]")
-    return _png(figure)
+    return png(figure)
 
 
 def contributions_by_distance(a: Analysis) -> bytes:
     """Fig. 8: stacked contributions over the first d km at six distances, and the share pie."""
-    rows = a.per_distance()
+    rows = a.per_distance
     figure, (bars, pie) = plt.subplots(1, 2, figsize=(10, 4.4), gridspec_kw={"width_ratios": [1.6, 1]})
     x = np.arange(len(rows))
     bottom = np.zeros(len(rows))
@@ -86,7 +70,7 @@ def contributions_by_distance(a: Analysis) -> bytes:
             colors=[COLOURS[e] for e in positive], autopct="%1.0f %%", startangle=90, counterclock=False,
             textprops={"fontsize": 8})
     pie.set_title(f"share of the model's +{shares['model_total']:.1f} %", fontsize=10)
-    return _png(figure)
+    return png(figure)
 
 
 def cold_vs_hot_inputs(a: Analysis) -> bytes:
@@ -108,7 +92,7 @@ def cold_vs_hot_inputs(a: Analysis) -> bytes:
     for axis in axes[1]:
         axis.set_xlabel("time in phase [s]")
     figure.tight_layout()
-    return _png(figure)
+    return png(figure)
 
 
 def phases_against_schedule(a: Analysis) -> bytes:
@@ -126,7 +110,7 @@ def phases_against_schedule(a: Analysis) -> bytes:
                        f"r = {phase.correlation:.4f}, rms {phase.rms_error_kmh:.2f} km/h", fontsize=9)
     axes[1].set_xlabel("time in phase [s]")
     figure.tight_layout()
-    return _png(figure)
+    return png(figure)
 
 
 FIGURES = {

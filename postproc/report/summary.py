@@ -9,13 +9,14 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from postproc.analysis import Analysis
-from postproc.models.cold_phase import EFFECTS
-from postproc.phases import Phase
-from postproc.residual.html import summary_entry as residual_entry
+from postproc.report.residual import summary_entry as residual_entry
+from postproc.results.analysis import EFFECTS, Analysis
 from postproc.schedule import phase1_distance_km
+
+if TYPE_CHECKING:
+    from postproc.pipeline.phases import Phase
 
 SUMMARY_NAME = "summary.json"
 CSV_NAMES = {"cold": "cold_phase.csv", "hot": "hot_phase.csv", "effects": "effects.csv"}
@@ -45,14 +46,14 @@ def summary(a: Analysis) -> dict[str, Any]:
     return _finite({
         "phases": {"cold": _phase(a.cold_phase), "hot": _phase(a.hot_phase)},
         "increase_pct": {k: round(v, 4) for k, v in shares.items()},
-        "per_distance": [{k: round(v, 4) for k, v in row.items()} for row in a.per_distance()],
+        "per_distance": [{k: round(v, 4) for k, v in row.items()} for row in a.per_distance],
         "table1": [{"row": r.label, "fuel_g": round(r.fuel_g, 3), "increase_pct": round(r.increase_pct, 4),
                     "note": r.note} for r in a.table()],
         "table1_beyond_paper": [{"row": r.label, "fuel_g": round(r.fuel_g, 3), "increase_pct": round(r.increase_pct, 4),
                                  "note": r.note} for r in a.beyond_rows()],
-        "interval_pct": {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in a.intervals_pct().items()},
+        "interval_pct": {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in a.intervals_pct.items()},
         "alternatives_pct": a.alternatives,
-        "closure": a.closure().as_dict(),
+        "closure": a.closure.as_dict(),
         "bags_g": {"cold": a.bags.cold_g, "hot": a.bags.hot_g},
         "model": {"hot_simulation_g": round(float(a.model.hot_raw_g_s.sum() * a.dt_s), 3),
                   "hot_scale": round(a.model.hot_scale, 5), "viscosity_exponent": a.model.viscosity_exponent,

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from coldphase.errors import DataError
-from postproc.analysis import Analysis
+from postproc.results.analysis import Analysis
 
 
 @dataclass(frozen=True)

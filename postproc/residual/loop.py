@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from postproc.analysis import Analysis
+from postproc.results.analysis import Analysis
 from postproc.residual.candidates import LIBRARY, Candidate, MissingSignal, PhasePair
 from postproc.residual.curve import Residual, residual_of
 from postproc.residual.drive import drive_shift_g_s

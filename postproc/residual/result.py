@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from postproc.analysis import Analysis, TableRow
+from postproc.results.analysis import Analysis, TableRow
 from postproc.residual.candidates import Candidate
 from postproc.residual.curve import Residual
 from postproc.residual.fit import bin_grams, bin_starts

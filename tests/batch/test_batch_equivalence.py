@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from postproc.analysis import DISTANCES_KM
+from postproc.results.analysis import DISTANCES_KM
 from postproc.batch.runner import BatchResult, run_batch
 from postproc.batch.runs import find_runs
 from postproc.batch.schema import CANDIDATES, DISTANCE_SHARES, SHARES, distance_column

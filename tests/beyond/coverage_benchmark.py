@@ -16,6 +16,7 @@ import json
 import sys
 import tempfile
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,29 +28,30 @@ from daq.sim.characterization import characterization_toml  # noqa: E402
 from daq.sim.engine import PHYSICS  # noqa: E402
 from daq.sim.output import write_run  # noqa: E402
 from daq.sim.simulator import SimConfig, simulate  # noqa: E402
-from postproc.intervals import KEYS  # noqa: E402
+from postproc.results.intervals import KEYS  # noqa: E402
 from postproc.models.cold_phase import EFFECTS  # noqa: E402
-from postproc.pipeline import analyse  # noqa: E402
+from postproc.models.options import ModelOptions  # noqa: E402
+from postproc.pipeline.analyse import analyse  # noqa: E402
 
 
 def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, float, float, float]]:
     """Share -> (lo, share, hi, truth) for one seed."""
     path = Path(root) / f"s{seed}_{int(rich)}{wall}.mcap"
     write_run(simulate(SimConfig(seed=seed, physics=PHYSICS if rich else (), head_thermocouple=wall == "head")), path)
-    kw = {"wall_temperature": wall}
+    engine, options = None, ModelOptions(wall_temperature=wall)
     if rich:
         engine = Path(root) / "engine_rich.toml"
-        kw |= {"engine_path": engine, "friction_temperature": "film", "evo_loss": "polytropic"}
-    a = analyse(path, **kw)
+        options = replace(options, friction_temperature="film", evo_loss="polytropic")
+    a = analyse(path, engine, options=options)
     truth_all = json.loads(testsheet.truth_path(path).read_text())
     truth = truth_all["share_pct"]
-    shares, intervals = a.shares_pct(), a.intervals_pct()
+    shares, intervals = a.shares_pct(), a.intervals_pct
     out = {k: (intervals[k][0], shares[k], intervals[k][1], truth[k]) for k in KEYS}
     # Per driven distance (Fig. 8): in grams, so the two sides' different hot denominators cancel.
     curve = truth_all["cumulative_share_pct"]
     hot_true_g = truth_all["phases"]["phase3"]["fuel_g"]
     hot_cum_g = np.cumsum(a.model.hot_g_s) * a.dt_s
-    for entry in a.per_distance()[:-1]:  # the phase's end is the row above
+    for entry in a.per_distance[:-1]:  # the phase's end is the row above
         row = int(round(entry["time_in_phase_s"] / a.dt_s)) - 1
         to_g = hot_cum_g[row] / 100.0
         for e in EFFECTS:

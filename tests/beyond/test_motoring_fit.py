@@ -16,7 +16,7 @@ from daq.sim.motoring import MotoringSchedule, motoring_test
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, Simulator, simulate
 from postproc.engine_file import load_engine
-from postproc.fit_motoring import Plateau, fit_motoring, fit_plateaus
+from postproc.fits.fit_motoring import Plateau, fit_motoring, fit_plateaus
 from postproc.models.lubricant import fmep_ratio
 
 SCHEDULE = MotoringSchedule(dwell_s=20.0, settle_s=300.0)

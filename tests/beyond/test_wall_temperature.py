@@ -20,7 +20,7 @@ from daq.sim.engine import PHYSICS
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
 from postproc.engine_file import load_engine
-from postproc.fit_friction import fit_friction
+from postproc.fits.fit_friction import fit_friction
 from postproc.models.cold_phase import EFFECTS
 
 @pytest.mark.parametrize("physics", [(), PHYSICS], ids=["paper physics", "rich physics"])
@@ -33,7 +33,7 @@ def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run,
     on_head = analysis_of(run, wall_temperature="head", **kw)
     assert truth - on_coolant > 0.6  # the paper's form: the walls lead the coolant
     assert on_head.shares_pct()["engine_hardware"] == pytest.approx(truth, abs=0.25)
-    lo, hi = on_head.intervals_pct()["engine_hardware"]
+    lo, hi = on_head.intervals_pct["engine_hardware"]
     assert lo <= truth <= hi and lo <= on_coolant  # the other wall temperature is inside the interval
     alternatives = on_head.alternatives["engine_hardware"]
     assert sorted(alternatives) == ["coolant", "estimate", "head"]
@@ -69,7 +69,7 @@ def test_the_wall_estimate_brings_the_hardware_share_near_the_truth(sim_run, ana
     estimated = analysis_of(run, wall_temperature="estimate", **kw)
     share = estimated.shares_pct()["engine_hardware"]
     assert abs(share - truth) < 0.5 < truth - on_coolant
-    lo, hi = estimated.intervals_pct()["engine_hardware"]
+    lo, hi = estimated.intervals_pct["engine_hardware"]
     assert lo <= truth <= hi and lo <= on_coolant
 
 

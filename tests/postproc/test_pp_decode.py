@@ -10,8 +10,8 @@ from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
 from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from postproc import names
-from postproc.align import align, resample
-from postproc.decode import Series, decode, unwrap_counter
+from postproc.pipeline.align import align, resample
+from postproc.pipeline.decode import Series, decode, unwrap_counter
 
 DBC = load_dbc()
 EMS_1, EMS_2, TCM = 0x0C0, 0x0D0, 0x6E0

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from coldphase.errors import DataError
-from postproc.fit_friction import fit_friction
+from postproc.fits.fit_friction import fit_friction
 
 TRUE_EXPONENT, TRUE_UA = 0.22, 140.0
 

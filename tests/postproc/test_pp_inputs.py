@@ -13,10 +13,10 @@ from coldphase import testsheet
 from coldphase.errors import DataError
 from coldphase.runfile import read_run
 from coldphase.records import FrameBatch, SignalBatch
-from postproc.decode import decode
+from postproc.pipeline.decode import decode
 from coldphase.codec import load_dbc
 from postproc.models.cold_phase import EFFECTS
-from postproc.pipeline import analyse
+from postproc.pipeline.analyse import analyse
 
 SOAK_START_S = 1500.0  # inside the 600 s engine-off soak of the simulated FTP-75
 

@@ -69,7 +69,7 @@ def test_table1_adds_up_and_per_distance_ends_at_the_shares(ftp_runs, analysis_o
     assert table[-1].increase_pct == pytest.approx(shares["model_total"])
     steps = np.diff([r.fuel_g for r in table[3:]])
     assert steps == pytest.approx([a.effect_g()[e] for e in EFFECTS])
-    rows = a.per_distance()
+    rows = a.per_distance
     assert [r["distance_km"] for r in rows][:5] == [1.0, 2.0, 3.0, 4.0, 5.0] and len(rows) == 6
     assert rows[-1]["distance_km"] == pytest.approx(5.78, abs=0.02)
     for e in EFFECTS:

@@ -7,8 +7,8 @@ from collections.abc import Callable
 import pytest
 from residual_matrix import build
 
-from postproc.analysis import Analysis
-from postproc.pipeline import analyse
+from postproc.results.analysis import Analysis
+from postproc.pipeline.analyse import analyse
 
 
 @pytest.fixture(scope="session")

@@ -21,12 +21,11 @@ EFFECTS = ("none",) + IN_LIBRARY + (OUTSIDE,)
 def one_run(path: Path, seed: int, ambient_degc: float, effect: str) -> dict:
     from daq.sim.output import write_run
     from daq.sim.simulator import SimConfig, simulate
-    from postproc.pipeline import analyse
-    from postproc.residual.loop import close_loop
+    from postproc.pipeline.analyse import analyse
 
     run = simulate(SimConfig(ambient_degc=ambient_degc, seed=seed, effects=() if effect == "none" else (effect,)))
     write_run(run, path)
-    return {"path": path, "loop": close_loop(analyse(path)).summary(), "truth": run.truth["share_pct"]}
+    return {"path": path, "loop": analyse(path).residual.summary(), "truth": run.truth["share_pct"]}
 
 
 def build(folder: Path) -> dict[tuple[str, str], dict]:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from residual_matrix import CONFIGS
 
-from postproc.analysis import Analysis
+from postproc.results.analysis import Analysis
 from postproc.residual.candidates import PhasePair, crankcase_vapour, gearbox_drag
 from postproc.residual.loop import close_loop
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from coldphase.errors import DataError
-from postproc.residual import html as residual_html
+from postproc.pipeline.analyse import with_residual
+from postproc.report import residual as residual_html
 from postproc.residual.candidates import converter, crankcase_vapour, gearbox_drag
 from postproc.residual.fit import fit_curve, score
 from postproc.residual.loop import close_loop
@@ -111,5 +112,6 @@ def test_no_ecu_fuel_means_no_residual_in_one_sentence(analysis_of):
     a = replace(analysis_of("seed1_25C", "none"), cold_ecu=None)
     with pytest.raises(DataError, match="no ECU fuel signal"):
         close_loop(a)
+    a = with_residual(a)  # what analyse() stores: no result, and why
     assert "No residual" in residual_html.section(a)
     assert "no ECU fuel signal" in residual_html.summary_entry(a)["error"]

@@ -16,7 +16,7 @@ from functools import cached_property
 import numpy as np
 import pandas as pd
 
-from postproc.analysis import Analysis
+from postproc.results.analysis import Analysis
 from postproc.models.cold_phase import EFFECTS, PhaseInputs, run_model
 from postproc.models.hot_map import hot_fuel_g_s
 from postproc.residual.curve import measured_flows_g_s
@@ -75,22 +75,19 @@ class PhasePair:
 
     @cached_property
     def hot_inputs(self) -> PhaseInputs:
-        return self.a.inputs[1]  # the model's own reading of the phase
+        return self.a.inputs.hot  # the model's own reading of the phase
 
     @cached_property
     def model_at_cold_points_g_s(self) -> np.ndarray:
         """The paper's cold-phase flow on the cold phase's own operating points (speed, torque, fuel cut),
         with the hot map on the same bag scale: the model's answer had the hot phase run there too."""
         a = self.a
-        cold = a.inputs[0]
+        cold = a.inputs.cold
         moved = replace(self.hot_inputs, speed_rpm=cold.speed_rpm, torque_nm=cold.torque_nm,
                         fuelled_fraction=cold.fuelled_fraction)
         raw = hot_fuel_g_s(a.engine.fuel_map, moved.speed_rpm, moved.torque_nm, moved.fuelled_fraction)
         same_scale_bag_g = a.model.hot_scale * float(raw.sum() * a.dt_s)
-        evo = "engine" if np.isscalar(a.model.evo_reference_deg) else "hot"
-        model = run_model(cold, moved, a.engine, same_scale_bag_g, a.dt_s, evo, a.model.viscosity_exponent,
-                          a.model.ua_w_per_k, friction_temperature=a.model.friction_temperature,
-                          evo_loss=a.model.evo_loss, wall_temperature=a.model.wall_temperature)
+        model = run_model(replace(a.inputs, hot=moved, hot_bag_g=same_scale_bag_g), a.engine, a.model.options)
         return model.hot_g_s + sum(model.effect_g_s[e] for e in EFFECTS)
 
     @cached_property

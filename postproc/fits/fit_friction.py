@@ -16,8 +16,8 @@ instead. The uncertainty is the statistical one (profile of the squared error,
 inflated for correlated residuals) combined with the disagreement between fits on
 the early and the late half of the warm-up, which model error shows up as.
 
-Both are bounded by physics: i to the documented range I_RANGE (postproc/intervals.py),
-UA to 0..UA_MAX_W_PER_K (postproc/closure.py). Since the squared error is quadratic in
+Both are bounded by physics: i to the documented range I_RANGE (postproc/results/intervals.py),
+UA to 0..UA_MAX_W_PER_K (postproc/results/closure.py). Since the squared error is quadratic in
 UA and single-valleyed in i, the bounded optimum is the unbounded one clipped to the
 bound; a fit that lands on a bound keeps what it asked for and says what that implies,
 and is never given as a result.
@@ -34,13 +34,13 @@ import pandas as pd
 
 from coldphase.errors import DataError
 from postproc import names
-from postproc.align import DT_S
-from postproc.closure import UA_MAX_W_PER_K
+from postproc.pipeline.align import DT_S
+from postproc.results.closure import UA_MAX_W_PER_K
 from postproc.engine_file import EngineData, WallNode, load_engine
-from postproc.intervals import I_RANGE
+from postproc.results.intervals import I_RANGE
 from postproc.models.lubricant import extra_friction_nm
 from postproc.models.wall_estimate import fit_wall_node
-from postproc.prepare import Progress, prepare, silent
+from postproc.pipeline.prepare import Progress, prepare, silent
 
 EXPONENT_GRID = np.arange(0.0, 1.2001, 0.01)  # wider than I_RANGE: to say what a fit beyond a bound asks for
 HOT_END_S = 60.0

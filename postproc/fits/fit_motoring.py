@@ -28,11 +28,11 @@ import pandas as pd
 
 from coldphase.errors import BadInputError, DataError
 from postproc import names
-from postproc.align import DT_S
+from postproc.pipeline.align import DT_S
 from postproc.engine_file import EngineData, load_engine
 from postproc.models.cold_phase import FRICTION_TEMPERATURES
 from postproc.models.lubricant import PA_PER_BAR, fmep_ratio
-from postproc.prepare import Progress, prepare, silent
+from postproc.pipeline.prepare import Progress, prepare, silent
 
 MIN_RPM = 300.0
 STEADY_WINDOW_S = 5.0        # speed and oil temperature judged over this centred window

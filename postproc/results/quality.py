@@ -10,12 +10,12 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
-from postproc.align import DT_S
-from postproc.decode import FrameQuality
+from postproc.pipeline.align import DT_S
+from postproc.pipeline.decode import FrameQuality
 from postproc.engine_file import EngineData
-from postproc.load import Bags
-from postproc.measured import MeasuredFuel
-from postproc.phases import Phase
+from postproc.pipeline.load import Bags
+from postproc.pipeline.measured import MeasuredFuel
+from postproc.pipeline.phases import Phase
 from postproc.schedule import phase1_distance_km
 
 COLD_START_MAX_EXCESS_K = 10.0  # coolant this far above ambient at the cold start: not a cold start

@@ -1,8 +1,8 @@
 """The report's residual section and summary.json's ``"residual"`` entry, from an ``Analysis``.
 
-The report's page and its summary both show the loop, so ``loop_of`` runs it once per
-Analysis; a run without an ECU fuel signal has no measured curve and gets one line
-saying so instead of a section.
+The loop ran once in ``pipeline.analyse`` and its result is the Analysis's ``residual``;
+a run without an ECU fuel signal has none, and ``residual_error`` says why in the one line
+shown instead of a section.
 """
 
 from __future__ import annotations
@@ -11,26 +11,10 @@ import base64
 from html import escape
 from typing import Any
 
-from coldphase.errors import DataError
-from postproc.report.markup import table as _table
-from postproc.analysis import Analysis
-from postproc.residual.loop import close_loop
-from postproc.residual.plots import residual_figure
+from postproc.report.render import table as _table
+from postproc.report.residual_plots import residual_figure
 from postproc.residual.result import ResidualResult
-
-_last: tuple[Analysis, ResidualResult | DataError] | None = None
-
-
-def loop_of(a: Analysis) -> ResidualResult | DataError:
-    """``close_loop(a)``, computed once for the last Analysis asked about (the data error if there is none)."""
-    global _last
-    if _last is None or _last[0] is not a:
-        try:
-            _last = (a, close_loop(a))
-        except DataError as error:
-            _last = (a, error)
-    return _last[1]
-
+from postproc.results.analysis import Analysis
 
 
 def _key(r: ResidualResult) -> str:
@@ -74,10 +58,10 @@ def _table1(a: Analysis, r: ResidualResult) -> str:
 
 def section(a: Analysis) -> str:
     """The report's residual section, an <h2> and what follows it."""
-    r = loop_of(a)
+    r = a.residual
     head = "<h2>Residual: what the paper's model leaves, and what explains it</h2>"
-    if isinstance(r, DataError):
-        return f'{head}<p class="note">No residual: {escape(str(r))}.</p>'
+    if r is None:
+        return f'{head}<p class="note">No residual: {escape(str(a.residual_error))}.</p>'
     png = base64.b64encode(residual_figure(r)).decode()
     shape = "".join(f"<li>{escape(s)}</li>" for s in r.shape)
     verdict = (f"<p><b>The residual is not explained.</b></p><ul>{shape}</ul>" if r.unexplained else
@@ -105,5 +89,4 @@ is the block jackknife combined with the difference from the 10 s-bin fit.</p>
 
 def summary_entry(a: Analysis) -> dict[str, Any]:
     """summary.json's ``"residual"``."""
-    r = loop_of(a)
-    return {"error": str(r)} if isinstance(r, DataError) else r.summary()
+    return {"error": str(a.residual_error)} if a.residual is None else a.residual.summary()

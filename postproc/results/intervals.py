@@ -36,12 +36,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from postproc.engine_file import FuelMap
-
 import numpy as np
 
-from postproc.models.cold_phase import EFFECTS, PhaseInputs, run_model, wall_temperatures
+from postproc.engine_file import EngineData, FuelMap
+from postproc.models.cold_phase import EFFECTS, ModelInputs, PhaseInputs, run_model, wall_temperatures
 from postproc.models.hot_map import hot_fuel_g_s
+from postproc.models.options import ModelOptions
 
 Z95 = 1.96
 BAG_NOISE_PCT = 0.3
@@ -57,35 +57,38 @@ def _cumulative_g(model, dt_s: float) -> dict[str, np.ndarray]:
     return {k: np.cumsum(v) * dt_s for k, v in flows.items()}
 
 
-def scenario_curves(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float, evo_reference: str,
-                    viscosity_exponent: float, ua_w_per_k: float | None, choices: dict[str, str],
+def _other_choices(inputs: ModelInputs, options: ModelOptions) -> list[tuple[str, ModelOptions]]:
+    """``field=value`` and the options with each modelling choice not taken, one at a time: the other
+    friction temperature, the other EVO loss, every other wall temperature the phases allow."""
+    friction = "film" if options.friction_temperature == "sump" else "sump"
+    evo_loss = "polytropic" if options.evo_loss == "linear" else "linear"
+    others = [(f"friction_temperature={friction}", replace(options, friction_temperature=friction)),
+              (f"evo_loss={evo_loss}", replace(options, evo_loss=evo_loss))]
+    return others + [(f"wall_temperature={w}", replace(options, wall_temperature=w))
+                     for w in wall_temperatures(inputs.cold, inputs.hot) if w != options.wall_temperature]
+
+
+def scenario_curves(inputs: ModelInputs, engine: EngineData, options: ModelOptions,
                     i_sigma: float) -> dict[str, dict[str, np.ndarray]]:
     """Scenario name -> every share's cumulative fuel per row (g), so that an interval can be had at
-    any distance (shares_at); ``choices``: run_model's friction_temperature, evo_loss and wall_temperature."""
-    base = dict(choices)
-    chosen = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k, **base)
+    any distance (shares_at); ``options`` carry the i the chosen model ran with."""
+    dt_s, base = inputs.dt_s, options
+    chosen = run_model(inputs, engine, base)
     out = {"chosen": _cumulative_g(chosen, dt_s)}
     for sign in (-1, +1):
-        i = float(np.clip(viscosity_exponent + sign * Z95 * i_sigma, *I_RANGE))
-        out[f"i={i:.3f}"] = _cumulative_g(run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, i, ua_w_per_k,
-                                                    **base), dt_s)
-    others = [("friction_temperature", "film" if base["friction_temperature"] == "sump" else "sump"),
-              ("evo_loss", "polytropic" if base["evo_loss"] == "linear" else "linear")]
-    others += [("wall_temperature", w) for w in wall_temperatures(cold, hot) if w != base["wall_temperature"]]
-    for key, other in others:
-        m = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k,
-                      **(base | {key: other}))
-        out[f"{key}={other}"] = _cumulative_g(m, dt_s)
+        i = float(np.clip(base.viscosity_exponent + sign * Z95 * i_sigma, *I_RANGE))
+        out[f"i={i:.3f}"] = _cumulative_g(run_model(inputs, engine, replace(base, viscosity_exponent=i)), dt_s)
+    for name, other in _other_choices(inputs, base):
+        out[name] = _cumulative_g(run_model(inputs, engine, other), dt_s)
     fmap = engine.fuel_map
     for name, cols in (("map, even torque points", slice(None, None, 2)), ("map, odd torque points", slice(1, None, 2))):
         coarse = replace(engine, fuel_map=FuelMap(fmap.speed_rpm, fmap.torque_nm[cols], fmap.fuel_g_per_s[:, cols]))
-        out[name] = _cumulative_g(run_model(cold, hot, coarse, hot_bag_g, dt_s, evo_reference, viscosity_exponent,
-                                            ua_w_per_k, **base), dt_s)
+        out[name] = _cumulative_g(run_model(inputs, coarse, base), dt_s)
     # Every effect on the cold phase's operating points, the hot map on the same bag scale.
+    cold, hot = inputs.cold, inputs.hot
     moved = replace(hot, speed_rpm=cold.speed_rpm, torque_nm=cold.torque_nm, fuelled_fraction=cold.fuelled_fraction)
     raw_g = float(hot_fuel_g_s(engine.fuel_map, moved.speed_rpm, moved.torque_nm, moved.fuelled_fraction).sum() * dt_s)
-    m = run_model(cold, moved, engine, chosen.hot_scale * raw_g, dt_s, evo_reference, viscosity_exponent,
-                  ua_w_per_k, **base)
+    m = run_model(replace(inputs, hot=moved, hot_bag_g=chosen.hot_scale * raw_g), engine, base)
     at_cold = _cumulative_g(m, dt_s)
     at_cold["operating_points"] = out["chosen"]["operating_points"] + sum(
         out["chosen"][e] - at_cold[e] for e in EFFECTS)  # what is left of the same total for the operating points

@@ -13,10 +13,10 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
-from postproc.align import DT_S, align
-from postproc.decode import Decoded, decode
-from postproc.load import LoadedRun, load_run
-from postproc.phases import engine_starts_s
+from postproc.pipeline.align import DT_S, align
+from postproc.pipeline.decode import Decoded, decode
+from postproc.pipeline.load import LoadedRun, load_run
+from postproc.pipeline.phases import engine_starts_s
 
 Progress = Callable[[str, float], None]  # (what is being done, overall fraction done 0..1)
 

@@ -6,27 +6,14 @@ Agg backend, drawn from the ``ResidualResult`` alone, like the report's other fi
 
 from __future__ import annotations
 
-import io
+import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from postproc.residual.result import ResidualResult  # noqa: E402
+from postproc.residual.result import ResidualResult
+from postproc.report.render import plt, png
 
 BEFORE, AFTER, DRIVE = "#9a9a9a", "#1b1b1b", "#7fa6c9"
 EFFECT_COLOURS = ("#1a9850", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#a6761d")
-DPI = 110
 MG_PER_G = 1000.0
-
-
-def _png(figure: plt.Figure) -> bytes:
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
-    plt.close(figure)
-    return buffer.getvalue()
 
 
 def _cumulative(axis: plt.Axes, x: np.ndarray, r: ResidualResult, label: str) -> None:
@@ -70,7 +57,7 @@ def residual_figure(r: ResidualResult) -> bytes:
 
     _scores(axes[1, 1], r)
     figure.tight_layout()
-    return _png(figure)
+    return png(figure)
 
 
 def _scores(axis: plt.Axes, r: ResidualResult) -> None:

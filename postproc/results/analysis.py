@@ -1,27 +1,41 @@
-"""The result of one analysis: aligned phases, per-effect fuel curves, the Table 1 rows.
+"""The result of one analysis: aligned phases, per-effect fuel curves, the Table 1 rows, the residual loop.
 
-Everything the report shows is derived here from the aligned time series and the
-model's per-row flows, and nothing else: a later residual loop (measured minus model
-over time, candidate effects from other signals) takes ``flows()``, ``curves()`` and
-the two phase tables and adds its own rows, without re-running the pipeline.
+``pipeline.analyse`` computes it once; every renderer (report page, summary.json, CSVs,
+the batch row, hence the fleet page) reads it and computes nothing. What the report
+shows is derived here from the aligned time series and the model's per-row flows, and
+nothing else; the derived values that cost (closure, intervals, per-distance shares)
+are computed on first use and kept, and ``dataclasses.replace`` makes an Analysis of its
+own that computes them afresh. The residual loop (measured minus model over time,
+candidate effects from other signals) reads ``flows()``, ``curves()`` and the two phase
+tables; its result is stored in ``residual``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
-from postproc.closure import Closure, bag_closing_ua
-from postproc.decode import FrameQuality
-from postproc.intervals import share_intervals, shares_at
+from postproc import names
+from postproc.results.closure import Closure, bag_closing_ua
+from postproc.pipeline.decode import FrameQuality
+from postproc.results.intervals import share_intervals, shares_at
 from postproc.engine_file import EngineData
-from postproc.load import Bags
-from postproc.measured import MeasuredFuel, measured_increase_curve_pct
-from postproc.models.cold_phase import EFFECTS, ModelResult, PhaseInputs
-from postproc.phases import Phase
+from postproc.pipeline.load import Bags
+from postproc.pipeline.measured import MeasuredFuel, measured_increase_curve_pct
+from postproc.models.cold_phase import EFFECTS, ModelInputs, ModelResult
+from postproc.models.options import ModelOptions
+from postproc.pipeline.phases import Phase
+from postproc.results.quality import COLD_START_MAX_EXCESS_K
+
+if TYPE_CHECKING:  # the residual loop reads an Analysis; its result only travels in one
+    from postproc.residual.result import ResidualResult
+
+__all__ = ["DISTANCES_KM", "EFFECTS", "EFFECT_LABELS", "Analysis", "TableRow"]  # what renderers take from here
 
 DISTANCES_KM = (1.0, 2.0, 3.0, 4.0, 5.0)  # plus the end of the phase: six in all
 EFFECT_LABELS = {"lubricant": "lubricant", "catalyst_ignition": "catalyst ignition",
@@ -63,7 +77,10 @@ class Analysis:
     alternatives: dict[str, dict[str, float]] = field(default_factory=dict)  # effect -> choice -> share, %
     scenarios: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # intervals.scenario_curves
     sampling_g: np.ndarray | None = None  # intervals.sampling_halfwidth_g: the operating points' row sampling
-    inputs: tuple[PhaseInputs, PhaseInputs] | None = None  # what the model read of the cold and the hot phase
+    inputs: ModelInputs | None = None  # what the model read of the cold and the hot phase
+    options: ModelOptions = field(default_factory=ModelOptions)  # what the model ran with
+    residual: ResidualResult | None = None  # the residual loop's result (pipeline.analyse runs it)
+    residual_error: str | None = None  # why there is none (no ECU fuel signal, ...)
 
     @property
     def time_in_phase_s(self) -> np.ndarray:
@@ -73,6 +90,17 @@ class Analysis:
     def cold_distance_km(self) -> np.ndarray:
         """Distance the cold phase has driven at the end of each row."""
         return self.cold["distance_km"].to_numpy()
+
+    @property
+    def coolant_start_degc(self) -> float | None:
+        """The cold phase's first coolant reading: how cold the start was."""
+        coolant = self.cold[names.COOLANT].dropna()
+        return float(coolant.iloc[0]) if coolant.size else None
+
+    def not_cold_start(self, ambient_degc: float | None) -> bool:
+        """The coolant started more than COLD_START_MAX_EXCESS_K above the test's ambient."""
+        start = self.coolant_start_degc
+        return start is not None and ambient_degc is not None and start - ambient_degc > COLD_START_MAX_EXCESS_K
 
     def flows(self) -> pd.DataFrame:
         """Fuel flows per row, g/s: the adjusted hot simulation, each effect's step, the ECU's."""
@@ -95,15 +123,17 @@ class Analysis:
             shares["operating_points"] = float(self.model.operating_points_g_s.sum()) * self.dt_s / self.bags.hot_g * 100.0
         return shares
 
+    @cached_property
     def closure(self) -> Closure:
-        """The paper's bag-closing UA, bounded (postproc/closure.py): a check on the split, not a result."""
+        """The paper's bag-closing UA, bounded (postproc/results/closure.py): a check on the split, not a result."""
         per_ua = self.effect_g()["engine_hardware"] / self.bags.hot_g * 100.0 / self.model.ua_w_per_k \
             if self.model.ua_w_per_k > 0 else 0.0
         return bag_closing_ua(self.shares_pct(), per_ua, self.model.ua_w_per_k)
 
+    @cached_property
     def intervals_pct(self) -> dict[str, tuple[float, float]]:
-        """[lo, hi] of every effect's and the operating points' share, % of the hot bag (postproc/intervals.py)."""
-        c = self.closure()
+        """[lo, hi] of every effect's and the operating points' share, % of the hot bag (results/intervals.py)."""
+        c = self.closure
         closing = None if c.bound == "upper" or not np.isfinite(c.unbounded_ua_w_per_k) else max(c.gap_pct, 0.0)
         return self._intervals_at(-1, self.bags.hot_g, self.shares_pct()["measured"], closing)
 
@@ -134,6 +164,7 @@ class Analysis:
             table["measured"] = measured
         return pd.DataFrame(table)
 
+    @cached_property
     def per_distance(self) -> list[dict[str, float]]:
         """Each effect's excess over the first d km of the cold phase, % of the hot phase's fuel
         over the same stretch (the adjusted hot simulation), at 1..5 km and the phase's end."""
@@ -142,7 +173,7 @@ class Analysis:
         ends = [float(d) for d in DISTANCES_KM if d < distance[-1]] + [float(distance[-1])]
         measured = self.measured_curve_pct()
         op = self.model.operating_points_g_s
-        closes = self.closure().bound != "upper"  # as intervals_pct: a closure on its upper bound is no estimate
+        closes = self.closure.bound != "upper"  # as intervals_pct: a closure on its upper bound is no estimate
         out = []
         for d in ends:
             row = min(int(np.searchsorted(distance, d - 1e-9)), distance.size - 1)
@@ -198,9 +229,9 @@ class Analysis:
         if op is None:
             return []
         g = float(op.sum() * self.dt_s)
-        rows = [row for effect, chosen, what in (("lubricant", self.model.friction_temperature, "friction temperature"),
-                                                 ("catalyst_evvt", self.model.evo_loss, "EVO loss"),
-                                                 ("engine_hardware", self.model.wall_temperature, "wall temperature"))
+        rows = [row for effect, chosen, what in (("lubricant", self.options.friction_temperature, "friction temperature"),
+                                                 ("catalyst_evvt", self.options.evo_loss, "EVO loss"),
+                                                 ("engine_hardware", self.options.wall_temperature, "wall temperature"))
                 if effect in self.alternatives
                 for row in self._alternative_rows(effect, chosen, EFFECT_LABELS[effect], what)]
         return rows + [TableRow("operating points (beyond the paper)", g, g / self.bags.hot_g * 100.0,

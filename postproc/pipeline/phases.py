@@ -17,7 +17,7 @@ import pandas as pd
 
 from coldphase.errors import DataError
 from postproc import names
-from postproc.decode import GAP_S, Series
+from postproc.pipeline.decode import GAP_S, Series
 from postproc.schedule import KMH_PER_MPS, phase1_kmh
 
 MIN_CORRELATION = 0.9

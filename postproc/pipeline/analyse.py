@@ -1,0 +1,115 @@
+"""``analyse()``: one run (or a cold and a hot file) to an ``Analysis``, computed once, in one direction.
+
+load -> decode -> align on 10 Hz -> find the phases (``find``) -> what the model reads
+(``inputs``) -> the paper's models with the options given, every choice not taken beside
+them and the intervals' scenarios -> the residual loop -> one Analysis. The command line and
+a batch runner both call this, and the renderers only read what it returns; it prints
+nothing and reports progress through an optional callback, so it runs the same under rich
+or Dask.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import replace
+from pathlib import Path
+
+from coldphase.errors import DataError
+from postproc import names
+from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
+from postproc.engine_file import EngineData, load_engine
+from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
+from postproc.models.options import ModelOptions
+from postproc.pipeline.align import DT_S
+from postproc.pipeline.find import find
+from postproc.pipeline.inputs import checked, phase_inputs, phase_table
+from postproc.pipeline.load import bags_of
+from postproc.pipeline.measured import ecu_fuel
+from postproc.pipeline.notes import data_notes
+from postproc.pipeline.phases import following
+from postproc.pipeline.prepare import Progress, silent
+from postproc.residual.loop import close_loop
+from postproc.residual.thresholds import LoopOptions
+from postproc.results.analysis import Analysis
+from postproc.results.intervals import sampling_halfwidth_g, scenario_curves
+
+
+@contextmanager
+def _naming_file(path: Path) -> Iterator[None]:
+    try:
+        yield
+    except DataError as error:
+        raise DataError(f"{path}: {error}") from None
+
+
+def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_path: str | Path | None = None,
+            options: ModelOptions = ModelOptions(), loop: LoopOptions = LoopOptions(),
+            progress: Progress | None = None) -> Analysis:
+    """The paper's cold-phase analysis of one FTP-75 recording, or of a cold and a separate hot file.
+
+    ``engine_path`` None takes the simulated vehicle's engine file; ``options`` choose beyond
+    the paper and override the engine file's i and UA (models/options.py); ``loop`` holds the
+    residual loop's bars.
+    """
+    report = progress or silent
+    cold_path = Path(run_path)
+    engine = load_engine(engine_path)
+    found = find(cold_path, None if hot_path is None else Path(hot_path), report)
+    cold_file, hot_file = found.cold_file, found.hot_file
+    hot_path = found.hot_phase.source
+    bags = bags_of(cold_file.loaded.test, str(cold_path), hot_file.loaded.test if hot_file is not cold_file else None)
+    density = bags.density_kg_per_l or engine.density_kg_per_l
+
+    cold, hot = phase_table(cold_file, found.cold_phase), phase_table(hot_file, found.hot_phase)
+    # On its own time base a phase follows the schedule a little differently than on the run's grid.
+    found = replace(found,
+                    cold_phase=replace(found.cold_phase, **following(cold[names.VEHICLE_SPEED].to_numpy(), DT_S)),
+                    hot_phase=replace(found.hot_phase, **following(hot[names.VEHICLE_SPEED].to_numpy(), DT_S)))
+    filled = checked(cold, "cold", cold_path), checked(hot, "hot", hot_path)
+
+    report("running the model", 0.9)
+    cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
+    inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
+                         phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
+    with _naming_file(cold_path):
+        model = run_model(inputs, engine, options)
+    alternatives = alternative_shares(inputs, engine, options)
+    scenarios = scenario_curves(inputs, engine, replace(options, viscosity_exponent=model.viscosity_exponent),
+                                engine.viscosity_exponent_sigma)
+    sampling_g = sampling_halfwidth_g(inputs.cold, inputs.hot, engine.fuel_map, model.hot_scale, DT_S)
+
+    notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
+    qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
+    analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
+                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs, options)
+    report("closing the loop", 0.95)
+    analysis = with_residual(analysis, loop)
+    report("done", 1.0)
+    return analysis
+
+
+def with_residual(a: Analysis, loop: LoopOptions = LoopOptions()) -> Analysis:
+    """The Analysis with the residual loop's result stored in it, or why there is none (``residual_error``)."""
+    try:
+        result = close_loop(a, loop.min_gain, loop.max_rms_pct, loop.max_final_pct)
+    except DataError as error:
+        return replace(a, residual=None, residual_error=str(error))
+    return replace(a, residual=result, residual_error=None)
+
+
+def alternative_shares(inputs: ModelInputs, engine: EngineData, options: ModelOptions) -> dict[str, dict[str, float]]:
+    """Lubricant share under each friction temperature, EVVT share under each EVO form and hardware
+    share under each wall temperature the phases allow, % of the hot bag: how much a share moves
+    with a modelling choice the paper does not offer."""
+    choices = [("friction_temperature", "lubricant", FRICTION_TEMPERATURES),
+               ("evo_loss", "catalyst_evvt", EVO_LOSSES)]
+    walls = wall_temperatures(inputs.cold, inputs.hot)
+    if len(walls) > 1:
+        choices.append(("wall_temperature", "engine_hardware", walls))
+    out: dict[str, dict[str, float]] = {effect: {} for _, effect, _ in choices}
+    for key, effect, values in choices:
+        for choice in values:
+            m = run_model(inputs, engine, replace(options, **{key: choice}))
+            out[effect][choice] = float(m.effect_g_s[effect].sum() * inputs.dt_s / inputs.hot_bag_g * 100.0)
+    return out

@@ -1,0 +1,61 @@
+"""One file (or a cold and a hot one) prepared, and the cold and the hot phase found in it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from coldphase.errors import DataError
+from postproc import names
+from postproc.pipeline.align import DT_S
+from postproc.pipeline.phases import Phase, find_phase, find_phases
+from postproc.pipeline.prepare import Prepared, Progress, prepare
+
+PHASE_FINDING = (names.VEHICLE_SPEED, names.ENGINE_RUNNING)  # what the whole-run table needs
+
+
+@dataclass(frozen=True)
+class Found:
+    """The prepared files (one object twice for a single run) and the phases found in them."""
+
+    cold_file: Prepared
+    hot_file: Prepared
+    cold_phase: Phase
+    hot_phase: Phase
+
+    @property
+    def files(self) -> list[Prepared]:
+        return [self.cold_file] if self.hot_file is self.cold_file else [self.cold_file, self.hot_file]
+
+
+@contextmanager
+def _naming_damage(prepared: Prepared) -> Iterator[None]:
+    """A phase missing from a damaged file is most likely in the part the damage took: say so."""
+    try:
+        yield
+    except DataError as error:
+        if prepared.loaded.complete:
+            raise
+        lost = next((n for n in prepared.loaded.notes if "damaged" in n or "unreadable" in n or "cut" in n),
+                    "it was not closed")
+        raise DataError(f"{error} (the file is damaged and may have lost it: {lost})") from None
+
+
+def find(cold_path: Path, hot_path: Path | None, report: Progress) -> Found:
+    """Prepare the file(s) (0..80 % of the progress) and find phase 1 and phase 3 in them."""
+    if hot_path is None:
+        cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING)
+        report("finding the phases", 0.8)
+        with _naming_damage(cold_file):
+            cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s())
+        return Found(cold_file, hot_file, cold_phase, hot_phase)
+    cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING)
+    hot_file = prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING)
+    report("finding the phases", 0.8)
+    with _naming_damage(cold_file):
+        cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold")
+    with _naming_damage(hot_file):
+        hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot")
+    return Found(cold_file, hot_file, cold_phase, hot_phase)
