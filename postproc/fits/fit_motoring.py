@@ -30,7 +30,7 @@ from coldphase.errors import BadInputError, DataError
 from postproc import names
 from postproc.pipeline.align import DT_S
 from postproc.engine_file import EngineData, load_engine
-from postproc.models.cold_phase import FRICTION_TEMPERATURES
+from postproc.choices import FRICTION_TEMPERATURES
 from postproc.models.lubricant import PA_PER_BAR, fmep_ratio
 from postproc.pipeline.prepare import Progress, prepare, silent
 

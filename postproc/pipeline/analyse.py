@@ -82,7 +82,7 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
-                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs, options)
+                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs)
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)

@@ -28,7 +28,6 @@ from postproc.engine_file import EngineData
 from postproc.pipeline.load import Bags
 from postproc.pipeline.measured import MeasuredFuel, measured_increase_curve_pct
 from postproc.models.cold_phase import EFFECTS, ModelInputs, ModelResult
-from postproc.models.options import ModelOptions
 from postproc.pipeline.phases import Phase
 from postproc.results.quality import COLD_START_MAX_EXCESS_K
 
@@ -78,7 +77,6 @@ class Analysis:
     scenarios: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # intervals.scenario_curves
     sampling_g: np.ndarray | None = None  # intervals.sampling_halfwidth_g: the operating points' row sampling
     inputs: ModelInputs | None = None  # what the model read of the cold and the hot phase
-    options: ModelOptions = field(default_factory=ModelOptions)  # what the model ran with
     residual: ResidualResult | None = None  # the residual loop's result (pipeline.analyse runs it)
     residual_error: str | None = None  # why there is none (no ECU fuel signal, ...)
 
@@ -229,9 +227,10 @@ class Analysis:
         if op is None:
             return []
         g = float(op.sum() * self.dt_s)
-        rows = [row for effect, chosen, what in (("lubricant", self.options.friction_temperature, "friction temperature"),
-                                                 ("catalyst_evvt", self.options.evo_loss, "EVO loss"),
-                                                 ("engine_hardware", self.options.wall_temperature, "wall temperature"))
+        chosen_by = self.model.options
+        rows = [row for effect, chosen, what in (("lubricant", chosen_by.friction_temperature, "friction temperature"),
+                                                 ("catalyst_evvt", chosen_by.evo_loss, "EVO loss"),
+                                                 ("engine_hardware", chosen_by.wall_temperature, "wall temperature"))
                 if effect in self.alternatives
                 for row in self._alternative_rows(effect, chosen, EFFECT_LABELS[effect], what)]
         return rows + [TableRow("operating points (beyond the paper)", g, g / self.bags.hot_g * 100.0,
