@@ -1,9 +1,8 @@
 """One analysed run as one flat row of the fleet table, from the report's own ``summary()``.
 
-It reads the Analysis (the residual loop's result included) and computes nothing.
-
-Taking the numbers from ``summary()`` (not recomputing them) is what makes a batch row
-equal, to the digit, to the ``summary.json`` of ``postproc report`` on the same run.
+Taking the numbers from ``summary()`` (not recomputing them, the residual loop's included:
+``analyse()`` ran it once) is what makes a batch row equal, to the digit, to the
+``summary.json`` of ``postproc report`` on the same run.
 """
 
 from __future__ import annotations
@@ -14,9 +13,9 @@ from typing import Any
 from coldphase.errors import UserError
 from coldphase.runfile import read_run, sidecar_path
 from coldphase.runfile.base import parse_test_toml
-from postproc.results.analysis import DISTANCES_KM, Analysis
 from postproc.batch.schema import DISTANCE_SHARES, RESIDUAL_METRICS, SHARES, distance_column
 from postproc.report.summary import summary
+from postproc.results.analysis import DISTANCES_KM, Analysis
 
 
 def _number(value: Any) -> float | None:

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pyarrow as pa
 
-from postproc.results.analysis import DISTANCES_KM, EFFECTS
 from postproc.residual.candidates import LIBRARY
+from postproc.results.analysis import DISTANCES_KM, EFFECTS
 
 # Analysis.shares_pct()'s keys; operating_points is beyond the paper, not in model_total
 SHARES = (*EFFECTS, "model_total", "measured", "operating_points")

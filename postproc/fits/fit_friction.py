@@ -34,13 +34,13 @@ import pandas as pd
 
 from coldphase.errors import DataError
 from postproc import names
-from postproc.pipeline.align import DT_S
-from postproc.results.closure import UA_MAX_W_PER_K
 from postproc.engine_file import EngineData, WallNode, load_engine
-from postproc.results.intervals import I_RANGE
 from postproc.models.lubricant import extra_friction_nm
 from postproc.models.wall_estimate import fit_wall_node
+from postproc.pipeline.align import DT_S
 from postproc.pipeline.prepare import Progress, prepare, silent
+from postproc.results.closure import UA_MAX_W_PER_K
+from postproc.results.intervals import I_RANGE
 
 EXPONENT_GRID = np.arange(0.0, 1.2001, 0.01)  # wider than I_RANGE: to say what a fit beyond a bound asks for
 HOT_END_S = 60.0

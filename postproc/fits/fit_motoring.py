@@ -28,10 +28,10 @@ import pandas as pd
 
 from coldphase.errors import BadInputError, DataError
 from postproc import names
-from postproc.pipeline.align import DT_S
-from postproc.engine_file import EngineData, load_engine
 from postproc.choices import FRICTION_TEMPERATURES
+from postproc.engine_file import EngineData, load_engine
 from postproc.models.lubricant import PA_PER_BAR, fmep_ratio
+from postproc.pipeline.align import DT_S
 from postproc.pipeline.prepare import Progress, prepare, silent
 
 MIN_RPM = 300.0

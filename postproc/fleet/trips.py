@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from postproc.results.analysis import DISTANCES_KM
 from postproc.batch.schema import distance_column
+from postproc.results.analysis import DISTANCES_KM
 
 # Share of daily trips shorter than a length, for urban use (the figures).
 URBAN_TRIPS = {12.0: 0.2, 24.0: 0.4}

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from postproc.residual.result import ResidualResult
 from postproc.report.render import plt, png
+from postproc.residual.result import ResidualResult
 
 BEFORE, AFTER, DRIVE = "#9a9a9a", "#1b1b1b", "#7fa6c9"
 EFFECT_COLOURS = ("#1a9850", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#a6761d")

@@ -13,7 +13,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from postproc.results.analysis import Analysis
 from postproc.residual.candidates import LIBRARY, Candidate, MissingSignal, PhasePair
 from postproc.residual.curve import Residual, residual_of
 from postproc.residual.drive import drive_shift_g_s
@@ -22,6 +21,7 @@ from postproc.residual.result import AddedEffect, CandidateOutcome, ResidualResu
 from postproc.residual.select import Step, forward_select
 from postproc.residual.shape import describe
 from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN
+from postproc.results.analysis import Analysis
 
 MIN_SIGNAL_PCT = 0.1  # points of the hot bag: a signature that cannot move the curve by this is not in play
 

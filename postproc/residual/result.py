@@ -13,11 +13,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from postproc.results.analysis import Analysis, TableRow
 from postproc.residual.candidates import Candidate
 from postproc.residual.curve import Residual
 from postproc.residual.fit import bin_grams, bin_starts
 from postproc.residual.select import Step
+from postproc.results.analysis import Analysis, TableRow
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
-from postproc.results.analysis import Analysis
 from postproc.residual.fit import bin_grams, bin_starts
 from postproc.residual.result import ResidualResult
+from postproc.results.analysis import Analysis
 
 MIN_SPAN_PCT = 0.3  # points of the hot bag: smaller spans are the drive's scatter
 SMOOTH_BINS, PEAK_SHARE, MAX_SPANS = 3, 0.25, 3

@@ -21,14 +21,14 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
-from postproc.results.closure import Closure, bag_closing_ua
-from postproc.pipeline.decode import FrameQuality
-from postproc.results.intervals import share_intervals, shares_at
 from postproc.engine_file import EngineData
+from postproc.models.cold_phase import EFFECTS, ModelInputs, ModelResult
+from postproc.pipeline.decode import FrameQuality
 from postproc.pipeline.load import Bags
 from postproc.pipeline.measured import MeasuredFuel, measured_increase_curve_pct
-from postproc.models.cold_phase import EFFECTS, ModelInputs, ModelResult
 from postproc.pipeline.phases import Phase
+from postproc.results.closure import Closure, bag_closing_ua
+from postproc.results.intervals import share_intervals, shares_at
 from postproc.results.quality import COLD_START_MAX_EXCESS_K
 
 if TYPE_CHECKING:  # the residual loop reads an Analysis; its result only travels in one

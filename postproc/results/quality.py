@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
+from postproc.engine_file import EngineData
 from postproc.pipeline.align import DT_S
 from postproc.pipeline.decode import FrameQuality
-from postproc.engine_file import EngineData
 from postproc.pipeline.load import Bags
 from postproc.pipeline.measured import MeasuredFuel
 from postproc.pipeline.phases import Phase

@@ -12,13 +12,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from postproc.results.analysis import DISTANCES_KM
 from postproc.batch.runner import BatchResult, run_batch
 from postproc.batch.runs import find_runs
 from postproc.batch.schema import CANDIDATES, DISTANCE_SHARES, SHARES, distance_column
 from postproc.batch.store import ResultStore
 from postproc.batch.task import BatchOptions
 from postproc.cli import main
+from postproc.results.analysis import DISTANCES_KM
 
 PEAK_RSS_LIMIT_MB = 800.0  # one run's analysis peaks at ~440 MB in a worker
 PEAK_GROWTH_LIMIT = 1.4  # levels off after a few runs (benchmarks/bench_batch.py checks 25 a worker)

@@ -28,10 +28,10 @@ from daq.sim.characterization import characterization_toml  # noqa: E402
 from daq.sim.engine import PHYSICS  # noqa: E402
 from daq.sim.output import write_run  # noqa: E402
 from daq.sim.simulator import SimConfig, simulate  # noqa: E402
-from postproc.results.intervals import KEYS  # noqa: E402
 from postproc.models.cold_phase import EFFECTS  # noqa: E402
 from postproc.models.options import ModelOptions  # noqa: E402
 from postproc.pipeline.analyse import analyse  # noqa: E402
+from postproc.results.intervals import KEYS  # noqa: E402
 
 
 def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, float, float, float]]:

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from daq.sim.engine import PHYSICS
-from postproc.results.closure import UA_MAX_W_PER_K, bag_closing_ua
 from postproc.engine_file import FuelMap
-from postproc.results.intervals import KEYS, sampling_halfwidth_g
 from postproc.models.cold_phase import PhaseInputs
 from postproc.report.summary import summary
+from postproc.results.closure import UA_MAX_W_PER_K, bag_closing_ua
+from postproc.results.intervals import KEYS, sampling_halfwidth_g
 
 SHARES = {"lubricant": 4.0, "catalyst_ignition": 3.0, "catalyst_evvt": 1.0, "operating_points": 0.5}
 

@@ -7,8 +7,8 @@ from collections.abc import Callable
 import pytest
 from residual_matrix import build
 
-from postproc.results.analysis import Analysis
 from postproc.pipeline.analyse import analyse
+from postproc.results.analysis import Analysis
 
 
 @pytest.fixture(scope="session")

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from residual_matrix import CONFIGS
 
-from postproc.results.analysis import Analysis
 from postproc.residual.candidates import PhasePair, crankcase_vapour, gearbox_drag
 from postproc.residual.loop import close_loop
+from postproc.results.analysis import Analysis
 
 DRAG_NM = 3.0
 VAPOUR_G = 9.5

@@ -16,10 +16,10 @@ from functools import cached_property
 import numpy as np
 import pandas as pd
 
-from postproc.results.analysis import Analysis
 from postproc.models.cold_phase import EFFECTS, PhaseInputs, run_model
 from postproc.models.hot_map import hot_fuel_g_s
 from postproc.residual.curve import measured_flows_g_s
+from postproc.results.analysis import Analysis
 
 
 class MissingSignal(Exception):
