@@ -17,6 +17,9 @@ from postproc.models.options import ModelOptions
 def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--viscosity-exponent", type=float, metavar="I", help="override the engine file's i")
     p.add_argument("--ua", dest="ua_w_per_k", type=float, metavar="W_PER_K", help="override the engine file's UA")
+    p.add_argument("--viscous-fraction", type=float, metavar="X",
+                   help="override the engine file's [friction] viscous_fraction, the share of hot friction that "
+                        "scales with viscosity (postproc fit-motoring fits it)")
     p.add_argument("--evo-reference", choices=EVO_REFERENCES, default="engine",
                    help="hot EVO: the engine file's evo_hot_deg, or the hot phase's measured ExhValveOpen")
     p.add_argument("--friction-temperature", choices=FRICTION_TEMPERATURES, default="sump",

@@ -84,16 +84,17 @@ def _check_walls(cold: PhaseInputs, hot: PhaseInputs, wall_temperature: str) -> 
 
 
 def _extra_friction_nm(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData, i: float,
-                       friction_temperature: str) -> np.ndarray:
+                       options: ModelOptions) -> np.ndarray:
     """Eqs. 1-3: the friction torque colder oil adds, on the sump's or the film's temperature."""
     n = hot.speed_rpm
+    x = engine.viscous_fraction if options.viscous_fraction is None else options.viscous_fraction
     t_cold, t_hot, t_ref = cold.oil_degc, hot.oil_degc, engine.reference_oil_degc
-    if friction_temperature == "film":
+    if options.friction_temperature == "film":
         t_cold = engine.film_degc(cold.oil_degc, cold.coolant_degc, cold.speed_rpm)
         t_hot = engine.film_degc(hot.oil_degc, hot.coolant_degc, hot.speed_rpm)
         t_ref = engine.film_degc(np.full(n.size, engine.reference_oil_degc), engine.film_reference_coolant_degc, n)
     return lubricant.extra_friction_nm(engine.fmep_reference_bar(n), t_cold, t_hot, t_ref, i,
-                                       engine.displacement_m3, engine.vogel_mm2_s_k_degc, engine.viscous_fraction)
+                                       engine.displacement_m3, engine.vogel_mm2_s_k_degc, x)
 
 
 def _evo_factor(cold: PhaseInputs, hot: PhaseInputs, engine: EngineData,
@@ -117,8 +118,8 @@ def run_model(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
     instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
     ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
     (the walls warm ahead of the coolant, and run hotter than it in the hot phase), "estimate"
-    the wall node of models/wall_estimate.py; the engine file's oil datasheet, viscous fraction
-    and cold MBT shift are always used (absent, they are the paper's).
+    the wall node of models/wall_estimate.py; ``viscous_fraction`` overrides the engine file's.
+    The engine file's oil datasheet and cold MBT shift are always used (absent, they are the paper's).
     """
     cold, hot, dt_s = inputs.cold, inputs.hot, inputs.dt_s
     _check_walls(cold, hot, options.wall_temperature)
@@ -130,7 +131,7 @@ def run_model(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
     scale = hot_map.bag_scale(float(hot_raw.sum() * dt_s), inputs.hot_bag_g)
     hot_g_s = scale * hot_raw
 
-    dtau = _extra_friction_nm(cold, hot, engine, i, options.friction_temperature)
+    dtau = _extra_friction_nm(cold, hot, engine, i, options)
     with_lubricant = hot_g_s + scale * lubricant.lubricant_fuel_g_s(fmap, n, tau, dtau, fuelled)
 
     spark = catalyst.spark_fuel_factor(  # the cold MBT shift is 0 unless the engine file gives one

@@ -26,12 +26,15 @@ class ModelOptions:
     friction_temperature: str = "sump"  # eq. 2's oil temperature: the sump or the film estimate
     evo_loss: str = "linear"  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
     wall_temperature: str = "coolant"  # eq. 10's: the coolant, a head thermocouple, the wall node's estimate
+    viscous_fraction: float | None = None  # share of hot friction that scales with viscosity (fit-motoring's)
 
     def __post_init__(self) -> None:
         if self.viscosity_exponent is not None and not 0 < self.viscosity_exponent < 1:
             raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
         if self.ua_w_per_k is not None and self.ua_w_per_k < 0:
             raise BadInputError("--ua must not be negative")
+        if self.viscous_fraction is not None and not 0 <= self.viscous_fraction <= 1:
+            raise BadInputError("--viscous-fraction must be between 0 and 1 (a share of hot friction)")
         for what, value, allowed in (("EVO reference", self.evo_reference, EVO_REFERENCES),
                                      ("friction temperature", self.friction_temperature, FRICTION_TEMPERATURES),
                                      ("EVO loss", self.evo_loss, EVO_LOSSES),

@@ -106,6 +106,8 @@ def test_bad_engine_file_and_bad_options(ftp_runs, tmp_path: Path, capsys):
     assert "missing [fuel]" in capsys.readouterr().err
     assert main(["report", str(ftp_runs[25.0]), "--out", str(tmp_path), "--viscosity-exponent", "2"]) == 3
     assert "between 0 and 1" in capsys.readouterr().err
+    assert main(["report", str(ftp_runs[25.0]), "--out", str(tmp_path), "--viscous-fraction", "1.5"]) == 3
+    assert "--viscous-fraction must be between 0 and 1" in capsys.readouterr().err
 
 
 def test_overrides_change_only_their_effect(ftp_runs, analysis_of):
@@ -116,3 +118,5 @@ def test_overrides_change_only_their_effect(ftp_runs, analysis_of):
         assert no_walls[e] == pytest.approx(base[e])
     stiffer = analysis_of(ftp_runs[25.0], viscosity_exponent=0.30).shares_pct()
     assert stiffer["lubricant"] > base["lubricant"] and stiffer["engine_hardware"] == base["engine_hardware"]
+    half = analysis_of(ftp_runs[25.0], viscous_fraction=0.5).shares_pct()  # only half of hot friction is viscous
+    assert 0.0 < half["lubricant"] < base["lubricant"] and half["engine_hardware"] == base["engine_hardware"]
