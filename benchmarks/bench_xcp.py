@@ -33,7 +33,7 @@ from daq.a2l import load_a2l  # noqa: E402
 from daq.experiment import parse_measure_option  # noqa: E402
 from coldphase.runfile import open_writer  # noqa: E402
 from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch  # noqa: E402
-from daq.sources.xcp_source import XcpSource, XcpSourceConfig  # noqa: E402
+from daq.sources.xcp.source import XcpSource, XcpSourceConfig  # noqa: E402
 
 FAST = ["IgnAngleAct", "IgnAngleMbt", "ExhValveOpen", "LambdaAct", "InjFuelMassFlow"]
 MEASURES = parse_measure_option(",".join(FAST) + "@10ms") + parse_measure_option("CatHeatActive@100ms")

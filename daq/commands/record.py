@@ -15,7 +15,7 @@ from typing import Any
 
 from coldphase.errors import EXIT_INTERRUPTED, BadInputError, DeviceError
 from coldphase.runfile.base import parse_test_toml
-from daq.sources import xcp_options
+from daq.sources.xcp import options as xcp_options
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
@@ -58,8 +58,8 @@ def run(args: argparse.Namespace) -> int:
     from coldphase.runfile import open_writer
     from daq.recorder.checks import FrameChecker
     from daq.recorder.session import Recorder
-    from daq.sources.can_bus import resolve
-    from daq.sources.can_source import CanSource
+    from daq.sources.can.bus import resolve
+    from daq.sources.can.source import CanSource
 
     _check_numbers(args)
     # python-can logs what it raises too (and retries would repeat it every second); the

@@ -19,7 +19,7 @@ from coldphase.runfile import RunWriter
 from daq.recorder.checks import FrameChecker
 from daq.recorder.writer_loop import WriterLoop
 from daq.sources.base import Source
-from daq.sources.can_source import CanSource
+from daq.sources.can.source import CanSource
 
 
 @dataclass

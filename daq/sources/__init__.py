@@ -1,1 +1,2 @@
-"""Data sources of the recorder: one module per transport (CAN frames, XCP DAQ)."""
+"""Data sources of the recorder, one folder per transport: ``can/`` (frames) and ``xcp/`` (ECU DAQ),
+both feeding the writer through ``base.Sink``."""

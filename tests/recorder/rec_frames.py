@@ -6,7 +6,7 @@ import can
 import numpy as np
 
 from coldphase.records import FLAG_RX, FrameBatch
-from daq.sources.rx_python_can import messages_to_frames
+from daq.sources.can.rx_python_can import messages_to_frames
 
 
 def _checksum(frame_id: int, payload: bytearray) -> int:

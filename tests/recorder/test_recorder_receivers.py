@@ -15,13 +15,13 @@ from rec_frames import as_batch, assert_same_frames, mixed
 
 from coldphase.errors import DeviceError
 from coldphase.records import FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch
-from daq.sources import can_source
-from daq.sources.can_bus import BusConfig
-from daq.sources.can_source import CanSource
-from daq.sources.receiver import BusGone
-from daq.sources.rx_python_can import PythonCanReceiver
-from daq.sources.rx_socketcan import parse_frames
-from daq.sources.rx_udp_multicast import UdpMulticastReceiver
+from daq.sources.can import source as can_source
+from daq.sources.can.bus import BusConfig
+from daq.sources.can.source import CanSource
+from daq.sources.can.receiver import BusGone
+from daq.sources.can.rx_python_can import PythonCanReceiver
+from daq.sources.can.rx_socketcan import parse_frames
+from daq.sources.can.rx_udp_multicast import UdpMulticastReceiver
 
 
 def _read_all(receiver, n: int, timeout_s: float = 10.0) -> FrameBatch:

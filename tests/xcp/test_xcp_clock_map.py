@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daq.sources.clock_map import ClockMap
+from daq.sources.xcp.clock_map import ClockMap
 
 T0 = 1_797_000_000_000_000_000  # recorder clock, Unix epoch ns
 

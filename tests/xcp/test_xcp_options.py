@@ -10,7 +10,7 @@ from conftest import SHIPPED_A2L
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest
-from daq.sources.xcp_options import add_arguments, source_from_args
+from daq.sources.xcp.options import add_arguments, source_from_args
 
 
 def parse(*argv: str) -> argparse.Namespace:

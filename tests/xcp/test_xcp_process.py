@@ -15,7 +15,7 @@ from xcp_ecu_driver import values
 from daq.experiment import parse_measure_option
 from coldphase.records import SignalBatch
 from daq.sim.ecu_memory import ECU_VARIABLES
-from daq.sources.xcp_source import XcpSource, XcpSourceConfig
+from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 
 DRIVER = Path(__file__).with_name("xcp_ecu_driver.py")
 ROOT = Path(__file__).resolve().parents[2]

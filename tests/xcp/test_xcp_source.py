@@ -17,7 +17,7 @@ from daq.sim.a2l_gen import generate_a2l
 from daq.sim.ecu_memory import ECU_VARIABLES, EcuMemory
 from daq.sim.xcp_slave import XcpSlave
 from daq.sim.xcp_slave.protocol import SessionLimits
-from daq.sources.xcp_source import XcpSource, XcpSourceConfig
+from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 
 ALL_10MS = [v.name for v in ECU_VARIABLES if v.raster == "10ms"]
 MEASURES = parse_measure_option(",".join(ALL_10MS)) + parse_measure_option("CatHeatActive,ExhValveOpen@100ms")

@@ -18,11 +18,11 @@ from typing import Callable
 from coldphase.errors import DeviceError
 from coldphase.records import RecorderEvent
 from daq.sources.base import Record, Sink
-from daq.sources.can_bus import BusConfig
-from daq.sources.receiver import BusGone, Receiver
-from daq.sources.rx_python_can import PythonCanReceiver
-from daq.sources.rx_socketcan import SocketcanReceiver
-from daq.sources.rx_udp_multicast import UdpMulticastReceiver
+from daq.sources.can.bus import BusConfig
+from daq.sources.can.receiver import BusGone, Receiver
+from daq.sources.can.rx_python_can import PythonCanReceiver
+from daq.sources.can.rx_socketcan import SocketcanReceiver
+from daq.sources.can.rx_udp_multicast import UdpMulticastReceiver
 
 FAST_PATHS: dict[str, Callable[[BusConfig, int], Receiver]] = {
     "socketcan": SocketcanReceiver,

@@ -44,10 +44,10 @@ from coldphase.errors import BadInputError, DeviceError, UserError
 from daq.experiment import TRANSPORTS, MeasureRequest
 from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch
 from daq.sources.base import Sink
-from daq.sources.clock_map import ClockMap
-from daq.sources.xcp_plan import PlannedList, check_limits, plan_lists
-from daq.sources.xcp_policy import CollectingPolicy
-from daq.sources.xcp_stats import RasterStats
+from daq.sources.xcp.clock_map import ClockMap
+from daq.sources.xcp.plan import PlannedList, check_limits, plan_lists
+from daq.sources.xcp.policy import CollectingPolicy
+from daq.sources.xcp.stats import RasterStats
 
 log = logging.getLogger("daq.xcp")
 _PYXCP_LOG = logging.getLogger("pyxcp.daq")

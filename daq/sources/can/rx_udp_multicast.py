@@ -19,9 +19,9 @@ import numpy as np
 
 from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
-from daq.sources.can_bus import BusConfig, open_bus
-from daq.sources.receiver import payload_table
-from daq.sources.socket_drain import SO_TIMESTAMPNS, Drain, enlarge_receive_buffer, split_ancillary
+from daq.sources.can.bus import BusConfig, open_bus
+from daq.sources.can.receiver import payload_table
+from daq.sources.can.socket_drain import SO_TIMESTAMPNS, Drain, enlarge_receive_buffer, split_ancillary
 
 MAX_DATAGRAM = 4096  # python-can's receive size
 RECEIVE_BUFFER = 32 << 20

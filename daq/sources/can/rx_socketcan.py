@@ -18,8 +18,8 @@ import numpy as np
 from coldphase.errors import DeviceError
 from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
-from daq.sources.can_bus import BusConfig, open_bus
-from daq.sources.socket_drain import (SO_TIMESTAMPING, SO_TIMESTAMPNS, Drain, enlarge_receive_buffer,
+from daq.sources.can.bus import BusConfig, open_bus
+from daq.sources.can.socket_drain import (SO_TIMESTAMPING, SO_TIMESTAMPNS, Drain, enlarge_receive_buffer,
                                       split_ancillary)
 
 CAN_MTU, CANFD_MTU = 16, 72  # sizeof(struct can_frame), sizeof(struct canfd_frame)

@@ -13,7 +13,7 @@ import select
 import socket
 import time
 
-from daq.sources.receiver import BusGone
+from daq.sources.can.receiver import BusGone
 
 # Linux socket options (asm-generic/socket.h); the socket module does not name them all.
 SO_RCVBUFFORCE = 33

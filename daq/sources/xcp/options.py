@@ -16,7 +16,7 @@ from coldphase.errors import BadInputError
 from daq.experiment import TRANSPORTS, load_experiment, parse_measure_option
 
 if TYPE_CHECKING:
-    from daq.sources.xcp_source import XcpSource
+    from daq.sources.xcp.source import XcpSource
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,7 +43,7 @@ def source_from_args(args: argparse.Namespace, *, can_interface: str | None = No
         return None
     if args.a2l is None:
         raise BadInputError("--xcp needs --a2l (the ECU's A2L file)")
-    from daq.sources.xcp_source import XcpSource, XcpSourceConfig  # pyxcp takes seconds to import: only when used
+    from daq.sources.xcp.source import XcpSource, XcpSourceConfig  # pyxcp takes seconds to import: only when used
     measures = [m for option in args.measure for m in parse_measure_option(option)]
     if experiment is not None:
         measures += experiment.measures

@@ -15,8 +15,8 @@ import numpy as np
 
 from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
-from daq.sources.can_bus import BusConfig, open_bus
-from daq.sources.receiver import BusGone, payload_table
+from daq.sources.can.bus import BusConfig, open_bus
+from daq.sources.can.receiver import BusGone, payload_table
 
 MAX_BATCH = 20_000
 
