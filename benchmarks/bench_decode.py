@@ -27,7 +27,7 @@ import numpy as np
 
 from coldphase.codec import load_dbc
 from coldphase.records import FrameBatch
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from postproc.decode import decode
 

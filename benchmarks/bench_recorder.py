@@ -62,7 +62,7 @@ def _sender(n: int, rate: float) -> None:
     import can
     from can.interfaces.udp_multicast.utils import pack_message
 
-    from daq.sim.signals import broadcast_frames
+    from daq.sim.ecu.signals import broadcast_frames
     from daq.sim.simulator import SimConfig, simulate
 
     frames = broadcast_frames(simulate(SimConfig(cycle="us06")))

@@ -16,7 +16,7 @@ import subprocess
 import sys
 import time
 
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 
 GROUP, PORT = "239.74.163.9", 43113

@@ -26,7 +26,7 @@ import can
 
 from coldphase.runfile import open_writer
 from coldphase.records import FLAG_EXTENDED, FLAG_RX, FrameBatch
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 
 BATCH, FLUSH_EVERY = 1_000, 2_000

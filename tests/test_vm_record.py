@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pytest
 
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from vm.harness import REPO_ROOT, require_vm, run_in_vm
 

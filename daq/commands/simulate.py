@@ -10,8 +10,8 @@ from pathlib import Path
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.sim.cycles import TRACES
-from daq.sim.effects import EFFECTS
-from daq.sim.engine import PHYSICS
+from daq.sim.vehicle.effects import EFFECTS
+from daq.sim.vehicle.engine import PHYSICS
 from daq.sim.simulator import DYNO_CYCLE, MOTORING_CYCLE, SimConfig, simulate
 
 
@@ -95,9 +95,9 @@ def run(args: argparse.Namespace) -> int:
 def _publish(sim_run, args: argparse.Namespace, say) -> None:
     import can
 
-    from daq.sim.ecu_memory import EcuMemory
-    from daq.sim.publisher import Publisher
-    from daq.sim.signals import broadcast_frames, ecu_samples
+    from daq.sim.ecu.memory import EcuMemory
+    from daq.sim.ecu.publisher import Publisher
+    from daq.sim.ecu.signals import broadcast_frames, ecu_samples
 
     try:
         bus = can.Bus(interface=args.interface, channel=args.channel, bitrate=args.bitrate,
@@ -110,7 +110,7 @@ def _publish(sim_run, args: argparse.Namespace, say) -> None:
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
         if args.xcp:
-            from daq.sim.xcp_attach import start_slaves
+            from daq.sim.ecu.xcp_attach import start_slaves
             slaves = start_slaves(memory, args.xcp, host=args.xcp_host, port=args.xcp_port, bus=bus)
         if args.truth is not None:
             from daq.sim.output import write_truth

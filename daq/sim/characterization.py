@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from daq.sim.engine import Engine
+from daq.sim.vehicle.engine import Engine
 from daq.sim.params import FUEL_DENSITY_KG_PER_L, LHV_E22_J_PER_KG, EngineParams
 from coldphase.shipped import SIM_ENGINE
 
@@ -39,7 +39,7 @@ WALL_NODE = (0.01631, 0.04265, 0.00476)  # heat_k_per_kj, to_coolant_per_s, to_o
 
 
 def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...] = ()) -> str:
-    """The engine file; ``physics`` (daq.sim.engine.PHYSICS) is what the dyno would find on an engine
+    """The engine file; ``physics`` (daq.sim.vehicle.engine.PHYSICS) is what the dyno would find on an engine
     built with it: the viscous share of friction and the cold MBT shift. The rest is always written,
     and an engine file without the new keys reads as the paper's form."""
     p = p or EngineParams()

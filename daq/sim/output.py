@@ -14,8 +14,8 @@ import numpy as np
 from coldphase import testsheet
 from coldphase.codec import DEFAULT_DBC
 from coldphase.records import FrameBatch, SignalBatch
-from daq.sim.signals import broadcast_frames, ecu_samples, test_metadata
-from daq.sim.simulator import SimulatedRun
+from daq.sim.ecu.signals import broadcast_frames, ecu_samples, test_metadata
+from daq.sim.run import SimulatedRun
 
 BATCH_FRAMES = 10_000
 

@@ -13,18 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from daq.sim.params import FUEL_DENSITY_KG_PER_L, LHV_E22_J_PER_KG
-
-DT_S = 0.1
-STAGES = ("hot_map", "lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware",
-          "alternator_recharge", "exhaust_heater", "cold_enrichment")
-PHASE_ROLES = {"phase1": "cold", "phase3": "hot"}
+from daq.sim.run import DT_S, TRUTH_STAGES, SimConfig
 
 
 def _grams(power_w: np.ndarray) -> np.ndarray:
     return power_w * DT_S / LHV_E22_J_PER_KG * 1e3
 
 
-def build_truth(config, columns: dict[str, np.ndarray], segments: list[dict], rng: np.random.Generator) -> dict:
+def build_truth(config: SimConfig, columns: dict[str, np.ndarray], segments: list[dict], rng: np.random.Generator) -> dict:
     seg = columns["segment"]
     phases = {}
     bags = {}
@@ -36,7 +32,7 @@ def build_truth(config, columns: dict[str, np.ndarray], segments: list[dict], rn
         phases[s["name"]] = {
             "start_s": s["start_s"], "end_s": s["end_s"], "fuel_g": fuel_g,
             "distance_km": float(columns["distance_m"][rows][-1] / 1000.0),
-            "stage_fuel_g": {k: float(_grams(columns[f"stage_{k}"][rows]).sum()) for k in STAGES},
+            "stage_fuel_g": {k: float(_grams(columns[f"stage_{k}"][rows]).sum()) for k in TRUTH_STAGES},
         }
         noise = 1.0 + config.bag_noise_pct / 100.0 * float(rng.standard_normal())
         bags[f"{s['name']}_fuel_g"] = round(fuel_g * noise, 2)
@@ -58,14 +54,14 @@ def _shares(columns: dict[str, np.ndarray], segments: list[dict], phases: dict) 
     hot_total_g = phases["phase3"]["fuel_g"]
 
     def increments(rows: np.ndarray) -> dict[str, np.ndarray]:
-        stage = {k: _grams(columns[f"stage_{k}"][rows][:n]) for k in STAGES}
+        stage = {k: _grams(columns[f"stage_{k}"][rows][:n]) for k in TRUTH_STAGES}
         out = {"hot_map": stage["hot_map"]}
-        for previous, k in zip(STAGES, STAGES[1:]):
+        for previous, k in zip(TRUTH_STAGES, TRUTH_STAGES[1:]):
             out[k] = stage[k] - stage[previous]
         return out
 
     c, h = increments(cold), increments(hot)
-    names = {"hot_map": "operating_points", **{k: k for k in STAGES[1:]}}
+    names = {"hot_map": "operating_points", **{k: k for k in TRUTH_STAGES[1:]}}
     share_pct = {names[k]: float((c[k].sum() - h[k].sum()) / hot_total_g * 100.0) for k in c}
     cumulative = {names[k]: (np.cumsum(c[k] - h[k]) / hot_total_g * 100.0) for k in c}
     every_second = slice(int(1.0 / DT_S) - 1, None, int(1.0 / DT_S))

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from daq.sim.characterization import characterization_toml
-from daq.sim.engine import PHYSICS
+from daq.sim.vehicle.engine import PHYSICS
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
 

@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # this checkout, n
 
 from coldphase import testsheet  # noqa: E402
 from daq.sim.characterization import characterization_toml  # noqa: E402
-from daq.sim.engine import PHYSICS  # noqa: E402
+from daq.sim.vehicle.engine import PHYSICS  # noqa: E402
 from daq.sim.output import write_run  # noqa: E402
 from daq.sim.simulator import SimConfig, simulate  # noqa: E402
 from postproc.intervals import KEYS  # noqa: E402

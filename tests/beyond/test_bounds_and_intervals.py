@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from daq.sim.engine import PHYSICS
+from daq.sim.vehicle.engine import PHYSICS
 from postproc.closure import UA_MAX_W_PER_K, bag_closing_ua
 from postproc.engine_file import FuelMap
 from postproc.intervals import KEYS, sampling_halfwidth_g

@@ -12,9 +12,10 @@ import pytest
 
 from coldphase import testsheet
 from coldphase.errors import DataError
-from daq.sim.motoring import MotoringSchedule, motoring_test
+from daq.sim.procedures.motoring import MotoringSchedule, motoring_test
 from daq.sim.output import write_run
-from daq.sim.simulator import SimConfig, Simulator, simulate
+from daq.sim.simulator import SimConfig, simulate
+from daq.sim.vehicle.car import Car
 from postproc.engine_file import load_engine
 from postproc.fit_motoring import Plateau, fit_motoring, fit_plateaus
 from postproc.models.lubricant import fmep_ratio
@@ -23,7 +24,7 @@ SCHEDULE = MotoringSchedule(dwell_s=20.0, settle_s=300.0)
 
 
 def _write(path: Path, config: SimConfig, schedule: MotoringSchedule = SCHEDULE) -> Path:
-    write_run(motoring_test(Simulator(config), schedule), path)
+    write_run(motoring_test(Car(config), schedule), path)
     return path
 
 

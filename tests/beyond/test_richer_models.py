@@ -8,7 +8,7 @@ import pytest
 
 from coldphase.errors import BadInputError
 from daq.sim.characterization import characterization_toml
-from daq.sim.engine import PHYSICS
+from daq.sim.vehicle.engine import PHYSICS
 from postproc.engine_file import load_engine, vogel_from_datasheet
 from postproc.models.cold_phase import EFFECTS
 from postproc.models.lubricant import SAE_5W40

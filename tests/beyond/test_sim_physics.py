@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from daq.sim.engine import PHYSICS, Engine, expansion_work_fraction
+from daq.sim.vehicle.engine import PHYSICS, Engine, expansion_work_fraction
 from daq.sim.params import EngineParams
 
 EXPECTED = {  # physics -> (share it moves, direction against the paper's engine)

@@ -16,7 +16,7 @@ import sys
 import pytest
 
 from daq.sim.characterization import characterization_toml
-from daq.sim.engine import PHYSICS
+from daq.sim.vehicle.engine import PHYSICS
 from daq.sim.output import write_run
 from daq.sim.simulator import SimConfig, simulate
 from postproc.engine_file import load_engine

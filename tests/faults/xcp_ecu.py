@@ -14,9 +14,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "xcp"))
 
 from xcp_ecu_driver import EcuDriver  # noqa: E402
 
-from daq.sim.a2l_gen import generate_a2l  # noqa: E402
-from daq.sim.ecu_memory import EcuMemory  # noqa: E402
-from daq.sim.xcp_slave import XcpSlave  # noqa: E402
+from daq.sim.ecu.a2l_gen import generate_a2l  # noqa: E402
+from daq.sim.ecu.memory import EcuMemory  # noqa: E402
+from daq.sim.ecu.xcp_slave import XcpSlave  # noqa: E402
 
 
 def main(port: int, speedup: float) -> None:

@@ -7,7 +7,7 @@ import pytest
 
 from coldphase.codec import load_dbc
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from postproc import names
 from postproc.align import align, resample
@@ -110,7 +110,7 @@ def test_fuel_counter_unwraps_through_wraps_and_restarts_at_key_on():
 def test_fuel_counter_agrees_with_the_injector_estimate(frames: FrameBatch):
     """Both come from the ECU's injector model: the counter's uL are its integral (contract)."""
     run = simulate(SimConfig(ambient_degc=20.0, seed=3))
-    from daq.sim.signals import ecu_samples
+    from daq.sim.ecu.signals import ecu_samples
     signals = ecu_samples(run)
     all_frames = broadcast_frames(run)
     decoded = decode(all_frames, signals, DBC, int(all_frames.timestamp_ns[0]))

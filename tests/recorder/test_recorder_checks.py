@@ -10,7 +10,7 @@ from rec_frames import as_batch, ems, faulty
 from coldphase.codec import load_dbc
 from daq.recorder.checks import FrameChecker, key_label, rules_from_dbc
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FrameBatch
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 
 DB = load_dbc()

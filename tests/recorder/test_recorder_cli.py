@@ -16,7 +16,7 @@ from rec_proc import DBC, daq, send, start_record, start_sender, stop
 from coldphase.codec import decode_message, load_dbc
 from coldphase.runfile import read_run
 from coldphase.records import FLAG_RX
-from daq.sim.signals import broadcast_frames
+from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 
 pytestmark = pytest.mark.timeout(240)

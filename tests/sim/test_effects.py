@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from coldphase.errors import BadInputError
-from daq.sim.effects import EFFECTS, make_effects
+from daq.sim.vehicle.effects import EFFECTS, make_effects
 from daq.sim.simulator import SimConfig, simulate
 
 

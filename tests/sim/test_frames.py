@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from coldphase.codec import load_dbc
-from daq.sim.signals import SCHEDULE_MS, broadcast_frames, ecu_samples
+from daq.sim.ecu.signals import SCHEDULE_MS, broadcast_frames, ecu_samples
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ import can
 import numpy as np
 import pytest
 
-from daq.sim.ecu_memory import EcuMemory
-from daq.sim.publisher import EVENT_10MS, EVENT_100MS, Publisher
-from daq.sim.signals import broadcast_frames, ecu_samples
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.publisher import EVENT_10MS, EVENT_100MS, Publisher
+from daq.sim.ecu.signals import broadcast_frames, ecu_samples
 from daq.sim.simulator import SimConfig, simulate
 
 

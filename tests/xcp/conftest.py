@@ -11,9 +11,9 @@ import can
 import pytest
 
 from daq.a2l import A2lDatabase, load_a2l
-from daq.sim.a2l_gen import generate_a2l
-from daq.sim.ecu_memory import EcuMemory
-from daq.sim.xcp_slave import XcpSlave
+from daq.sim.ecu.a2l_gen import generate_a2l
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
 
 SHIPPED_A2L = Path(__file__).resolve().parents[2] / "dbc" / "ecu.a2l"
 

@@ -9,8 +9,8 @@ import pytest
 
 from daq.a2l import load_a2l
 from coldphase.errors import BadInputError
-from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_PORT, EVENT_BY_NAME, generate_a2l
-from daq.sim.ecu_memory import ECU_VARIABLES
+from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_PORT, EVENT_BY_NAME, generate_a2l
+from daq.sim.ecu.memory import ECU_VARIABLES
 
 SHIPPED = Path(__file__).resolve().parents[2] / "dbc" / "ecu.a2l"
 
@@ -21,7 +21,7 @@ def a2l():
 
 
 def test_shipped_a2l_is_the_generated_one() -> None:
-    assert SHIPPED.read_text(encoding="latin-1") == generate_a2l(), "run: python -m daq.sim.a2l_gen > dbc/ecu.a2l"
+    assert SHIPPED.read_text(encoding="latin-1") == generate_a2l(), "run: python -m daq.sim.ecu.a2l_gen > dbc/ecu.a2l"
 
 
 def test_a2l_is_self_contained() -> None:

@@ -14,7 +14,7 @@ from xcp_ecu_driver import values
 
 from daq.experiment import parse_measure_option
 from coldphase.records import SignalBatch
-from daq.sim.ecu_memory import ECU_VARIABLES
+from daq.sim.ecu.memory import ECU_VARIABLES
 from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 
 DRIVER = Path(__file__).with_name("xcp_ecu_driver.py")

@@ -8,10 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from daq.sim.a2l_gen import generate_a2l
-from daq.sim.ecu_memory import ECU_VARIABLES, RAM_BASE, RAM_SIZE, EcuMemory
-from daq.sim.xcp_slave.clock import EcuClock
-from daq.sim.xcp_slave.protocol import ProtocolSession, SessionLimits
+from daq.sim.ecu.a2l_gen import generate_a2l
+from daq.sim.ecu.memory import ECU_VARIABLES, RAM_BASE, RAM_SIZE, EcuMemory
+from daq.sim.ecu.xcp_slave.clock import EcuClock
+from daq.sim.ecu.xcp_slave.protocol import ProtocolSession, SessionLimits
 
 ERR_CMD_SYNCH, ERR_DAQ_ACTIVE, ERR_CMD_UNKNOWN, ERR_CMD_SYNTAX = 0x00, 0x11, 0x20, 0x21
 ERR_OUT_OF_RANGE, ERR_ACCESS_DENIED, ERR_SEQUENCE, ERR_DAQ_CONFIG, ERR_MEMORY_OVERFLOW = 0x22, 0x24, 0x29, 0x2A, 0x30

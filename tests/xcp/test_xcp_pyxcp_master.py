@@ -8,8 +8,8 @@ import struct
 from pyxcp.config import create_application_from_config
 from pyxcp.master import Master
 
-from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, generate_a2l
-from daq.sim.ecu_memory import ECU_VARIABLES
+from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, generate_a2l
+from daq.sim.ecu.memory import ECU_VARIABLES
 
 
 def master(ecu) -> Master:

@@ -13,10 +13,10 @@ from xcp_ecu_driver import EcuDriver, values
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest, parse_measure_option
 from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch
-from daq.sim.a2l_gen import generate_a2l
-from daq.sim.ecu_memory import ECU_VARIABLES, EcuMemory
-from daq.sim.xcp_slave import XcpSlave
-from daq.sim.xcp_slave.protocol import SessionLimits
+from daq.sim.ecu.a2l_gen import generate_a2l
+from daq.sim.ecu.memory import ECU_VARIABLES, EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
+from daq.sim.ecu.xcp_slave.protocol import SessionLimits
 from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 
 ALL_10MS = [v.name for v in ECU_VARIABLES if v.raster == "10ms"]

@@ -10,9 +10,9 @@ import uuid
 import can
 import pytest
 
-from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, generate_a2l
-from daq.sim.ecu_memory import RAM_BASE, EcuMemory
-from daq.sim.xcp_slave import XcpSlave
+from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, generate_a2l
+from daq.sim.ecu.memory import RAM_BASE, EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
 
 
 def eth(packet: bytes, ctr: int = 0) -> bytes:

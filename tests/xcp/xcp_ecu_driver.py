@@ -16,9 +16,9 @@ import time
 import can
 import numpy as np
 
-from daq.sim.a2l_gen import generate_a2l
-from daq.sim.ecu_memory import EcuMemory
-from daq.sim.xcp_slave import XcpSlave
+from daq.sim.ecu.a2l_gen import generate_a2l
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
 
 TICK_NS = 10_000_000
 

@@ -33,7 +33,7 @@ can = pytest.importorskip("can")
 from daq.cli import main  # noqa: E402
 from coldphase.runfile import read_run  # noqa: E402
 from coldphase.records import FLAG_RX, FrameBatch  # noqa: E402
-from daq.sim.signals import broadcast_frames  # noqa: E402
+from daq.sim.ecu.signals import broadcast_frames  # noqa: E402
 from daq.sim.simulator import SimConfig, simulate  # noqa: E402
 
 CHANNEL = "vcan0"

@@ -72,3 +72,14 @@ class ThermalModel:
         s.trans_oil_degc += d_trans * dt_s / p.trans_oil_j_per_k
         rejected = q_metal_amb + q_oil_amb + q_coolant_amb + q_trans_amb
         return HeatFlows(rejected_w=rejected, stored_w=d_metal + d_coolant + d_oil + d_trans)
+
+
+class CoolantSensor:
+    """The ECU's coolant reading (EMS_CoolantTemp): a first-order lag behind the coolant."""
+
+    def __init__(self, degc: float, tau_s: float) -> None:
+        self.degc, self.tau_s = degc, tau_s
+
+    def step(self, coolant_degc: float, dt_s: float) -> float:
+        self.degc += (coolant_degc - self.degc) * dt_s / self.tau_s
+        return self.degc

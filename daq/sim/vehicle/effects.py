@@ -108,7 +108,31 @@ EFFECTS: dict[str, type[Effect]] = {
 
 
 def make_effects(names: list[str] | tuple[str, ...]) -> list[Effect]:
+    """The effects named, in that order; an unknown name is the user's one-line error."""
     unknown = [n for n in names if n not in EFFECTS]
     if unknown:
         raise BadInputError(f"unknown effect {unknown[0]!r}; known: {', '.join(sorted(EFFECTS))}")
     return [EFFECTS[n]() for n in names]
+
+
+@dataclass(slots=True)
+class Demands:
+    """What the effects switched on ask of the engine and gearbox in one step, all together."""
+
+    idle_rpm: float
+    lambda_target: float
+    alternator_extra_a: float
+    hidden_crank_w: float  # a crank load no recorded signal shows (ExhaustHeater)
+    lockup_inhibited: bool
+
+
+def demands(effects: list[Effect], ctx: EffectContext, base_idle_rpm: float) -> Demands:
+    """Every effect at once: idle raises, currents and loads add up, the richest lambda wins, any one
+    inhibits lock-up."""
+    return Demands(
+        idle_rpm=base_idle_rpm + sum(e.idle_raise_rpm(ctx) for e in effects),
+        lambda_target=min(e.lambda_target(ctx) for e in effects) if effects else 1.0,
+        alternator_extra_a=sum(e.extra_alternator_current_a(ctx) for e in effects),
+        hidden_crank_w=sum(e.hidden_crank_load_w(ctx) for e in effects),
+        lockup_inhibited=any(e.lockup_inhibited(ctx) for e in effects),
+    )

@@ -17,7 +17,7 @@ from abc import ABC, abstractmethod
 
 import can
 
-from daq.sim.xcp_slave.protocol import CONNECT, ProtocolSession
+from daq.sim.ecu.xcp_slave.protocol import CONNECT, ProtocolSession
 
 ETH_HEADER = struct.Struct("<HH")
 MAX_DATAGRAM = 1472  # UDP payload on a 1500-byte MTU

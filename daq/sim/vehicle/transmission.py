@@ -7,7 +7,7 @@ import math
 from daq.sim.params import VehicleParams
 
 
-class Drivetrain:
+class Transmission:
     def __init__(self, p: VehicleParams) -> None:
         self.p = p
         self.gear = 1

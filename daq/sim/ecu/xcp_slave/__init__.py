@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import can
 
-from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT
-from daq.sim.ecu_memory import EcuMemory
-from daq.sim.xcp_slave.clock import EcuClock
-from daq.sim.xcp_slave.protocol import ProtocolSession, SessionLimits
-from daq.sim.xcp_slave.transports import CanTransport, SlaveTransport, TcpTransport, UdpTransport
+from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave.clock import EcuClock
+from daq.sim.ecu.xcp_slave.protocol import ProtocolSession, SessionLimits
+from daq.sim.ecu.xcp_slave.transports import CanTransport, SlaveTransport, TcpTransport, UdpTransport
 
 __all__ = ["XcpSlave"]
 

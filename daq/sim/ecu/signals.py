@@ -11,9 +11,9 @@ import numpy as np
 
 from coldphase.codec import encode_message, load_dbc
 from coldphase.records import FrameBatch, SignalBatch
-from daq.sim.ecu_memory import ECU_VARIABLES
+from daq.sim.ecu.memory import ECU_VARIABLES
 from daq.sim.params import FUEL_DENSITY_KG_PER_L
-from daq.sim.simulator import DYNO_CYCLE, SimulatedRun
+from daq.sim.run import DYNO_CYCLE, SimulatedRun
 
 # message -> (period ms, offset ms within the period, published only while the ECU is on)
 SCHEDULE_MS = {

@@ -15,11 +15,11 @@ import threading
 from dataclasses import dataclass
 from typing import Callable
 
-from daq.sim.a2l_gen import A2L_NAME, EVENTS, EventSpec
-from daq.sim.ecu_memory import EcuMemory
-from daq.sim.xcp_slave.clock import EcuClock
-from daq.sim.xcp_slave.daq import TIMESTAMP_SIZE, DaqEngine, DaqLimits
-from daq.sim.xcp_slave.errors import (
+from daq.sim.ecu.a2l_gen import A2L_NAME, EVENTS, EventSpec
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave.clock import EcuClock
+from daq.sim.ecu.xcp_slave.daq import TIMESTAMP_SIZE, DaqEngine, DaqLimits
+from daq.sim.ecu.xcp_slave.errors import (
     ERR_ACCESS_DENIED,
     ERR_CMD_SYNCH,
     ERR_CMD_SYNTAX,

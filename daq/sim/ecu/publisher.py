@@ -20,7 +20,7 @@ import numpy as np
 
 from coldphase.errors import DeviceError
 from coldphase.records import FLAG_EXTENDED, FrameBatch, SignalBatch
-from daq.sim.ecu_memory import EcuMemory
+from daq.sim.ecu.memory import EcuMemory
 
 TICK_NS = 10_000_000
 EVENT_10MS, EVENT_100MS = 0, 1

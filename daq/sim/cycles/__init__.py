@@ -18,7 +18,7 @@ def load_trace(name: str) -> tuple[np.ndarray, np.ndarray]:
     """(time_s, speed_mps) of a shipped trace, second by second."""
     if name not in TRACES:
         raise BadInputError(f"unknown cycle {name!r}; known: {', '.join(TRACES + ('ftp75',))}")
-    text = resources.files("daq.sim").joinpath("cycles", f"{name}.csv").read_text()
+    text = resources.files("daq.sim.cycles").joinpath(f"{name}.csv").read_text()
     table = np.loadtxt(text.splitlines()[1:], delimiter=",")
     return table[:, 0], table[:, 1]
 

@@ -19,7 +19,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from daq.sim.xcp_slave.errors import (
+from daq.sim.ecu.xcp_slave.errors import (
     ERR_ACCESS_DENIED,
     ERR_DAQ_ACTIVE,
     ERR_DAQ_CONFIG,

@@ -108,6 +108,17 @@ class Engine:
         speed = 1.0 - p.eta_speed_penalty * ((rpm - p.eta_speed_best_rpm) / p.eta_speed_best_rpm) ** 2
         return p.eta_indicated_max * load * speed
 
+    def burned_w(self, rpm: float, tau_brake_nm: float, tau_friction_nm: float, tau_extra_nm: float = 0.0) -> float:
+        """Fuel power burned at MBT with hot walls for a brake torque plus friction and extra crank loads."""
+        tau_ind = tau_brake_nm + tau_friction_nm + tau_extra_nm
+        return tau_ind * rad_per_s(rpm) / self.eta_indicated(rpm, tau_ind)
+
+    def wall_extra_w(self, t_metal_degc: float, wall_reference_w: float) -> float:
+        """Paper eq. 10's extra heat into walls colder than the reference, UA (T_ref - T_metal); hotter
+        walls take at most 80 % of the reference wall heat back."""
+        p = self.p
+        return max(p.ua_w_per_k * (p.wall_reference_degc - t_metal_degc), -0.8 * wall_reference_w)
+
     def eta_spark(self, retard_deg: float) -> float:
         """Efficiency kept under spark retard from MBT: 1 - d_eta_g (paper eq. 9, first factor)."""
         return 1.0 - interp(max(retard_deg, 0.0), self.p.retard_deg, self.p.retard_eta_loss)

@@ -3,7 +3,7 @@
 ``spec`` names the transports (a list, as repeated ``--xcp`` options give it, or a
 comma-separated string), each optionally with its port: ``"udp"``, ``"tcp:5556"``,
 ``["udp", "can"]``. The A2L served by GET_ID is generated from the same memory table
-the slave reads (``daq.sim.a2l_gen``).
+the slave reads (``daq.sim.ecu.a2l_gen``).
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 import can
 
 from coldphase.errors import BadInputError, DeviceError
-from daq.sim.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT, generate_a2l
-from daq.sim.ecu_memory import EcuMemory
-from daq.sim.xcp_slave import XcpSlave
+from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT, generate_a2l
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
 
 
 def parse_spec(spec: str | list[str], default_port: int = ETH_PORT) -> list[tuple[str, int | None]]:

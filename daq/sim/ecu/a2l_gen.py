@@ -4,7 +4,7 @@ The A2L is generated, never hand-edited, so addresses and datatypes cannot drift
 what the slave serves (a test regenerates it and compares). It is self-contained: the
 A2ML (the subset of ASAM's XCP 1.x meta-language that our IF_DATA uses) is embedded,
 so A2L tools, pya2l included, need no ``.aml`` beside it. Run
-``python -m daq.sim.a2l_gen > dbc/ecu.a2l`` after changing the table.
+``python -m daq.sim.ecu.a2l_gen > dbc/ecu.a2l`` after changing the table.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass
 
-from daq.sim.ecu_memory import ECU_VARIABLES, RAM_BASE, RAM_SIZE, EcuVariable
+from daq.sim.ecu.memory import ECU_VARIABLES, RAM_BASE, RAM_SIZE, EcuVariable
 
 A2L_NAME = "ecu"  # GET_ID type 1 answers this (A2L file name without path and extension)
 
