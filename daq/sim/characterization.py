@@ -46,9 +46,13 @@ def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...
     engine = Engine(p)
     viscous = p.viscous_fraction if "partly_viscous_friction" in physics else 1.0
     mbt_shift = p.mbt_cold_shift_deg_per_k if "cold_mbt_shift" in physics else 0.0
+    return "\n".join([*_engine_and_maps(p, engine), *_friction(p, engine, viscous),
+                      *_spark_valves_heat(p, mbt_shift)])
+
+
+def _engine_and_maps(p: EngineParams, engine: Engine) -> list[str]:
     fuel = np.array([[engine.hot_fuel_g_per_s(n, t) for t in MAP_TORQUE_NM] for n in MAP_RPM])
-    motoring_rpm = tuple(range(700, 6201, 500))
-    lines = [
+    return [
         "# Engine characterization of the coldphase simulated vehicle (1.0 l 3-cyl turbo GDI, E22).",
         "# Written by `python -m daq.sim.characterization`; the post-processor's only source of engine data.",
         "",
@@ -74,6 +78,12 @@ def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...
         f"speed_rpm = {_row(p.full_load_rpm)}",
         f"torque_nm = {_row(p.full_load_nm)}",
         "",
+    ]
+
+
+def _friction(p: EngineParams, engine: Engine, viscous: float) -> list[str]:
+    motoring_rpm = tuple(range(700, 6201, 500))
+    return [
         "[friction]  # motoring test at the reference oil temperature; viscosity of SAE 5W40 (paper eq. 3)",
         f"reference_oil_degc = {p.fmep_reference_oil_degc:.6g}",
         f"speed_rpm = {_row(motoring_rpm)}",
@@ -93,6 +103,11 @@ def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...
         f"shear_k_per_krpm = {p.film_shear_k_per_krpm:.6g}",
         f"reference_coolant_degc = {p.wall_reference_degc:.6g}  # coolant in the reference motoring test",
         "",
+    ]
+
+
+def _spark_valves_heat(p: EngineParams, mbt_shift: float) -> list[str]:
+    return [
         "[spark]  # global efficiency lost to spark retard from MBT",
         f"retard_deg = {_row(p.retard_deg)}",
         f"eta_loss = {_row(p.retard_eta_loss)}",
@@ -113,7 +128,6 @@ def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...
         f"to_oil_per_s = {WALL_NODE[2]:.6g}",
         "",
     ]
-    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""Friction of cold lubricant (paper eqs. 1-3; numbering as in daq/sim/engine.py).
+"""Friction of cold lubricant (paper eqs. 1-3; numbering as in daq/sim/vehicle/engine.py).
 
 Cold oil is more viscous, so the engine's friction torque rises; the extra torque is
 added at the crankshaft and the hot map gives the fuel it costs:
