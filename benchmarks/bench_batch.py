@@ -1,7 +1,7 @@
 """``postproc batch`` throughput: runs per minute for the serial loop, 1 and 2 Dask workers.
 
 Simulates N FTP-75 runs (.mf4) over an ambient sweep (-7 to 35 degC) with the simulator's
-optional effects mixed in (the tests' sweep, tests/batch/batch_helpers.py), then analyses
+optional effects mixed in (the tests' sweep, tests/helpers/batch.py), then analyses
 all of them three ways: the plain serial loop in this process (``analyse_run`` run by run),
 and ``run_batch`` on a LocalCluster of 1 and of 2 worker processes. Rates are wall clock on
 the batch alone (the cluster already up; its start-up is printed apart). The machine is
@@ -36,8 +36,8 @@ from postproc.batch.store import ResultStore
 from postproc.batch.task import BatchOptions, analyse_run
 from postproc.fleet.html import write_fleet_page
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "batch"))
-import batch_helpers  # noqa: E402  (the sweep the tests use; pickled by value for the workers)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the repo root, for tests.helpers
+from tests.helpers import batch as batch_helpers  # noqa: E402  (the sweep the tests use; pickled by value for the workers)
 
 cloudpickle.register_pickle_by_value(batch_helpers)
 
@@ -47,7 +47,7 @@ MEMORY_GROWTH_LIMIT = 1.05  # a worker's peak after its last run against half wa
 
 
 def write_sweep(root: Path, n: int) -> None:
-    """The tests' sweep (tests/batch/batch_helpers.py), N runs, simulated on a 2-worker LocalCluster."""
+    """The tests' sweep (tests/helpers/batch.py), N runs, simulated on a 2-worker LocalCluster."""
     specs = batch_helpers.sweep_specs(root, n)
     with open_client(workers=2) as client:
         client.gather(client.map(batch_helpers.simulate_to, *zip(*specs), pure=False))

@@ -1,6 +1,6 @@
 """XCP DAQ throughput and latency: the ECU in its own process, the recorder's XcpSource here.
 
-For each speed-up the ECU (tests/xcp/xcp_ecu_driver.py: the simulated slave ticked
+For each speed-up the ECU (tests/helpers/xcp_ecu_driver.py: the simulated slave ticked
 like the simulator ticks it) runs for --seconds; this process records the 10 ms
 raster of the five contract float variables plus CatHeatActive at 100 ms into an
 MCAP run file, flushing after every batch. Printed per speed-up: ticks the ECU made,
@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-DRIVER = ROOT / "tests" / "xcp" / "xcp_ecu_driver.py"
-sys.path.insert(0, str(DRIVER.parent))
+DRIVER = (sys.executable, "-m", "tests.helpers.xcp_ecu_driver")  # from the repo root
+sys.path.insert(0, str(ROOT))  # run as a script: the repo root, for tests.helpers
 
-from xcp_ecu_driver import values  # noqa: E402
+from tests.helpers.xcp_ecu_driver import values  # noqa: E402
 
 from daq.a2l import load_a2l  # noqa: E402
 from daq.experiment import parse_measure_option  # noqa: E402
@@ -70,7 +70,7 @@ class FileSink:
 
 
 def run_level(a2l, transport: str, speedup: float, seconds: float, out_dir: Path) -> dict:
-    child = subprocess.Popen([sys.executable, str(DRIVER), transport, str(speedup), str(seconds)],
+    child = subprocess.Popen([*DRIVER, transport, str(speedup), str(seconds)],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT)
     sink = FileSink(out_dir / f"bench_{transport}_{speedup:g}.mcap", a2l.text)
     try:

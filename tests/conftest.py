@@ -12,6 +12,14 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers import net
+
+
+@pytest.fixture
+def free_udp_port() -> Callable[[], int]:
+    """``free_udp_port()``: a UDP port no one holds now (``tests.helpers.net``)."""
+    return net.free_udp_port
+
 
 @pytest.fixture(scope="session")
 def analysis_of() -> Callable[..., object]:

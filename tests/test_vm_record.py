@@ -15,7 +15,7 @@ import pytest
 
 from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
-from vm.harness import REPO_ROOT, require_vm, run_in_vm
+from tests.vm.harness import REPO_ROOT, require_vm, run_in_vm
 
 VM_TIMEOUT_S = 900  # TCG: ~10 s per Python start, the simulator's physics ~1 min; ~3 min measured
 GUEST_TESTS = "tests/vm/guest/test_record_vcan.py"

@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from vm.harness import REPO_ROOT, require_vm, run_in_vm
+from tests.vm.harness import REPO_ROOT, require_vm, run_in_vm
 
 VM_TIMEOUT_S = 280
 GUEST_TESTS = "tests/vm/guest/test_vcan_smoke.py"

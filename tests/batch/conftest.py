@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import batch_helpers
+from tests.helpers import batch as batch_helpers
 import cloudpickle
 import pytest
 from distributed import Client

@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import batch_helpers
+from tests.helpers import batch as batch_helpers
 import pytest
 
 from postproc.batch.runner import run_batch

@@ -1,6 +1,6 @@
 """Coverage of the share intervals over seeds: how often [lo, hi] holds the simulator's true share.
 
-    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall coolant|head|estimate]
+    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall coolant|head|estimate]   (in the repo's .venv)
 
 --rich: the simulated engine with every richer physics option on, analysed with its own
 engine file, the film temperature and the polytropic EVO loss. Per-distance rows (Fig. 8) are
@@ -20,16 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # this checkout, not whatever is pip-installed
-
-from coldphase import testsheet  # noqa: E402
-from daq.sim.characterization import characterization_toml  # noqa: E402
-from daq.sim.vehicle.engine import PHYSICS  # noqa: E402
-from daq.sim.output import write_run  # noqa: E402
-from daq.sim.simulator import SimConfig, simulate  # noqa: E402
-from postproc.intervals import KEYS  # noqa: E402
-from postproc.models.cold_phase import EFFECTS  # noqa: E402
-from postproc.pipeline import analyse  # noqa: E402
+from coldphase import testsheet
+from daq.sim.characterization import characterization_toml
+from daq.sim.vehicle.engine import PHYSICS
+from daq.sim.output import write_run
+from daq.sim.simulator import SimConfig, simulate
+from postproc.intervals import KEYS
+from postproc.models.cold_phase import EFFECTS
+from postproc.pipeline import analyse
 
 
 def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, float, float, float]]:

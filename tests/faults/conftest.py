@@ -1,7 +1,7 @@
 """The fault campaign's row collector: every fault test records the row it measured.
 
 At the end of the session the rows are merged into ``out/faults.json`` (or
-``$COLDPHASE_FAULTS_JSON``), from which ``tests/faults/table.py`` renders the README table.
+``$COLDPHASE_FAULTS_JSON``), from which ``tests/helpers/fault_table.py`` renders the README table.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-import fault_table as table
+from tests.helpers import fault_table as table
 
 _ROWS: dict[str, dict] = {}
 

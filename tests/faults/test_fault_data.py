@@ -16,10 +16,11 @@ import sys
 
 import pytest
 
-import faults_runedit as R
+from tests.helpers import runedit as R
 from coldphase import testsheet
 from coldphase.errors import EXIT_BAD_INPUT, EXIT_DATA
-from faults_helpers import REPO, one_line_error
+from tests.helpers.paths import REPO
+from tests.helpers.processes import one_line_error
 from postproc.cli import main
 
 pytestmark = pytest.mark.timeout(600)

@@ -17,7 +17,10 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 
 from coldphase.runfile import read_run
-from faults_helpers import BUS, DBC, as_batch, assert_same_frames, bus_env, daq, mixed, start_record, start_sender
+from tests.helpers.faults import BUS, bus_env
+from tests.helpers.frames import as_batch, assert_same_frames, mixed
+from tests.helpers.paths import DBC
+from tests.helpers.processes import daq, start_record, start_sender
 
 TRIALS, SETTLED, N, RATE, SEED, PARALLEL = 20, 4, 10_000, 10_000, 2026, 4
 pytestmark = pytest.mark.timeout(600)

@@ -11,9 +11,11 @@ import pytest
 
 from coldphase.errors import EXIT_DISK, EXIT_INTERRUPTED
 from coldphase.runfile import read_run
-from faults_helpers import BUS, DBC, as_batch, assert_same_frames, bus_env, daq, one_line_error, start_record, \
-    start_sender, stop
-from rec_sender import frames as sender_frames
+from tests.helpers.faults import BUS, bus_env
+from tests.helpers.frames import as_batch, assert_same_frames
+from tests.helpers.paths import DBC
+from tests.helpers.processes import daq, one_line_error, start_record, start_sender, stop
+from tests.helpers.sender import frames as sender_frames
 
 pytestmark = pytest.mark.timeout(300)
 TMPFS_BYTES = 3 * 1024 * 1024

@@ -16,17 +16,20 @@ import pytest
 
 from coldphase.errors import EXIT_DEVICE, EXIT_INTERRUPTED
 from coldphase.runfile import read_run
-from faults_helpers import BUS, DBC, REPO, as_batch, assert_same_frames, bus_env, daq, free_udp_port, mixed, \
-    one_line_error, start_record, start_sender, stop
+from tests.helpers.faults import BUS, bus_env
+from tests.helpers.frames import as_batch, assert_same_frames, mixed
+from tests.helpers.net import free_udp_port
+from tests.helpers.paths import DBC, REPO
+from tests.helpers.processes import daq, one_line_error, start_record, start_sender, stop
 
 pytestmark = pytest.mark.timeout(300)
-ECU = Path(__file__).with_name("xcp_ecu.py")
+ECU = (sys.executable, "-m", "tests.helpers.xcp_ecu")  # from the repo root
 A2L = REPO / "dbc" / "ecu.a2l"
 MEASURE = ("--measure", "IgnAngleAct,IgnAngleMbt,ExhValveOpen@10ms")
 
 
 def _ecu(port: int) -> subprocess.Popen:
-    process = subprocess.Popen([sys.executable, str(ECU), str(port), "1"], stdout=subprocess.PIPE, text=True,
+    process = subprocess.Popen([*ECU, str(port), "1"], stdout=subprocess.PIPE, text=True,
                                cwd=REPO)
     assert process.stdout.readline().strip() == "serving"
     return process

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-import fault_table
+from tests.helpers import fault_table
 
 
 def test_readme_table_matches_what_the_tests_measured(measured_rows):
@@ -14,4 +14,4 @@ def test_readme_table_matches_what_the_tests_measured(measured_rows):
     want = fault_table.render(measured_rows)
     got = fault_table.readme_table()
     assert got == want, "README's fault table is stale: run python -m pytest tests/faults, then " \
-                        "python -m tests.faults.fault_table and paste its output into the README\n" + want
+                        "python -m tests.helpers.fault_table and paste its output into the README\n" + want

@@ -14,7 +14,7 @@ import cantools
 import numpy as np
 import pytest
 from asammdf import MDF
-from runfile_synth import T0_NS, assert_frames_equal, frames
+from tests.helpers.runfile_synth import T0_NS, assert_frames_equal, frames
 
 from coldphase.runfile import open_writer, read_run
 from coldphase.records import FLAG_BRS, FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from runfile_synth import frames, signals, xcp
+from tests.helpers.runfile_synth import frames, signals, xcp
 
 from mcap_ros2.reader import read_ros2_messages  # the reference ROS 2 decoder (a test extra)
 

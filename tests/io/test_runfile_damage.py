@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from runfile_synth import assert_frames_equal, assert_signals_equal, frames, signals, write_all
+from tests.helpers.runfile_synth import assert_frames_equal, assert_signals_equal, frames, signals, write_all
 
 from coldphase.errors import BadInputError
 from coldphase.runfile import open_writer, read_run, recover_run

@@ -7,18 +7,18 @@ import sys
 from pathlib import Path
 
 import pytest
-from runfile_synth import assert_frames_equal, frames, signals
+from tests.helpers.paths import REPO
+from tests.helpers.runfile_synth import assert_frames_equal, frames, signals
 
 from coldphase.errors import BadInputError
 from coldphase.runfile import open_writer, read_run
 
-HERE = Path(__file__).resolve().parent
 FLUSHES, PER_FLUSH = 5, 4_000
 
 
 def _record_and_kill(path: Path) -> None:
-    child = subprocess.Popen([sys.executable, str(HERE / "runfile_child.py"), str(path), str(FLUSHES),
-                              str(PER_FLUSH)], stdout=subprocess.PIPE, text=True, cwd=HERE)
+    child = subprocess.Popen([sys.executable, "-m", "tests.helpers.runfile_child", str(path), str(FLUSHES),
+                              str(PER_FLUSH)], stdout=subprocess.PIPE, text=True, cwd=REPO)
     try:
         lines = []
         for line in child.stdout:

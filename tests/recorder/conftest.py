@@ -4,19 +4,10 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 
 import pytest
 
-GROUP = "239.74.163.2"
-
-
-def free_udp_port() -> int:
-    """A port no one on this host listens on: python-can's udp_multicast bus is group + port,
-    and every receiver bound to the port sees every group's datagrams unless it opts out."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("", 0))
-        return probe.getsockname()[1]
+from tests.helpers.net import free_udp_port
 
 
 @pytest.fixture

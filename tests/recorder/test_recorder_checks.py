@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from rec_frames import as_batch, ems, faulty
+from tests.helpers.frames import as_batch, ems, faulty
 
 from coldphase.codec import load_dbc
 from daq.recorder.checks import FrameChecker, key_label, rules_from_dbc

@@ -9,9 +9,10 @@ import time
 import numpy as np
 import pytest
 from asammdf import MDF
-from conftest import GROUP
-from rec_frames import as_batch, assert_same_frames, faulty, mixed
-from rec_proc import DBC, daq, send, start_record, start_sender, stop
+from tests.helpers.net import GROUP
+from tests.helpers.frames import as_batch, assert_same_frames, faulty, mixed
+from tests.helpers.paths import DBC
+from tests.helpers.processes import daq, send, start_record, start_sender, stop
 
 from coldphase.codec import decode_message, load_dbc
 from coldphase.runfile import read_run

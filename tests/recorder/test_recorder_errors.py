@@ -6,10 +6,11 @@ import resource
 import signal
 
 import pytest
-from conftest import GROUP
-from rec_frames import as_batch, assert_same_frames
-from rec_proc import DBC, daq, one_line_error, start_record, start_sender
-from rec_sender import frames
+from tests.helpers.net import GROUP
+from tests.helpers.frames import as_batch, assert_same_frames
+from tests.helpers.paths import DBC
+from tests.helpers.processes import daq, one_line_error, start_record, start_sender
+from tests.helpers.sender import frames
 
 from daq.cli import main
 from coldphase.errors import EXIT_BAD_INPUT, EXIT_DEVICE, EXIT_DISK, EXIT_USAGE

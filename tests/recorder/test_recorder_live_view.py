@@ -11,9 +11,10 @@ import sys
 import time
 from pathlib import Path
 
-from conftest import GROUP
-from rec_frames import as_batch, faulty
-from rec_proc import DBC, REPO, send
+from tests.helpers.net import GROUP
+from tests.helpers.frames import as_batch, faulty
+from tests.helpers.paths import DBC, REPO
+from tests.helpers.processes import send
 from rich.console import Console
 
 from coldphase.codec import load_dbc

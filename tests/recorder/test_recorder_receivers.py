@@ -10,8 +10,8 @@ import time
 import can
 import numpy as np
 import pytest
-from conftest import GROUP
-from rec_frames import as_batch, assert_same_frames, mixed
+from tests.helpers.net import GROUP
+from tests.helpers.frames import as_batch, assert_same_frames, mixed
 
 from coldphase.errors import DeviceError
 from coldphase.records import FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FLAG_RX, FrameBatch

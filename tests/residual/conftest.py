@@ -1,11 +1,11 @@
-"""Session fixtures of the residual loop's tests: the simulated matrix (``residual_matrix``), run once."""
+"""Session fixtures of the residual loop's tests: the simulated matrix (``tests.helpers.residual_matrix``), run once."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
 import pytest
-from residual_matrix import build
+from tests.helpers.residual_matrix import build
 
 from postproc.analysis import Analysis
 from postproc.pipeline import analyse
@@ -17,7 +17,7 @@ def matrix(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], di
 
 
 @pytest.fixture(scope="session")
-def analysis_of(matrix) -> Callable[[str, str], Analysis]:
+def matrix_analysis(matrix) -> Callable[[str, str], Analysis]:
     """The Analysis of one run of the matrix, in this process (cached)."""
     cache: dict[tuple[str, str], Analysis] = {}
 

@@ -30,7 +30,7 @@ def test_residual_command_prints_and_writes_what_the_loop_found(matrix, tmp_path
             "before_g_s", "after_g_s"} <= set(header)
 
 
-def test_report_has_the_residual_section_and_summary_entry(matrix, analysis_of, tmp_path):
+def test_report_has_the_residual_section_and_summary_entry(matrix, matrix_analysis, tmp_path):
     run = matrix[("seed1_25C", "exhaust_heater")]
     assert main(["report", str(run["path"]), "--out", str(tmp_path), "--quiet"]) == 0
     entry = json.loads((tmp_path / "summary.json").read_text())["residual"]
@@ -41,8 +41,8 @@ def test_report_has_the_residual_section_and_summary_entry(matrix, analysis_of, 
     assert section.count('src="data:image/png;base64,') == 1
 
 
-def test_report_table1_rows_for_an_added_effect(analysis_of):
-    a = analysis_of("seed1_10C", "raised_idle")
+def test_report_table1_rows_for_an_added_effect(matrix_analysis):
+    a = matrix_analysis("seed1_10C", "raised_idle")
     result = close_loop(a)
     table = result.table(a)
     assert table[-1].label == "+ raised idle speed (residual loop)"

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from residual_matrix import CONFIGS
+from tests.helpers.residual_matrix import CONFIGS
 
 from postproc.analysis import Analysis
 from postproc.residual.candidates import PhasePair, crankcase_vapour, gearbox_drag
@@ -43,16 +43,16 @@ def with_vapour(a: Analysis, fuel_g: float) -> Analysis:
 
 
 @pytest.mark.parametrize("config", CONFIGS)
-def test_injected_transmission_drag_is_found_with_its_torque(analysis_of, config):
-    a = analysis_of(config, "none")
+def test_injected_transmission_drag_is_found_with_its_torque(matrix_analysis, config):
+    a = matrix_analysis(config, "none")
     result = close_loop(with_burned_fuel(a, DRAG_NM * gearbox_drag.signature(PhasePair(a))))
     assert [e.candidate.name for e in result.added] == ["gearbox_oil_drag"]
     assert result.added[0].coefficient == pytest.approx(DRAG_NM, abs=0.75)
     assert result.after.rms_pct <= result.before.rms_pct / 3.0
 
 
-def test_injected_crankcase_vapour_is_found_with_its_mass(analysis_of):
-    result = close_loop(with_vapour(analysis_of("seed1_25C", "none"), VAPOUR_G))
+def test_injected_crankcase_vapour_is_found_with_its_mass(matrix_analysis):
+    result = close_loop(with_vapour(matrix_analysis("seed1_25C", "none"), VAPOUR_G))
     (found,) = result.added
     assert found.candidate.name == "crankcase_vapour"
     assert abs(found.coefficient - VAPOUR_G) < 3.0 * found.sigma
@@ -60,8 +60,8 @@ def test_injected_crankcase_vapour_is_found_with_its_mass(analysis_of):
 
 
 @pytest.mark.parametrize("config", CONFIGS)
-def test_injected_vapour_is_never_put_down_to_another_effect(analysis_of, config):
-    result = close_loop(with_vapour(analysis_of(config, "none"), VAPOUR_G))
+def test_injected_vapour_is_never_put_down_to_another_effect(matrix_analysis, config):
+    result = close_loop(with_vapour(matrix_analysis(config, "none"), VAPOUR_G))
     assert {e.candidate.name for e in result.added} <= {"crankcase_vapour"}
     if not result.added:  # missed: then either flagged, or too small against the model's floor to matter
         assert result.unexplained or result.before.rms_pct <= result.max_rms_pct

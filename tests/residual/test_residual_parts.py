@@ -97,8 +97,8 @@ def test_lockup_map_is_read_off_the_hot_phase():
     assert lockup[3] == pytest.approx(30.0, abs=0.2) and lockup[4] == pytest.approx(36.0, abs=0.2)
 
 
-def test_a_missing_signal_takes_its_candidate_out_and_the_residual_stays_unexplained(analysis_of):
-    a = analysis_of("seed1_25C", "cold_enrichment")
+def test_a_missing_signal_takes_its_candidate_out_and_the_residual_stays_unexplained(matrix_analysis):
+    a = matrix_analysis("seed1_25C", "cold_enrichment")
     blind = replace(a, cold=a.cold.drop(columns="LambdaAct"), hot=a.hot.drop(columns="LambdaAct"))
     result = close_loop(blind)
     outcome = {o.candidate.name: o for o in result.outcomes}["cold_enrichment"]
@@ -107,8 +107,8 @@ def test_a_missing_signal_takes_its_candidate_out_and_the_residual_stays_unexpla
     assert result.shape and "0-" in result.shape[1]
 
 
-def test_no_ecu_fuel_means_no_residual_in_one_sentence(analysis_of):
-    a = replace(analysis_of("seed1_25C", "none"), cold_ecu=None)
+def test_no_ecu_fuel_means_no_residual_in_one_sentence(matrix_analysis):
+    a = replace(matrix_analysis("seed1_25C", "none"), cold_ecu=None)
     with pytest.raises(DataError, match="no ECU fuel signal"):
         close_loop(a)
     assert "No residual" in residual_html.section(a)

@@ -11,7 +11,7 @@ import re
 
 import pytest
 
-from residual_matrix import CONFIGS, IN_LIBRARY, OUTSIDE
+from tests.helpers.residual_matrix import CONFIGS, IN_LIBRARY, OUTSIDE
 
 DIRECT_TRUTH = ("cold_enrichment", "alternator_recharge")  # the simulator keeps these as their own fuel stage
 

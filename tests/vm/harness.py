@@ -1,6 +1,6 @@
 """Run commands inside the QEMU guest that has a real SocketCAN vcan0 (see tests/vm/README.md).
 
-    from vm.harness import require_vm, run_in_vm     # tests/ is on sys.path under pytest
+    from tests.vm.harness import require_vm, run_in_vm
 
     def test_something_on_real_socketcan():
         require_vm()                                  # builds the image once, or skips

@@ -3,10 +3,10 @@ every 10 ms sample equal to the simulator's own ECU raster."""
 
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +24,6 @@ def daq(*args: str) -> list[str]:
     return [sys.executable, "-m", "daq.cli", *args]
 
 
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 def block_start(truth: np.ndarray, recorded: np.ndarray) -> int:
     """Where the recorded rows sit in the simulator's rows (they must be one unbroken block)."""
     for start in np.flatnonzero(np.all(truth == recorded[0], axis=1)):
@@ -39,7 +33,7 @@ def block_start(truth: np.ndarray, recorded: np.ndarray) -> int:
 
 
 @pytest.mark.slow
-def test_simulator_process_recorded_with_can_and_xcp(tmp_path: Path) -> None:
+def test_simulator_process_recorded_with_can_and_xcp(tmp_path: Path, free_udp_port: Callable[[], int]) -> None:
     subprocess.run(daq("simulate", "--cycle", "us06", "--out", str(tmp_path / "truth.mcap"), "--quiet"),
                    check=True, cwd=ROOT, timeout=120)
     truth = read_run(tmp_path / "truth.mcap").signals["10ms"]

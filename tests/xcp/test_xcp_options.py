@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 import pytest
-from conftest import SHIPPED_A2L
+from tests.helpers.paths import A2L as SHIPPED_A2L
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest

@@ -10,14 +10,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from xcp_ecu_driver import values
+from tests.helpers.xcp_ecu_driver import values
 
 from daq.experiment import parse_measure_option
 from coldphase.records import SignalBatch
 from daq.sim.ecu.memory import ECU_VARIABLES
 from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 
-DRIVER = Path(__file__).with_name("xcp_ecu_driver.py")
+DRIVER = (sys.executable, "-m", "tests.helpers.xcp_ecu_driver")  # from the repo root
 ROOT = Path(__file__).resolve().parents[2]
 MEASURES = parse_measure_option(",".join(v.name for v in ECU_VARIABLES if v.raster == "10ms"))
 
@@ -25,7 +25,7 @@ MEASURES = parse_measure_option(",".join(v.name for v in ECU_VARIABLES if v.rast
 @pytest.mark.parametrize("transport, speedup", [("udp", 10), ("tcp", 10), ("can", 2)])  # CAN: bus capacity
 def test_separate_process_ecu(a2l_db, transport: str, speedup: int) -> None:
     group = "239.74.163.17"
-    child = subprocess.Popen([sys.executable, str(DRIVER), transport, str(speedup), "2.0", "-", group],
+    child = subprocess.Popen([*DRIVER, transport, str(speedup), "2.0", "-", group],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         port = int(child.stdout.readline())

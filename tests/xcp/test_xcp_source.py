@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from xcp_ecu_driver import EcuDriver, values
+from tests.helpers.xcp_ecu_driver import EcuDriver, values
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest, parse_measure_option

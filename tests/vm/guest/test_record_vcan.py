@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "recorder"))  # the recorder tests' helpers
-from rec_frames import as_batch, assert_same_frames, mixed  # noqa: E402
-from rec_proc import DBC, daq, one_line_error, start_record, stop  # noqa: E402
+from tests.helpers.frames import as_batch, assert_same_frames, mixed
+from tests.helpers.paths import DBC
+from tests.helpers.processes import daq, one_line_error, start_record, stop
 
 can = pytest.importorskip("can")
 

@@ -1,6 +1,6 @@
 """A recorder stand-in for the kill -9 test: writes and flushes, then waits to be killed.
 
-Usage: python runfile_child.py PATH FLUSHES FRAMES_PER_FLUSH. Prints ``flushed N`` after
+Usage: python -m tests.helpers.runfile_child PATH FLUSHES FRAMES_PER_FLUSH. Prints ``flushed N`` after
 each flush, then hands over one more batch without flushing, prints ``pending`` and sleeps.
 """
 
@@ -10,10 +10,9 @@ import sys
 import time
 from pathlib import Path
 
-from runfile_synth import frames, signals
-
-from coldphase.runfile import open_writer
 from coldphase.records import SignalBatch
+from coldphase.runfile import open_writer
+from tests.helpers.runfile_synth import frames, signals
 
 
 def main(path: str, flushes: int, per_flush: int) -> None:

@@ -1,6 +1,6 @@
 """A separate process that puts a known frame set on a python-can bus (the port comes from CAN_CONFIG).
 
-    python rec_sender.py KIND N GROUP [RATE]     KIND: mixed | faulty | random
+    python -m tests.helpers.sender KIND N GROUP [RATE]     KIND: mixed | faulty | random
 """
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ import time
 
 import can
 import numpy as np
-from rec_frames import faulty, mixed
+
+from tests.helpers.frames import faulty, mixed
 
 
 def frames(kind: str, n: int) -> list[can.Message]:

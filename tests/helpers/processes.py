@@ -8,9 +8,9 @@ import sys
 import time
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-REPO = HERE.parents[1]
-DBC = REPO / "dbc" / "vehicle.dbc"
+from tests.helpers.paths import REPO
+
+SENDER = (sys.executable, "-m", "tests.helpers.sender")  # run from the repo root
 
 
 def daq(*args: str, env: dict[str, str] | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -45,16 +45,16 @@ def stop(process: subprocess.Popen, how: signal.Signals = signal.SIGTERM, timeou
 
 def send(kind: str, n: int, group: str, env: dict[str, str], rate: float = 0.0) -> str:
     """Run the test sender to the end; its report line."""
-    done = subprocess.run([sys.executable, str(HERE / "rec_sender.py"), kind, str(n), group, str(rate)],
-                          capture_output=True, text=True, env=env, cwd=HERE, timeout=120)
+    done = subprocess.run([*SENDER, kind, str(n), group, str(rate)],
+                          capture_output=True, text=True, env=env, cwd=REPO, timeout=120)
     assert done.returncode == 0, done.stderr
     return done.stdout.splitlines()[-1]
 
 
 def start_sender(kind: str, n: int, group: str, env: dict[str, str], rate: float = 0.0) -> subprocess.Popen:
     """The test sender in the background; returns once it has begun sending."""
-    process = subprocess.Popen([sys.executable, str(HERE / "rec_sender.py"), kind, str(n), group, str(rate)],
-                               stdout=subprocess.PIPE, text=True, env=env, cwd=HERE)
+    process = subprocess.Popen([*SENDER, kind, str(n), group, str(rate)],
+                               stdout=subprocess.PIPE, text=True, env=env, cwd=REPO)
     assert process.stdout.readline().strip() == "sending"
     return process
 

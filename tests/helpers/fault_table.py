@@ -2,7 +2,7 @@
 
 Each test in tests/faults records its row (``fault_row`` fixture, conftest.py) into
 ``out/faults.json`` at the end of the session; rows proven by tests elsewhere are listed
-in ``REFERENCED`` with the test that holds them. ``python -m tests.faults.fault_table`` prints
+in ``REFERENCED`` with the test that holds them. ``python -m tests.helpers.fault_table`` prints
 the Markdown table; ``--check`` exits 1 when the README's table differs from it.
 """
 

@@ -3,7 +3,7 @@
 Every tick k writes values that are exact in float32 and carry k (``ExhValveOpen = k``),
 so a test can tell which tick a sample came from and check every value exactly.
 Run as a script it is the ECU in a separate process:
-``python xcp_ecu_driver.py udp|tcp|can SPEEDUP SECONDS [RESET_AT_TICK|-] [CAN_CHANNEL]``.
+``python -m tests.helpers.xcp_ecu_driver udp|tcp|can SPEEDUP SECONDS [RESET_AT_TICK|-] [CAN_CHANNEL]``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The simulated ECU's XCP slave in a process of its own, on a given UDP port, ticking until killed.
 
-    python xcp_ecu.py PORT SPEEDUP
+    python -m tests.helpers.xcp_ecu PORT SPEEDUP
 Prints ``serving`` once the port is bound. A SIGKILL is the ECU's power cut: nothing is announced.
 """
 
@@ -8,15 +8,11 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "xcp"))
-
-from xcp_ecu_driver import EcuDriver  # noqa: E402
-
-from daq.sim.ecu.a2l_gen import generate_a2l  # noqa: E402
-from daq.sim.ecu.memory import EcuMemory  # noqa: E402
-from daq.sim.ecu.xcp_slave import XcpSlave  # noqa: E402
+from daq.sim.ecu.a2l_gen import generate_a2l
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
+from tests.helpers.xcp_ecu_driver import EcuDriver
 
 
 def main(port: int, speedup: float) -> None:
