@@ -6,6 +6,7 @@ kept the links (or left the files out) would install a ``daq`` and ``postproc`` 
 
 from __future__ import annotations
 
+import shutil
 import stat
 import subprocess
 import sys
@@ -36,11 +37,23 @@ def _isolation() -> list[str]:
     return ["--no-build-isolation"] if major >= 77 else []
 
 
+def _source_tree(target: Path) -> Path:
+    """What the build reads, links kept as links: building in a copy leaves no build/ in the checkout
+    and no stale module from an earlier layout in the wheel."""
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(REPO / name, target / name)
+    for name in ("coldphase", "daq", "postproc", "dbc", "runs/sim-vehicle"):
+        shutil.copytree(REPO / name, target / name, symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    return target
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory: pytest.TempPathFactory) -> zipfile.ZipFile:
     out = tmp_path_factory.mktemp("wheel")
+    source = _source_tree(tmp_path_factory.mktemp("source"))
     done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", *_isolation(),
-                           "--wheel-dir", str(out), str(REPO)], capture_output=True, text=True, timeout=300)
+                           "--wheel-dir", str(out), str(source)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     (path,) = out.glob("coldphase-*.whl")
     return zipfile.ZipFile(path)
