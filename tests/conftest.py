@@ -12,14 +12,6 @@ from pathlib import Path
 
 import pytest
 
-from tests.helpers import net
-
-
-@pytest.fixture
-def free_udp_port() -> Callable[[], int]:
-    """``free_udp_port()``: a UDP port no one holds now (``tests.helpers.net``)."""
-    return net.free_udp_port
-
 
 @pytest.fixture(scope="session")
 def analysis_of() -> Callable[..., object]:
@@ -43,3 +35,11 @@ def truth_of() -> Callable[[Path], dict]:
     from coldphase import testsheet
 
     return lambda path: json.loads(testsheet.truth_path(path).read_text())
+
+
+@pytest.fixture
+def free_udp_port() -> Callable[[], int]:
+    """``free_udp_port()``: a UDP port no one holds now (``tests.helpers.net``), for XCP or a bus of a test's own."""
+    from tests.helpers.net import free_udp_port
+
+    return free_udp_port
