@@ -4,8 +4,6 @@ ignition and fuel -> thermal -> row."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from daq.sim.cycles import Segment
 from daq.sim.params import LHV_E22_J_PER_KG
 from daq.sim.run import DT_S, TRUTH_STAGES, Rows
