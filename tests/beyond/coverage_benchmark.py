@@ -1,6 +1,6 @@
 """Coverage of the share intervals over seeds: how often [lo, hi] holds the simulator's true share.
 
-    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall coolant|head|estimate]
+    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall coolant|head|estimate]   (in the repo's .venv)
 
 --rich: the simulated engine with every richer physics option on, analysed with its own
 engine file, the film temperature and the polytropic EVO loss. Per-distance rows (Fig. 8) are
@@ -21,17 +21,15 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # this checkout, not whatever is pip-installed
-
-from coldphase import testsheet  # noqa: E402
-from daq.sim.characterization import characterization_toml  # noqa: E402
-from daq.sim.engine import PHYSICS  # noqa: E402
-from daq.sim.output import write_run  # noqa: E402
-from daq.sim.simulator import SimConfig, simulate  # noqa: E402
-from postproc.models.cold_phase import EFFECTS  # noqa: E402
-from postproc.models.options import ModelOptions  # noqa: E402
-from postproc.pipeline.analyse import analyse  # noqa: E402
-from postproc.results.intervals import KEYS  # noqa: E402
+from coldphase import testsheet
+from daq.sim.characterization import characterization_toml
+from daq.sim.output import write_run
+from daq.sim.simulator import SimConfig, simulate
+from daq.sim.vehicle.engine import PHYSICS
+from postproc.models.cold_phase import EFFECTS
+from postproc.models.options import ModelOptions
+from postproc.pipeline.analyse import analyse
+from postproc.results.intervals import KEYS
 
 
 def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, float, float, float]]:

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from daq.sim.engine import PHYSICS
+from daq.sim.vehicle.engine import PHYSICS
 from postproc.engine_file import FuelMap
 from postproc.models.cold_phase import PhaseInputs
 from postproc.report.summary import summary

@@ -6,11 +6,11 @@ import argparse
 from pathlib import Path
 
 import pytest
-from conftest import SHIPPED_A2L
+from tests.helpers.paths import A2L as SHIPPED_A2L
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest
-from daq.sources.xcp_options import add_arguments, source_from_args
+from daq.sources.xcp.options import add_arguments, source_from_args
 
 
 def parse(*argv: str) -> argparse.Namespace:
