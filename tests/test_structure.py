@@ -149,12 +149,7 @@ def test_no_module_keeps_results_in_a_global() -> None:
     assert found == []
 
 
-@pytest.mark.parametrize("folder", [
-    "postproc",
-    pytest.param("daq/sim", marks=pytest.mark.xfail(
-        strict=True, reason="daq/sim's split into short steps is another branch's (issue 14): drop this mark "
-                            "when it lands (strict: the test then passes and the mark fails the run)")),
-])
+@pytest.mark.parametrize("folder", ["postproc", "daq/sim", "coldphase"])
 def test_no_function_over_60_lines(folder: str) -> None:
     long = []
     for path in sorted((ROOT / folder).rglob("*.py")):
