@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from postproc import names
+from postproc import channels, names
 from postproc.align import DT_S, align
 from postproc.decode import Decoded, decode
 from postproc.load import LoadedRun, load_run
@@ -54,6 +54,9 @@ def prepare(path: Path, report: Progress = silent, share: tuple[float, float] = 
     loaded = load_run(path)
     report(f"decoding {path.name}", start + 0.3 * width)
     decoded = decode(loaded.frames, loaded.signals, loaded.dbc, loaded.origin_ns)
+    if channels.active() is not None:  # a channel map (postproc/channels.py): the file's names -> the contract's
+        decoded.series, mapped = channels.apply(decoded.series, channels.active(), path)
+        decoded.notes.extend(mapped)
     table = align(decoded.series, DT_S, columns=columns,
                   progress=lambda f: report(f"aligning {path.name}", start + (0.5 + 0.5 * f) * width))
     return Prepared(loaded, decoded, table)

@@ -25,6 +25,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help=f"the wall temperature of eq. 10: a channel name, or auto (default): the head "
                         f"thermocouple TC_Ch2 where it reads, else {names.COOLANT}")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the fit as JSON")
+    p.add_argument("--channels", type=Path, metavar="MAP.toml",
+                   help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -32,10 +34,12 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from postproc.fit_friction import fit_friction
     from postproc.output import write_json
+    from postproc import channels
     from postproc.progress import progress_bar
 
     with progress_bar(not args.quiet) as report:
-        fit = fit_friction(args.run, args.engine, args.wall_temp, progress=report)
+        with channels.using(args.channels):  # the file's names -> the contract's
+            fit = fit_friction(args.run, args.engine, args.wall_temp, progress=report)
     print(f"{fit.source.name}: {fit.speed_rpm:.0f} rpm / {fit.torque_nm:.0f} Nm for {fit.duration_s:.0f} s, "
           f"oil {fit.oil_degc[0]:.0f} -> {fit.oil_degc[1]:.0f} degC, walls ({fit.wall_channel}) "
           f"{fit.wall_degc[0]:.0f} -> {fit.wall_degc[1]:.0f} degC")

@@ -26,19 +26,23 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", type=Path, metavar="TOML",
                    help="engine characterization (docs/engine-file.md); default: the simulated vehicle's")
     add_model_options(p)
+    p.add_argument("--channels", type=Path, metavar="MAP.toml",
+                   help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from postproc.pipeline import analyse
+    from postproc import channels
     from postproc.progress import progress_bar
     from postproc.report.html import write_html
     from postproc.report.summary import write_csvs, write_summary
 
     options = model_options(args)
     with progress_bar(not args.quiet) as report:
-        analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
+        with channels.using(args.channels):  # the file's names -> the contract's
+            analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)

@@ -32,6 +32,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--engine", type=Path, metavar="TOML", help="engine characterization (default: the simulated "
                                                                "vehicle's)")
     add_model_options(p)
+    p.add_argument("--channels", type=Path, metavar="MAP.toml",
+                   help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
     p.add_argument("--min-gain", type=float, default=MIN_GAIN, metavar="SHARE",
                    help=f"share of the out-of-sample error a candidate must remove to enter (default {MIN_GAIN:g})")
     p.add_argument("--max-rms", type=float, default=MAX_RMS_PCT, metavar="PT",
@@ -75,13 +77,15 @@ def _print(r: ResidualResult, table: list) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from postproc.pipeline import analyse
+    from postproc import channels
     from postproc.progress import progress_bar
     from postproc.residual.loop import close_loop
 
     _check(args)
     options = model_options(args)
     with progress_bar(not args.quiet) as report:
-        analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
+        with channels.using(args.channels):  # the file's names -> the contract's
+            analysis = analyse(args.run, args.engine, hot_path=args.hot, progress=report, **options)
         report("closing the loop", 1.0)
         result = close_loop(analysis, args.min_gain, args.max_rms, args.max_final)
     _print(result, result.table(analysis))
