@@ -1,0 +1,244 @@
+"""The lab workflow on recordings of an engine this project did not model, each share against its truth.
+
+For the data in ``<repo>/../shared/data/external`` (or ``$COLDPHASE_EXTERNAL_DATA``; README there):
+
+1. the engine file from the lab's ``engine.json`` (postproc/lab_engine.py; the oil's datasheet
+   from ``engine.json`` or the data's README);
+2. ``postproc fit-friction dyno_warmup.mf4 --channels docs/channels/dyno-bench.toml`` for i,
+   its sigma and UA, written into the engine file;
+3. ``postproc report`` and ``postproc residual`` on each ``ext_NN.mf4`` (subprocesses, as a
+   user runs them), read back from summary.json and ``--json``;
+4. per run: each share against the truth's one-at-a-time share, its interval and whether the
+   interval holds the truth; the residual loop's findings against the effects present; then a
+   summary line.
+
+What each row is compared with (truth.json ``mechanisms_one_at_a_time``): lubricant - friction,
+catalyst ignition - spark, catalyst EVVT - evo, engine hardware - hardware. The operating-points
+row is the hot map along the cold phase's speed and torque minus along the hot phase's, so it
+holds whatever moves the cold phase's operating points: the raised cold idle (fast_idle), the
+lock-up held off in cold gearbox oil (cold_lockup), an inhibited lock-up where present
+(tcc_inhibit) and the two drivers' differences (driver_trace_difference_g); that sum is its truth.
+The one-at-a-time shares do not add up (interaction_g), so no row can be closer than that allows.
+
+    python benchmarks/bench_external.py [--runs ext_01,ext_03] [--json OUT] [--keep DIR] [-- REPORT_OPTIONS...]
+
+e.g. ``-- --evo-loss polytropic --friction-temperature film``. Exit 0 whatever the numbers
+(it measures); 5 when the data are missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = "COLDPHASE_EXTERNAL_DATA"
+BENCH_MAP = ROOT / "docs" / "channels" / "dyno-bench.toml"
+
+PAPER_ROWS = {"lubricant": ("friction",), "catalyst_ignition": ("spark",), "catalyst_evvt": ("evo",),
+              "engine_hardware": ("hardware",)}
+OPERATING_POINT_PARTS = ("fast_idle", "cold_lockup", "tcc_inhibit")  # + the drivers' difference
+CANDIDATE_TRUTH = {"cold_enrichment": "enrichment", "alternator_recharge": "alternator",
+                   "tcc_inhibit": "tcc_inhibit", "gearbox_oil_drag": "trans_drag"}
+BASE_RULES = {"raised_idle": "fast_idle"}  # present in every run, not an undeclared effect
+ABSENT_EVERYWHERE = ("crankcase_vapour",)
+
+
+def data_dir() -> Path:
+    """``$COLDPHASE_EXTERNAL_DATA``, else ``<repo>/../shared/data/external``."""
+    return Path(os.environ.get(ENV) or ROOT.parent / "shared" / "data" / "external")
+
+
+def _cli(*args: str | Path) -> subprocess.CompletedProcess:
+    exe = Path(sys.executable).with_name("postproc")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "postproc.cli"]
+    return subprocess.run(cmd + [str(a) for a in args], capture_output=True, text=True, cwd=ROOT)
+
+
+def oil_datasheet(data: Path, lab: dict) -> tuple[float, float] | None:
+    """nu40, nu100 (mm2/s): engine.json's ``oil`` if it has one, else the README's datasheet line."""
+    oil = lab.get("oil") or {}
+    if "nu40_mm2_s" in oil and "nu100_mm2_s" in oil:
+        return float(oil["nu40_mm2_s"]), float(oil["nu100_mm2_s"])
+    readme = data / "README.md"
+    text = readme.read_text() if readme.exists() else ""
+    m = re.search(r"([\d.]+)\s*mm2/s at 40\s*degC,\s*([\d.]+)\s*mm2/s at 100\s*degC", text)
+    return (float(m.group(1)), float(m.group(2))) if m else None
+
+
+@dataclass
+class Setup:
+    engine: Path
+    fit: dict
+    fit_rc: int
+    oil: tuple[float, float] | None
+    notes: list[str] = field(default_factory=list)
+
+
+def make_engine(data: Path, work: Path) -> Setup:
+    """engine.json -> engine file; fit-friction on the dyno warm-up through the bench's channel map; i, sigma
+    and UA written in (as a lab pastes them), even when the fit sits on a bound (then said so)."""
+    sys.path.insert(0, str(ROOT))
+    from postproc.lab_engine import convert_file
+
+    lab = json.loads((data / "engine.json").read_text())
+    oil = oil_datasheet(data, lab)
+    kw = {"oil_nu40": oil[0], "oil_nu100": oil[1]} if oil else {}
+    first = convert_file(data / "engine.json", work / "engine_placeholders.toml", **kw)
+    fit_json = work / "fit.json"
+    fit = _cli("fit-friction", data / "dyno_warmup.mf4", "--engine", first, "--channels", BENCH_MAP,
+               "--json", fit_json, "--quiet")
+    if not fit_json.exists():
+        raise SystemExit(f"bench_external: fit-friction failed: {fit.stderr.strip()}")
+    result = json.loads(fit_json.read_text())
+    engine = convert_file(data / "engine.json", work / "engine.toml", **kw,
+                          viscosity_exponent=result["viscosity_exponent"],
+                          viscosity_exponent_sigma=max(result["viscosity_exponent_sigma"], 1e-4),
+                          ua_w_per_k=result["ua_w_per_k"])
+    notes = [] if oil else ["no oil datasheet found: the paper's SAE 5W40"]
+    return Setup(engine, result, fit.returncode, oil, notes)
+
+
+def _truth_op(truth: dict) -> float:
+    m = truth["mechanisms_one_at_a_time"]
+    hot_g = truth["true_fuel_g"]["phase3"]
+    return sum(m[k]["pct_of_phase3"] for k in OPERATING_POINT_PARTS if k in m) \
+        + 100.0 * truth.get("driver_trace_difference_g", 0.0) / hot_g
+
+
+def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
+    """Report and residual on one run, compared with its truth."""
+    out = work / run.stem
+    rep = _cli("report", run, "--engine", engine, "--out", out, "--quiet", *options)
+    res_json = work / f"{run.stem}.residual.json"
+    res = _cli("residual", run, "--engine", engine, "--json", res_json, "--quiet", *options)
+    truth = json.loads(run.with_name(run.stem + ".truth.json").read_text())
+    row: dict = {"run": run.stem, "ambient_degC": truth.get("ambient_degC"), "effects_on": truth.get("effects_on", [])}
+    if rep.returncode != 0:
+        row["error"] = rep.stderr.strip().splitlines()[-1] if rep.stderr.strip() else f"exit {rep.returncode}"
+        return row
+    summary = json.loads((out / "summary.json").read_text())
+    shares, intervals = summary["increase_pct"], summary["interval_pct"]
+    m = truth["mechanisms_one_at_a_time"]
+    rows = {}
+    for key, parts in PAPER_ROWS.items():
+        rows[key] = {"share": shares[key], "truth": sum(m[p]["pct_of_phase3"] for p in parts if p in m),
+                     "interval": intervals[key]}
+    rows["operating_points"] = {"share": shares["operating_points"], "truth": _truth_op(truth),
+                                "interval": intervals["operating_points"]}
+    for r in rows.values():
+        r["error"] = r["share"] - r["truth"]
+        r["covered"] = r["interval"][0] <= r["truth"] <= r["interval"][1]
+    joint = summary.get("joint_pct") or {}
+    row |= {"rows": rows, "measured": shares["measured"], "model_total": shares["model_total"],
+            "true_total": truth.get("true_extra_fuel_pct_of_phase3"), "joint": joint}
+    residual = json.loads(res_json.read_text()) if res_json.exists() else None
+    if residual is None:
+        row["residual_error"] = res.stderr.strip()
+        return row
+    present = {c for c, t in CANDIDATE_TRUTH.items() if t in row["effects_on"]}
+    added = {e["name"] if isinstance(e, dict) else e for e in residual.get("added_effects", [])}
+    effect_shares = {e.get("name"): e for e in residual.get("effects", []) if isinstance(e, dict)}
+    found = {}
+    for name in sorted(added):
+        t = CANDIDATE_TRUTH.get(name) or BASE_RULES.get(name)
+        e = effect_shares.get(name, {})
+        found[name] = {"share": e.get("share_pct"), "truth": m.get(t, {}).get("pct_of_phase3") if t else None}
+    row["residual"] = {"present": sorted(present), "added": sorted(added), "found": found,
+                       "missed": sorted(present - added),
+                       "false": sorted(a for a in added if a not in present and a not in BASE_RULES),
+                       "absent": sorted(set(CANDIDATE_TRUTH) - present) + list(ABSENT_EVERYWHERE),
+                       "rms_before": residual.get("rms_before_pct"), "rms_after": residual.get("rms_after_pct"),
+                       "unexplained": residual.get("unexplained")}
+    return row
+
+
+def _fmt_row(name: str, r: dict) -> str:
+    lo, hi = r["interval"]
+    return (f"  {name:18s} {r['share']:+6.2f}  truth {r['truth']:+6.2f}  err {r['error']:+6.2f}  "
+            f"[{lo:+6.2f}, {hi:+6.2f}]  {'holds' if r['covered'] else 'MISSES'}")
+
+
+def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
+    f = setup.fit
+    print(f"engine: {setup.engine.name} (oil datasheet {setup.oil or 'none'}); fit-friction exit {setup.fit_rc}: "
+          f"i = {f['viscosity_exponent']:.3f} +- {f['viscosity_exponent_sigma']:.3f}, UA = {f['ua_w_per_k']:.0f} +- "
+          f"{f['ua_sigma_w_per_k']:.0f} W/K (walls: {f['wall_channel']})")
+    print(f"options: {' '.join(options) or '(defaults)'}")
+    errors, covered, cases, op_errors = [], 0, 0, []
+    present_n = found_n = false_n = absent_n = 0
+    for row in results:
+        print(f"{row['run']} ({row['ambient_degC']} degC; effects: {', '.join(row['effects_on']) or 'none'})")
+        if "error" in row:
+            print(f"  report failed: {row['error']}")
+            continue
+        print(f"  measured {row['measured']:+.2f} (truth {row['true_total']:+.2f}), model total {row['model_total']:+.2f}")
+        for name, r in row["rows"].items():
+            print(_fmt_row(name, r))
+            (op_errors if name == "operating_points" else errors).append(abs(r["error"]))
+            covered += r["covered"]
+            cases += 1
+        for name, j in (row.get("joint") or {}).items():
+            print(f"  joint {name}: {j}")
+        res = row.get("residual")
+        if res is None:
+            print(f"  residual failed: {row.get('residual_error')}")
+            continue
+        found_txt = ", ".join(f"{k} {v['share']:+.2f} (truth {v['truth']:+.2f})" if v["share"] is not None and
+                              v["truth"] is not None else k for k, v in res["found"].items()) or "nothing"
+        print(f"  residual: RMS {res['rms_before']:.2f} -> {res['rms_after']:.2f} pt; added {found_txt}; "
+              f"missed {', '.join(res['missed']) or '-'}; false {', '.join(res['false']) or '-'}")
+        present_n += len(res["present"])
+        found_n += len(set(res["present"]) & set(res["added"]))
+        false_n += len(res["false"])
+        absent_n += len(res["absent"])
+    summary = {"worst_abs_error_pt": max(errors, default=float("nan")),
+               "mean_abs_error_pt": sum(errors) / len(errors) if errors else float("nan"),
+               "worst_operating_points_error_pt": max(op_errors, default=float("nan")),
+               "coverage": f"{covered}/{cases}", "coverage_fraction": covered / cases if cases else float("nan"),
+               "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}"}
+    print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
+          f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
+          f"intervals hold the truth {covered}/{cases}; effects found {found_n}/{present_n}; "
+          f"false adds {false_n}/{absent_n}")
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    options = argv[argv.index("--") + 1:] if "--" in argv else []
+    own = argv[:argv.index("--")] if "--" in argv else argv
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", help="comma-separated run names (default: every ext_NN.mf4)")
+    p.add_argument("--json", type=Path, help="write the results as JSON")
+    p.add_argument("--keep", type=Path, help="keep the engine file, reports and residual JSON here")
+    args = p.parse_args(own)
+    data = data_dir()
+    if not (data / "engine.json").exists():
+        print(f"bench_external: no external data at {data} (set {ENV})", file=sys.stderr)
+        return 5
+    runs = sorted(data.glob("ext_*.mf4"))
+    if args.runs:
+        wanted = args.runs.split(",")
+        runs = [r for r in runs if r.stem in wanted]
+    with tempfile.TemporaryDirectory() as tmp:
+        work = args.keep or Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        setup = make_engine(data, work)
+        results = [run_one(run, setup.engine, work, options) for run in runs]
+        summary = print_report(setup, results, options)
+    if args.json:
+        args.json.write_text(json.dumps({"fit": setup.fit, "options": options, "runs": results,
+                                         "summary": summary}, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
