@@ -101,7 +101,8 @@ def make_engine(data: Path, work: Path) -> Setup:
     engine = convert_file(data / "engine.json", work / "engine.toml", **kw,
                           viscosity_exponent=result["viscosity_exponent"],
                           viscosity_exponent_sigma=max(result["viscosity_exponent_sigma"], 1e-4),
-                          ua_w_per_k=result["ua_w_per_k"])
+                          ua_w_per_k=result["ua_w_per_k"], alternatives=result.get("alternatives"),
+                          ua_fuel_g_per_s=result.get("hot_fuel_g_s"))
     notes = [] if oil else ["no oil datasheet found: the paper's SAE 5W40"]
     return Setup(engine, result, fit.returncode, oil, notes)
 

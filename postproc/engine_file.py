@@ -90,6 +90,11 @@ class EngineData:
     mbt_cold_shift_deg_per_k: float = 0.0
     mbt_shift_warm_coolant_degc: float = 90.0
     wall_node: WallNode | None = None  # [heat.wall]: the wall temperature estimate of eq. 10
+    # What the lab's data leave open (postproc/structural.py): the dyno's (film weight, i, UA) fits not ruled
+    # out, the fuel flow UA was fitted at, and whether a cold MBT sweep gave the MBT shift.
+    dyno_alternatives: tuple[tuple[float, float, float], ...] = ()
+    ua_fuel_g_per_s: float | None = None
+    mbt_cold_shift_measured: bool = True
 
     def mbt_cold_shift_deg(self, coolant_degc: np.ndarray) -> np.ndarray:
         """How much earlier the true MBT is than the ECU's IgnAngleMbt in a cold engine (dyno MBT sweeps)."""
@@ -197,7 +202,22 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         path=path,
         **_beyond(friction, spark, valves),
         wall_node=_wall_node(heat),
+        **_left_open(friction, spark, heat),
     )
+
+
+def _left_open(friction: dict[str, Any], spark: dict[str, Any], heat: dict[str, Any]) -> dict[str, Any]:
+    """The optional record of what the lab's data cannot pin down (postproc/dyno_ridge.py, structural.py)."""
+    alts = friction.get("dyno_alternatives", [])
+    if not isinstance(alts, list) or not all(isinstance(a, dict) for a in alts):
+        raise BadInputError("friction.dyno_alternatives must be [[friction.dyno_alternatives]] tables")
+    return {"dyno_alternatives": tuple(
+                (_number(a, "film_coolant_weight", "friction.dyno_alternatives", 0.0, 1.0),
+                 _number(a, "viscosity_exponent", "friction.dyno_alternatives", 0.0, 1.0),
+                 _number(a, "ua_w_per_k", "friction.dyno_alternatives", 0.0, 10_000)) for a in alts),
+            "ua_fuel_g_per_s": _number(heat, "ua_fuel_g_per_s", "heat", 1e-3, 100.0) if "ua_fuel_g_per_s" in heat
+            else None,
+            "mbt_cold_shift_measured": "mbt_cold_shift_deg_per_k" in spark}
 
 
 def _wall_node(heat: dict[str, Any]) -> WallNode | None:

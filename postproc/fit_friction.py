@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from daq.errors import DataError
-from postproc import names
+from postproc import dyno_ridge, names
 from postproc.align import DT_S
 from postproc.closure import UA_MAX_W_PER_K
 from postproc.engine_file import EngineData, WallNode, load_engine
@@ -75,6 +75,8 @@ class FrictionFit:
     notes: list[str] = field(default_factory=list)
     wall_node: WallNode | None = None  # fitted where the wall channel is a thermocouple, not the coolant
     wall_node_rms_k: float | None = None  # how closely the node then follows the wall channel
+    alternatives: list = field(default_factory=list)  # postproc/dyno_ridge.py: film weight, i, UA not ruled out
+    hot_fuel_g_s: float | None = None  # the fuel flow at the hot end, where UA holds
 
     @property
     def is_result(self) -> bool:
@@ -93,7 +95,8 @@ class FrictionFit:
                 "bounds": {"viscosity_exponent": list(I_RANGE), "ua_w_per_k": [0.0, UA_MAX_W_PER_K]},
                 "at_bound": self.bounds, "is_result": self.is_result, "notes": self.notes,
                 "wall_node": None if self.wall_node is None else asdict(self.wall_node),
-                "wall_node_rms_k": self.wall_node_rms_k}
+                "wall_node_rms_k": self.wall_node_rms_k,
+                "alternatives": [a.as_dict() for a in self.alternatives], "hot_fuel_g_s": self.hot_fuel_g_s}
 
 
 @dataclass(frozen=True)
@@ -278,9 +281,12 @@ def fit_friction(run_path: str | Path, engine_path: str | Path | None = None, wa
     if wall_channel != names.COOLANT:  # the walls measured: the node that estimates them from coolant and fuel
         node, node_rms = fit_wall_node(data.wall_degc, data.fuel_g_s / G_PER_KG * engine.lhv_j_per_kg,
                                        data.coolant_degc, data.oil_degc, DT_S)
+    alts = dyno_ridge.alternatives(data.fuel_g_s, data.speed_rpm, data.torque_nm, data.oil_degc, data.coolant_degc,
+                                   data.hot, engine) if wall_channel == names.COOLANT else []
     report("done", 1.0)
     return FrictionFit(prepared.path, wall_channel, float(np.median(data.speed_rpm)), float(np.median(data.torque_nm)),
                        float(time_s[-1] - time_s[0] + DT_S), (float(data.oil_degc[0]), float(data.oil_degc[-1])),
                        (float(data.wall_degc[0]), float(data.wall_degc[-1])), i, sigma, sigma_stat, halves, ua,
                        float(np.hypot(ua_stat, 0.5 * abs(ua_at[1] - ua_at[0]))), s, naive,
-                       float(np.sqrt(np.mean(residual ** 2))), i_free, ua_free, bounds, notes, node, node_rms)
+                       float(np.sqrt(np.mean(residual ** 2))), i_free, ua_free, bounds, notes, node, node_rms,
+                       alts, float(data.fuel_g_s[data.hot].mean()))

@@ -42,6 +42,7 @@ import numpy as np
 
 from postproc.models.cold_phase import EFFECTS, PhaseInputs, run_model, wall_temperatures
 from postproc.models.hot_map import hot_fuel_g_s
+from postproc import structural
 
 Z95 = 1.96
 BAG_NOISE_PCT = 0.3
@@ -76,6 +77,8 @@ def scenario_curves(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: floa
         m = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, viscosity_exponent, ua_w_per_k,
                       **(base | {key: other}))
         out[f"{key}={other}"] = _cumulative_g(m, dt_s)
+    for name, m in structural.scenarios(cold, hot, engine, hot_bag_g, dt_s, evo_reference, ua_w_per_k, base).items():
+        out[name] = _cumulative_g(m, dt_s)  # what the lab's data leave open (postproc/structural.py)
     fmap = engine.fuel_map
     for name, cols in (("map, even torque points", slice(None, None, 2)), ("map, odd torque points", slice(1, None, 2))):
         coarse = replace(engine, fuel_map=FuelMap(fmap.speed_rpm, fmap.torque_nm[cols], fmap.fuel_g_per_s[:, cols]))

@@ -67,7 +67,8 @@ def _toml_list(values) -> str:
 def engine_toml(lab: dict[str, Any], *, oil_nu40: float | None = None, oil_nu100: float | None = None,
                 evo_hot_deg: float | None = None, viscosity_exponent: float | None = None,
                 viscosity_exponent_sigma: float | None = None, ua_w_per_k: float | None = None,
-                name: str = "lab engine") -> str:
+                name: str = "lab engine", alternatives: list[dict] | None = None,
+                ua_fuel_g_per_s: float | None = None) -> str:
     """The engine file's text for the lab's characterization ``lab``."""
     fmap = _get(lab, "fuel_map")
     speed = np.asarray(_get(fmap, "speed_rpm"), float)
@@ -106,8 +107,13 @@ def engine_toml(lab: dict[str, Any], *, oil_nu40: float | None = None, oil_nu100
               "[valves]", f"evo_hot_deg = {PLACEHOLDER_EVO_DEG if evo_hot_deg is None else evo_hot_deg:.6g}"
               + ("  # PLACEHOLDER: the lab's cam timing, or report --evo-reference hot" if evo_hot_deg is None else ""),
               "", "[heat]", f"ua_w_per_k = {PLACEHOLDER_UA_W_PER_K if ua_w_per_k is None else ua_w_per_k:.6g}"
-              + ("  # PLACEHOLDER until postproc fit-friction" if ua_w_per_k is None else ""), ""]
-    return "\n".join(lines)
+              + ("  # PLACEHOLDER until postproc fit-friction" if ua_w_per_k is None else "")]
+    if ua_fuel_g_per_s is not None:
+        lines.append(f"ua_fuel_g_per_s = {ua_fuel_g_per_s:.6g}  # the dyno's fuel flow where UA was fitted")
+    for alt in alternatives or []:  # fit-friction's fits the warm-up does not rule out (postproc/dyno_ridge.py)
+        lines += ["", "[[friction.dyno_alternatives]]",
+                  *[f"{k} = {float(alt[k]):.6g}" for k in ("film_coolant_weight", "viscosity_exponent", "ua_w_per_k")]]
+    return "\n".join(lines) + "\n"
 
 
 def convert_file(src: Path, out: Path, **options: Any) -> Path:

@@ -60,6 +60,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"  wall node (eq. 10 --wall-temperature estimate): follows {fit.wall_channel} within "
               f"{fit.wall_node_rms_k:.2f} K rms; engine file, [heat.wall]: heat_k_per_kj = {w.heat_k_per_kj:.4g}, "
               f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}")
+    if fit.alternatives:  # postproc/dyno_ridge.py: what the warm-up cannot tell apart
+        from postproc.dyno_ridge import toml_lines
+        print("  not ruled out by the warm-up (oil-film coolant weight w: i, UA); engine file lines:")
+        for line in toml_lines(fit.alternatives, fit.hot_fuel_g_s):
+            print(f"    {line}")
     for note in fit.notes:
         print(f"  note: {note}")
     if args.json is not None:

@@ -11,7 +11,9 @@ import math
 from pathlib import Path
 from typing import Any
 
+from postproc import structural
 from postproc.analysis import Analysis
+from postproc.intervals import shares_at
 from postproc.models.cold_phase import EFFECTS
 from postproc.phases import Phase
 from postproc.residual.html import summary_entry as residual_entry
@@ -52,6 +54,7 @@ def summary(a: Analysis) -> dict[str, Any]:
                                  "note": r.note} for r in a.beyond_rows()],
         "interval_pct": {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in a.intervals_pct().items()},
         "alternatives_pct": a.alternatives,
+        "joint_pct": structural.joint(shares_at(a.scenarios, -1, a.bags.hot_g)) if a.scenarios else {},
         "closure": a.closure().as_dict(),
         "bags_g": {"cold": a.bags.cold_g, "hot": a.bags.hot_g},
         "model": {"hot_simulation_g": round(float(a.model.hot_raw_g_s.sum() * a.dt_s), 3),

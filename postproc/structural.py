@@ -1,0 +1,86 @@
+"""Scenarios for what the lab's data cannot pin down, and the joint figure of effects they trade.
+
+The intervals of postproc/intervals.py move one input at a time around one fitted engine. An
+engine whose structure differs from the model's needs the alternatives its data leave open,
+each one consistent with the same data:
+
+- the dyno warm-up's readings (postproc/dyno_ridge.py): friction on an oil film leaning on
+  the coolant by w with its own i and UA. i and UA come from one warm-up together, so they
+  move together; the one-at-a-time +-1.96 sigma on i with UA held is not this;
+- UA at the cycle's load: eq. 10's UA is fitted at the dyno's one operating point, but the
+  gas-side heat transfer grows with the charge's flow (Woschni: h ~ (p w)^0.8), so at the
+  FTP's lighter loads the same walls take less; scaled by (fuel / dyno fuel)^HEAT_FLOW_EXPONENT,
+  the fuel weighted by the cold-hot wall difference that eq. 10 multiplies it with;
+- the cold MBT: where no cold MBT sweep was made (the engine file gives no
+  ``mbt_cold_shift_deg_per_k``), the true MBT of a cold chamber may be earlier than the ECU's
+  hot table by up to MBT_SHIFT_PRIOR_DEG_PER_K per K of coolant below the warm value.
+
+A share whose scenarios trade it against another one (lubricant against hardware on a
+single warm-up) is not separable from the data: ``joint()`` gives their sum with its
+interval, which is narrower than the two apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from postproc.models.cold_phase import PhaseInputs, run_model
+from postproc.models.hot_map import hot_fuel_g_s
+
+HEAT_FLOW_EXPONENT = 0.8  # Woschni's h ~ (p w)^0.8; the charge's flow follows the fuel
+MBT_SHIFT_PRIOR_DEG_PER_K = 0.1  # cold MBT earlier by a few degrees at 20-40 degC coolant (literature range)
+PAIRS = (("lubricant", "engine_hardware"),)
+
+
+def heat_flow_factor(cold: PhaseInputs, hot: PhaseInputs, engine, ua_fuel_g_per_s: float) -> float:
+    """UA's factor from the dyno's fuel flow to the cycle's, weighted by the cold-hot coolant difference."""
+    fuel = hot_fuel_g_s(engine.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction)
+    weight = np.clip(np.nan_to_num(hot.coolant_degc - cold.coolant_degc), 0.0, None)
+    if weight.sum() <= 0 or ua_fuel_g_per_s <= 0:
+        return 1.0
+    return float((np.sum(fuel * weight) / weight.sum() / ua_fuel_g_per_s) ** HEAT_FLOW_EXPONENT)
+
+
+def scenarios(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float, evo_reference: str,
+              ua_w_per_k: float | None, choices: dict[str, str]) -> dict[str, object]:
+    """Scenario name -> ModelResult for every alternative the engine file records as left open."""
+    out: dict[str, object] = {}
+    ua0 = engine.ua_w_per_k if ua_w_per_k is None else ua_w_per_k
+    readings = [("chosen", engine, None, ua0, choices)]
+    for w, i, ua in engine.dyno_alternatives:
+        e = replace(engine, film_coolant_weight=w, film_shear_k_per_krpm=0.0)
+        readings.append((f"dyno film w={w:g}", e, i, ua if ua_w_per_k is None else ua_w_per_k,
+                         choices | {"friction_temperature": "film"}))
+    factor = heat_flow_factor(cold, hot, engine, engine.ua_fuel_g_per_s) if engine.ua_fuel_g_per_s else None
+    for name, e, i, ua, ch in readings:
+        if name != "chosen":
+            out[name] = run_model(cold, hot, e, hot_bag_g, dt_s, evo_reference, i, ua, **ch)
+        if factor is not None and ch.get("wall_temperature", "coolant") == "coolant":
+            out[f"{name}, UA at the cycle's heat flow (x{factor:.2f})"] = run_model(
+                cold, hot, e, hot_bag_g, dt_s, evo_reference, i, ua * factor, **ch)
+    if not engine.mbt_cold_shift_measured:
+        e = replace(engine, mbt_cold_shift_deg_per_k=MBT_SHIFT_PRIOR_DEG_PER_K)
+        out[f"cold MBT {MBT_SHIFT_PRIOR_DEG_PER_K:g} deg/K earlier"] = run_model(
+            cold, hot, e, hot_bag_g, dt_s, evo_reference, None, ua_w_per_k, **choices)
+    return out
+
+
+def joint(scenario_shares: dict[str, dict[str, float]], floor_pt: float = 0.02) -> dict[str, dict]:
+    """Per pair of effects whose scenarios trade one against the other: their sum, its interval, and
+    whether the data separate them (the sum's interval narrower than the wider one apart: not separable)."""
+    out = {}
+    chosen = scenario_shares["chosen"]
+    for a, b in PAIRS:
+        sums = [s[a] + s[b] for s in scenario_shares.values()]
+        width = max(sums) - min(sums)
+        apart = max(max(s[k] for s in scenario_shares.values()) - min(s[k] for s in scenario_shares.values())
+                    for k in (a, b))
+        out[f"{a}+{b}"] = {"share": round(chosen[a] + chosen[b], 4),
+                           "interval": [round(min(min(sums), chosen[a] + chosen[b] - floor_pt), 4),
+                                        round(max(max(sums), chosen[a] + chosen[b] + floor_pt), 4)],
+                           "separable": bool(width >= apart),
+                           "note": "the data do not separate these two: read their sum" if width < apart else
+                           "separable: each share's own interval holds"}
+    return out
