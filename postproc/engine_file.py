@@ -95,6 +95,7 @@ class EngineData:
     dyno_alternatives: tuple[tuple[float, float, float], ...] = ()
     ua_fuel_g_per_s: float | None = None
     mbt_cold_shift_measured: bool = True
+    expansion_measured: bool = True  # [valves] compression_ratio and expansion_polytropic given
 
     def mbt_cold_shift_deg(self, coolant_degc: np.ndarray) -> np.ndarray:
         """How much earlier the true MBT is than the ECU's IgnAngleMbt in a cold engine (dyno MBT sweeps)."""
@@ -203,6 +204,7 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         **_beyond(friction, spark, valves),
         wall_node=_wall_node(heat),
         **_left_open(friction, spark, heat),
+        expansion_measured="compression_ratio" in valves and "expansion_polytropic" in valves,
     )
 
 

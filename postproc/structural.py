@@ -11,6 +11,13 @@ each one consistent with the same data:
   gas-side heat transfer grows with the charge's flow (Woschni: h ~ (p w)^0.8), so at the
   FTP's lighter loads the same walls take less; scaled by (fuel / dyno fuel)^HEAT_FLOW_EXPONENT,
   the fuel weighted by the cold-hot wall difference that eq. 10 multiplies it with;
+- what the ECU's torque holds: EMS_EngTorqueAct is the ECU's own torque model, not a torque
+  meter; a cold engine's idle and pedal controllers add air for its extra friction, and part of
+  it shows in that torque, so the operating-points row (the hot map at the cold phase's torque)
+  counts part of the lubricant's fuel again. Its lower bound takes the cold torque less the
+  lubricant model's extra friction (all of it in the ECU's torque); the upper is the row as is;
+- the expansion: where the engine file gives no compression ratio and polytropic exponent, the
+  polytropic EVO loss at the corners of a spark-ignition engine's range (EXPANSION_CORNERS);
 - the cold MBT: where no cold MBT sweep was made (the engine file gives no
   ``mbt_cold_shift_deg_per_k``), the true MBT of a cold chamber may be earlier than the ECU's
   hot table by up to MBT_SHIFT_PRIOR_DEG_PER_K per K of coolant below the warm value.
@@ -26,11 +33,13 @@ from dataclasses import replace
 
 import numpy as np
 
+from postproc.models import lubricant, operating_points
 from postproc.models.cold_phase import PhaseInputs, run_model
 from postproc.models.hot_map import hot_fuel_g_s
 
 HEAT_FLOW_EXPONENT = 0.8  # Woschni's h ~ (p w)^0.8; the charge's flow follows the fuel
 MBT_SHIFT_PRIOR_DEG_PER_K = 0.1  # cold MBT earlier by a few degrees at 20-40 degC coolant (literature range)
+EXPANSION_CORNERS = ((9.0, 1.25), (13.0, 1.38))  # compression ratio and polytropic exponent of SI engines
 PAIRS = (("lubricant", "engine_hardware"),)
 
 
@@ -60,11 +69,33 @@ def scenarios(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_
         if factor is not None and ch.get("wall_temperature", "coolant") == "coolant":
             out[f"{name}, UA at the cycle's heat flow (x{factor:.2f})"] = run_model(
                 cold, hot, e, hot_bag_g, dt_s, evo_reference, i, ua * factor, **ch)
+    out["EMS_EngTorqueAct holds the cold friction"] = torque_holds_friction(cold, hot, engine, hot_bag_g, dt_s,
+                                                                           evo_reference, ua_w_per_k, choices)
+    if not engine.expansion_measured:  # the polytropic EVO loss on the SI engine's range of r and k
+        for r, k in EXPANSION_CORNERS:
+            e = replace(engine, compression_ratio=r, expansion_polytropic=k)
+            out[f"polytropic EVO, r={r:g}, k={k:g}"] = run_model(cold, hot, e, hot_bag_g, dt_s, evo_reference, None,
+                                                                ua_w_per_k, **(choices | {"evo_loss": "polytropic"}))
     if not engine.mbt_cold_shift_measured:
         e = replace(engine, mbt_cold_shift_deg_per_k=MBT_SHIFT_PRIOR_DEG_PER_K)
         out[f"cold MBT {MBT_SHIFT_PRIOR_DEG_PER_K:g} deg/K earlier"] = run_model(
             cold, hot, e, hot_bag_g, dt_s, evo_reference, None, ua_w_per_k, **choices)
     return out
+
+
+def torque_holds_friction(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float,
+                          evo_reference: str, ua_w_per_k: float | None, choices: dict[str, str]):
+    """The chosen model with the operating points taken on the cold torque less the lubricant model's extra
+    friction there: the bound where the ECU's torque (its own model, not a torque meter) already holds all of
+    the cold friction, so the cold map points count it a second time. The other rows are the chosen ones."""
+    chosen = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, None, ua_w_per_k, **choices)
+    dtau = lubricant.extra_friction_nm(engine.fmep_reference_bar(cold.speed_rpm), cold.oil_degc, hot.oil_degc,
+                                       engine.reference_oil_degc, chosen.viscosity_exponent, engine.displacement_m3,
+                                       engine.vogel_mm2_s_k_degc, engine.viscous_fraction)
+    op = operating_points.operating_points_fuel_g_s(engine.fuel_map, chosen.hot_scale, cold.speed_rpm,
+                                                    cold.torque_nm - np.nan_to_num(dtau), cold.fuelled_fraction,
+                                                    hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction)
+    return replace(chosen, operating_points_g_s=op)
 
 
 def joint(scenario_shares: dict[str, dict[str, float]], floor_pt: float = 0.02) -> dict[str, dict]:

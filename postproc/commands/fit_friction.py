@@ -62,6 +62,11 @@ def run(args: argparse.Namespace) -> int:
               f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}")
     if fit.alternatives:  # postproc/dyno_ridge.py: what the warm-up cannot tell apart
         from postproc.dyno_ridge import toml_lines
+        alts = fit.alternatives
+        print(f"  the warm-up cannot tell the film from the sump: over the readings it does not rule out, "
+              f"i = {min(a.viscosity_exponent for a in alts):.3f}..{max(a.viscosity_exponent for a in alts):.3f}, "
+              f"UA = {min(a.ua_w_per_k for a in alts):.0f}..{max(a.ua_w_per_k for a in alts):.0f} W/K, moving "
+              "together (the +- above holds the film weight fixed); the report's intervals take each")
         print("  not ruled out by the warm-up (oil-film coolant weight w: i, UA); engine file lines:")
         for line in toml_lines(fit.alternatives, fit.hot_fuel_g_s):
             print(f"    {line}")
