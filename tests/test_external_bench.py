@@ -1,0 +1,63 @@
+"""benchmarks/bench_external.py on two runs of the independent engine (issue 22), where the data exist.
+
+The data are not part of the repository (users do not have them): ``<repo>/../shared/data/external``
+or ``$COLDPHASE_EXTERNAL_DATA``; without them the test is skipped with the reason.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("bench_external", ROOT / "benchmarks" / "bench_external.py")
+bench = importlib.util.module_from_spec(_spec)
+sys.modules["bench_external"] = bench  # dataclasses look their module up
+_spec.loader.exec_module(bench)
+
+DATA = bench.data_dir()
+pytestmark = pytest.mark.skipif(not (DATA / "engine.json").exists(),
+                                reason=f"no external data at {DATA} (set {bench.ENV} to its folder)")
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("external") / "bench.json"
+    assert bench.main(["--runs", "ext_01,ext_03", "--json", str(out)]) == 0
+    return json.loads(out.read_text())
+
+
+def test_the_dyno_warm_up_fits_through_the_bench_channel_map(result):
+    fit = result["fit"]
+    assert fit["is_result"]  # i and UA inside their physical bounds
+    assert fit["oil_degc"][0] < 40 < 80 < fit["oil_degc"][1]  # degC: the map's units held
+    # the warm-up cannot tell film from sump: several readings are kept, i and UA moving against each other
+    alts = sorted(fit["alternatives"], key=lambda a: a["viscosity_exponent"])
+    assert len(alts) >= 2 and alts[0]["ua_w_per_k"] > alts[-1]["ua_w_per_k"]
+
+
+def test_intervals_hold_the_independent_engines_truth(result):
+    rows = [r for run in result["runs"] for r in run["rows"].values()]
+    assert len(rows) == 10
+    assert sum(r["covered"] for r in rows) >= 9
+
+
+def test_lubricant_and_hardware_are_given_jointly_where_one_warm_up_cannot_split_them(result):
+    for run in result["runs"]:
+        joint = run["joint"]["lubricant+engine_hardware"]
+        truth = run["rows"]["lubricant"]["truth"] + run["rows"]["engine_hardware"]["truth"]
+        lo, hi = joint["interval"]
+        assert lo <= truth <= hi
+        assert not joint["separable"]
+        # the sum is known better than either part
+        widths = [run["rows"][k]["interval"][1] - run["rows"][k]["interval"][0]
+                  for k in ("lubricant", "engine_hardware")]
+        assert hi - lo < max(widths)
+
+
+def test_the_residual_loop_adds_no_absent_effect(result):
+    assert all(not run["residual"]["false"] for run in result["runs"])
