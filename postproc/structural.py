@@ -83,17 +83,48 @@ def scenarios(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_
     return out
 
 
+SAME_SPEED_FRACTION = 0.02  # rows at the same engine speed in both phases: the same operating point
+DRIVING_NM = 0.0  # and pulling in both (idling too): not coasting
+
+
+def shared_points(cold: PhaseInputs, hot: PhaseInputs) -> np.ndarray:
+    """Rows where both phases run at the same speed, fuelled and pulling: the same operating point, where
+    a difference of the ECU's torque can only be load or the ECU's own torque model."""
+    return (np.abs(cold.speed_rpm - hot.speed_rpm) < SAME_SPEED_FRACTION * hot.speed_rpm) \
+        & (cold.torque_nm > DRIVING_NM) & (hot.torque_nm > DRIVING_NM) \
+        & (cold.fuelled_fraction > 0.99) & (hot.fuelled_fraction > 0.99)
+
+
+def friction_in_torque(cold: PhaseInputs, hot: PhaseInputs, dtau_nm: np.ndarray) -> tuple[float, float]:
+    """How much of the modelled extra friction the ECU's torque holds where the phases share an operating
+    point: the cold-minus-hot torque there regressed on the extra friction, phi and its sigma (20 blocks)."""
+    same = shared_points(cold, hot) & np.isfinite(dtau_nm)
+    if same.sum() < 100 or not np.any(dtau_nm[same] > 0):
+        return 1.0, 0.0  # nothing to tell by: the bound stays at all of it
+    x, y = dtau_nm[same], (cold.torque_nm - hot.torque_nm)[same]
+    phi = float((x * y).sum() / (x * x).sum())
+    blocks = np.array_split(np.arange(x.size), 20)
+    jack = [float(np.delete(x * y, b).sum() / np.delete(x * x, b).sum()) for b in blocks]
+    sigma = float(np.sqrt((len(jack) - 1) / len(jack) * np.sum((np.array(jack) - np.mean(jack)) ** 2)))
+    return phi, sigma
+
+
 def torque_holds_friction(cold: PhaseInputs, hot: PhaseInputs, engine, hot_bag_g: float, dt_s: float,
                           evo_reference: str, ua_w_per_k: float | None, choices: dict[str, str]):
-    """The chosen model with the operating points taken on the cold torque less the lubricant model's extra
-    friction there: the bound where the ECU's torque (its own model, not a torque meter) already holds all of
-    the cold friction, so the cold map points count it a second time. The other rows are the chosen ones."""
+    """The chosen model with the operating points taken on the cold torque less the part of the lubricant
+    model's extra friction the ECU's torque (its own model, not a torque meter) may show: where the two phases
+    share an operating point, phi + 2 sigma of friction_in_torque (0..1); elsewhere all of it. The other
+    rows are the chosen ones."""
     chosen = run_model(cold, hot, engine, hot_bag_g, dt_s, evo_reference, None, ua_w_per_k, **choices)
-    dtau = lubricant.extra_friction_nm(engine.fmep_reference_bar(cold.speed_rpm), cold.oil_degc, hot.oil_degc,
-                                       engine.reference_oil_degc, chosen.viscosity_exponent, engine.displacement_m3,
-                                       engine.vogel_mm2_s_k_degc, engine.viscous_fraction)
+    dtau = np.nan_to_num(lubricant.extra_friction_nm(
+        engine.fmep_reference_bar(cold.speed_rpm), cold.oil_degc, hot.oil_degc, engine.reference_oil_degc,
+        chosen.viscosity_exponent, engine.displacement_m3, engine.vogel_mm2_s_k_degc, engine.viscous_fraction))
+    phi, sigma = friction_in_torque(cold, hot, dtau)
+    # measured where the phases share an operating point; elsewhere (the cold engine's raised idle, an open
+    # converter) nothing tells, and an idle controller makes up all of the friction with air: all of it
+    share = np.where(shared_points(cold, hot), float(np.clip(phi + 2.0 * sigma, 0.0, 1.0)), 1.0)
     op = operating_points.operating_points_fuel_g_s(engine.fuel_map, chosen.hot_scale, cold.speed_rpm,
-                                                    cold.torque_nm - np.nan_to_num(dtau), cold.fuelled_fraction,
+                                                    cold.torque_nm - share * dtau, cold.fuelled_fraction,
                                                     hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction)
     return replace(chosen, operating_points_g_s=op)
 
