@@ -34,6 +34,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     add_model_options(p)
     p.add_argument("--channels", type=Path, metavar="MAP.toml",
                    help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
+    p.add_argument("--joint", action="store_true",
+                   help="also fit the candidates jointly with the model's own open readings (postproc/residual/joint.py)")
     p.add_argument("--min-gain", type=float, default=MIN_GAIN, metavar="SHARE",
                    help=f"share of the out-of-sample error a candidate must remove to enter (default {MIN_GAIN:g})")
     p.add_argument("--max-rms", type=float, default=MAX_RMS_PCT, metavar="PT",
@@ -89,9 +91,15 @@ def run(args: argparse.Namespace) -> int:
         report("closing the loop", 1.0)
         result = close_loop(analysis, args.min_gain, args.max_rms, args.max_final)
     _print(result, result.table(analysis))
+    joint = None
+    if args.joint:  # the joint fit beside the greedy loop (issue 22)
+        from postproc.residual.joint import joint_fit, print_joint
+        joint = joint_fit(analysis)
+        print_joint(joint)
     try:
         if args.json is not None:
-            args.json.write_text(json.dumps(result.summary(), indent=1))
+            args.json.write_text(json.dumps(result.summary() | ({"joint": joint.summary()} if joint else {}),
+                                            indent=1))
         if args.csv is not None:
             result.curves().to_csv(args.csv, index=False, float_format="%.6g")
     except OSError as error:
