@@ -167,7 +167,9 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
             "false": sorted(a for a in j_added if a not in present and a not in BASE_RULES),
             "found": {n: {"share": j_shares.get(n), "truth": m.get(CANDIDATE_TRUTH.get(n) or BASE_RULES.get(n), {})
                           .get("pct_of_phase3")} for n in sorted(j_added)},
-            "rms_before": joint_fit["rms_before_pct"], "rms_after": joint_fit["rms_after_pct"]}
+            "rms_before": joint_fit["rms_before_pct"], "rms_after": joint_fit["rms_after_pct"],
+            "shares": {k: {"share": v, "truth": rows[k]["truth"], "error": v - rows[k]["truth"]}
+                       for k, v in joint_fit.get("shares_pct", {}).items() if k in rows}}
     return row
 
 
@@ -185,6 +187,7 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
     print(f"options: {' '.join(options) or '(defaults)'}")
     errors, covered, cases, op_errors = [], 0, 0, []
     present_n = found_n = false_n = absent_n = j_found = j_false = 0
+    j_errors: list[float] = []
     for row in results:
         print(f"{row['run']} ({row['ambient_degC']} degC; effects: {', '.join(row['effects_on']) or 'none'})")
         if "error" in row:
@@ -212,6 +215,9 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                               for k, v in jr["found"].items()) or "nothing"
             print(f"  joint fit: RMS {jr['rms_before']:.2f} -> {jr['rms_after']:.2f} pt; added {j_txt}; "
                   f"missed {', '.join(jr['missed']) or '-'}; false {', '.join(jr['false']) or '-'}")
+            print("  joint fit's reading: " + ", ".join(f"{k} {v['share']:+.2f} (err {v['error']:+.2f})"
+                                                         for k, v in jr["shares"].items()))
+            j_errors += [abs(v["error"]) for k, v in jr["shares"].items() if k in PAPER_ROWS]
             j_found += len(set(res["present"]) & set(jr["added"]))
             j_false += len(jr["false"])
         present_n += len(res["present"])
@@ -223,11 +229,13 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                "worst_operating_points_error_pt": max(op_errors, default=float("nan")),
                "coverage": f"{covered}/{cases}", "coverage_fraction": covered / cases if cases else float("nan"),
                "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}",
-               "joint_found": f"{j_found}/{present_n}", "joint_false_adds": f"{j_false}/{absent_n}"}
+               "joint_found": f"{j_found}/{present_n}", "joint_false_adds": f"{j_false}/{absent_n}",
+               "joint_worst_abs_error_pt": max(j_errors, default=float("nan"))}
     print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
           f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
           f"intervals hold the truth {covered}/{cases}; effects found {found_n}/{present_n}; "
-          f"false adds {false_n}/{absent_n} (joint fit: found {j_found}/{present_n}, false adds {j_false}/{absent_n})")
+          f"false adds {false_n}/{absent_n} (joint fit: found {j_found}/{present_n}, false adds {j_false}/{absent_n}, "
+          f"worst |share - truth| under its reading {summary['joint_worst_abs_error_pt']:.2f} pt)")
     return summary
 
 

@@ -16,6 +16,7 @@ import pandas as pd
 
 from postproc.closure import Closure, bag_closing_ua
 from postproc.decode import FrameQuality
+from postproc import structural
 from postproc.intervals import share_intervals, shares_at
 from postproc.engine_file import EngineData
 from postproc.load import Bags
@@ -189,7 +190,7 @@ class Analysis:
                                  paper=f"+{paper_total:.1f}"))
         gap = (total_g / bags.cold_g - 1) * 100
         rows[-1] = replace(rows[-1], note=f"model cold phase, {abs(gap):.2f} % {'below' if gap < 0 else 'above'} "
-                                          "the cold bag")
+                                          "the cold bag" + structural.table_note(self))
         return rows
 
     def beyond_rows(self) -> list[TableRow]:

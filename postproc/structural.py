@@ -146,3 +146,15 @@ def joint(scenario_shares: dict[str, dict[str, float]], floor_pt: float = 0.02) 
                            "note": "the data do not separate these two: read their sum" if width < apart else
                            "separable: each share's own interval holds"}
     return out
+
+
+def table_note(a) -> str:
+    """Table 1's word on effects the data cannot separate (empty when they can): their sum and its interval."""
+    if not a.scenarios:
+        return ""
+    from postproc.intervals import shares_at
+
+    notes = [f"; {k.replace('+', ' and ').replace('_', ' ')} are not separable by these data: together "
+             f"+{j['share']:.2f} % [{j['interval'][0]:.2f}, {j['interval'][1]:.2f}]"
+             for k, j in joint(shares_at(a.scenarios, -1, a.bags.hot_g)).items() if not j["separable"]]
+    return "".join(notes)

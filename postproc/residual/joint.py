@@ -33,7 +33,8 @@ from postproc.residual.fit import bin_grams, fold_of_bins
 from postproc.residual.loop import _signatures
 
 EVIDENCE_PCT = 0.5  # pt a candidate moves the curve at its physical minimum: its own signals show it directly
-ADD_BAR = 0.2  # share of the held-out error one more effect must remove (calibrated: tests/residual, external set)
+ADD_BAR = 0.2  # between the gains absent (<= 0.00) and present (>= 0.37) candidates get on the simulator (seeds 1-3,
+#                benchmarks/calibrate_joint_bar.py); never set on the external set, which only validates it
 SUM_WEIGHT = 1e3  # the mixture's weights sum to one: a stiff row of the least squares
 
 
@@ -53,6 +54,7 @@ class JointResult:
     rms_before_pct: float
     rms_after_pct: float
     notes: list[str] = field(default_factory=list)
+    shares_pct: dict[str, float] = field(default_factory=dict)  # each row under the fitted mixture of readings
 
     def summary(self) -> dict:
         return {"added_effects": [e.name for e in self.added],
@@ -61,6 +63,7 @@ class JointResult:
                 "mixture": {k: round(v, 4) for k, v in self.mixture.items() if v > 1e-3},
                 "in_play": self.in_play, "rms_before_pct": round(self.rms_before_pct, 4),
                 "rms_after_pct": round(self.rms_after_pct, 4),
+                "shares_pct": {k: round(v, 4) for k, v in self.shares_pct.items()},
                 "cv_error": {"+".join(k) or "(none)": round(v, 5) for k, v in self.cv_error.items()},
                 "notes": self.notes}
 
@@ -140,8 +143,11 @@ def joint_fit(a: Analysis, library: tuple[Candidate, ...] = LIBRARY, add_bar: fl
     cum = lambda v: np.cumsum(v) / hot_g * 100.0  # noqa: E731
     before = cum(y - mix[:, names.index("chosen")])
     after = cum(y - x @ c)
-    return JointResult(added, dict(zip(names, c[:n_mix].tolist())), cv, in_play,
-                       float(np.sqrt(np.mean(before ** 2))), float(np.sqrt(np.mean(after ** 2))), notes)
+    weights = dict(zip(names, c[:n_mix].tolist()))
+    shares = {k: float(sum(w * np.nan_to_num(a.scenarios[n][k])[-1] for n, w in weights.items()) / hot_g * 100.0)
+              for k in KEYS}
+    return JointResult(added, weights, cv, in_play, float(np.sqrt(np.mean(before ** 2))),
+                       float(np.sqrt(np.mean(after ** 2))), notes, shares)
 
 
 def print_joint(r: JointResult) -> None:
@@ -149,6 +155,7 @@ def print_joint(r: JointResult) -> None:
     found = ", ".join(f"{e.name} {e.share_pct:+.2f} pt" for e in r.added) or "nothing"
     print(f"joint fit (candidates with the model's open readings): added {found}; "
           f"RMS {r.rms_before_pct:.2f} -> {r.rms_after_pct:.2f} pt")
+    print("  shares under that reading: " + ", ".join(f"{k} {v:+.2f}" for k, v in r.shares_pct.items()) + " pt")
     top = sorted(r.mixture.items(), key=lambda kv: -kv[1])[:3]
     print("  the model's reading: " + ", ".join(f"{k} {v:.2f}" for k, v in top if v > 1e-3))
     for note in r.notes:
