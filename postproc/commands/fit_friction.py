@@ -25,6 +25,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help=f"the wall temperature of eq. 10: a channel name, or auto (default): the head "
                         f"thermocouple TC_Ch2 where it reads, else {names.COOLANT}")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the fit as JSON")
+    p.add_argument("--channels", type=Path, metavar="MAP.toml",
+                   help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -32,10 +34,12 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from postproc.fits.fit_friction import fit_friction
     from postproc.output import write_json
+    from postproc.pipeline import channels
     from postproc.progress import progress_bar
 
     with progress_bar(not args.quiet) as report:
-        fit = fit_friction(args.run, args.engine, args.wall_temp, progress=report)
+        with channels.using(args.channels):  # the file's names -> the contract's
+            fit = fit_friction(args.run, args.engine, args.wall_temp, progress=report)
     print(f"{fit.source.name}: {fit.speed_rpm:.0f} rpm / {fit.torque_nm:.0f} Nm for {fit.duration_s:.0f} s, "
           f"oil {fit.oil_degc[0]:.0f} -> {fit.oil_degc[1]:.0f} degC, walls ({fit.wall_channel}) "
           f"{fit.wall_degc[0]:.0f} -> {fit.wall_degc[1]:.0f} degC")
@@ -56,6 +60,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"  wall node (eq. 10 --wall-temperature estimate): follows {fit.wall_channel} within "
               f"{fit.wall_node_rms_k:.2f} K rms; engine file, [heat.wall]: heat_k_per_kj = {w.heat_k_per_kj:.4g}, "
               f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}")
+    if fit.alternatives:  # postproc/dyno_ridge.py: what the warm-up cannot tell apart
+        from postproc.dyno_ridge import toml_lines
+        alts = fit.alternatives
+        print(f"  the warm-up cannot tell the film from the sump: over the readings it does not rule out, "
+              f"i = {min(a.viscosity_exponent for a in alts):.3f}..{max(a.viscosity_exponent for a in alts):.3f}, "
+              f"UA = {min(a.ua_w_per_k for a in alts):.0f}..{max(a.ua_w_per_k for a in alts):.0f} W/K, moving "
+              "together (the +- above holds the film weight fixed); the report's intervals take each")
+        print("  not ruled out by the warm-up (oil-film coolant weight w: i, UA); engine file lines:")
+        for line in toml_lines(fit.alternatives, fit.hot_fuel_g_s):
+            print(f"    {line}")
     for note in fit.notes:
         print(f"  note: {note}")
     if args.json is not None:

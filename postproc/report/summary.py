@@ -53,6 +53,7 @@ def summary(a: Analysis) -> dict[str, Any]:
                                  "note": r.note} for r in a.beyond_rows()],
         "interval_pct": {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in a.intervals_pct.items()},
         "alternatives_pct": a.alternatives,
+        "joint_pct": a.joint_pct,
         "closure": a.closure.as_dict(),
         "bags_g": {"cold": a.bags.cold_g, "hot": a.bags.hot_g},
         "model": {"hot_simulation_g": round(float(a.model.hot_raw_g_s.sum() * a.dt_s), 3),

@@ -28,6 +28,7 @@ from postproc.pipeline.load import Bags
 from postproc.pipeline.measured import MeasuredFuel, measured_increase_curve_pct
 from postproc.pipeline.phases import Phase
 from postproc.results.closure import Closure, bag_closing_ua
+from postproc.results import structural
 from postproc.results.intervals import share_intervals, shares_at
 from postproc.results.quality import COLD_START_MAX_EXCESS_K
 
@@ -129,6 +130,11 @@ class Analysis:
         return bag_closing_ua(self.shares_pct(), per_ua, self.model.ua_w_per_k)
 
     @cached_property
+    def joint_pct(self) -> dict[str, dict]:
+        """Effects the data cannot separate, with their sum and its interval (results/structural.py)."""
+        return structural.joint(shares_at(self.scenarios, -1, self.bags.hot_g)) if self.scenarios else {}
+
+    @cached_property
     def intervals_pct(self) -> dict[str, tuple[float, float]]:
         """[lo, hi] of every effect's and the operating points' share, % of the hot bag (results/intervals.py)."""
         c = self.closure
@@ -218,7 +224,7 @@ class Analysis:
                                  paper=f"+{paper_total:.1f}"))
         gap = (total_g / bags.cold_g - 1) * 100
         rows[-1] = replace(rows[-1], note=f"model cold phase, {abs(gap):.2f} % {'below' if gap < 0 else 'above'} "
-                                          "the cold bag")
+                                          "the cold bag" + structural.table_note(self.joint_pct))
         return rows
 
     def beyond_rows(self) -> list[TableRow]:

@@ -42,6 +42,7 @@ from postproc.engine_file import EngineData, FuelMap
 from postproc.models.cold_phase import EFFECTS, ModelInputs, PhaseInputs, run_model, wall_temperatures
 from postproc.models.hot_map import hot_fuel_g_s
 from postproc.models.options import ModelOptions
+from postproc.results import structural
 
 Z95 = 1.96
 BAG_NOISE_PCT = 0.3
@@ -84,6 +85,8 @@ def scenario_curves(inputs: ModelInputs, engine: EngineData, options: ModelOptio
     for name, cols in (("map, even torque points", slice(None, None, 2)), ("map, odd torque points", slice(1, None, 2))):
         coarse = replace(engine, fuel_map=FuelMap(fmap.speed_rpm, fmap.torque_nm[cols], fmap.fuel_g_per_s[:, cols]))
         out[name] = _cumulative_g(run_model(inputs, coarse, base), dt_s)
+    for name, m in structural.scenarios(inputs, engine, base).items():
+        out[name] = _cumulative_g(m, dt_s)  # what the lab's data leave open (results/structural.py)
     # Every effect on the cold phase's operating points, the hot map on the same bag scale.
     cold, hot = inputs.cold, inputs.hot
     moved = replace(hot, speed_rpm=cold.speed_rpm, torque_nm=cold.torque_nm, fuelled_fraction=cold.fuelled_fraction)
