@@ -91,7 +91,7 @@ class EngineData:
     mbt_cold_shift_deg_per_k: float = 0.0
     mbt_shift_warm_coolant_degc: float = 90.0
     wall_node: WallNode | None = None  # [heat.wall]: the wall temperature estimate of eq. 10
-    # What the lab's data leave open (postproc/structural.py): the dyno's (film weight, i, UA) fits not ruled
+    # What the lab's data leave open (postproc/results/structural.py): the dyno's (film weight, i, UA) fits not ruled
     # out, the fuel flow UA was fitted at, and whether a cold MBT sweep gave the MBT shift.
     dyno_alternatives: tuple[tuple[float, float, float], ...] = ()
     ua_fuel_g_per_s: float | None = None
@@ -210,7 +210,7 @@ def load_engine(path: str | Path | None = None) -> EngineData:
 
 
 def _left_open(friction: dict[str, Any], spark: dict[str, Any], heat: dict[str, Any]) -> dict[str, Any]:
-    """The optional record of what the lab's data cannot pin down (postproc/dyno_ridge.py, structural.py)."""
+    """The optional record of what the lab's data cannot pin down (postproc/fits/dyno_ridge.py, structural.py)."""
     alts = friction.get("dyno_alternatives", [])
     if not isinstance(alts, list) or not all(isinstance(a, dict) for a in alts):
         raise BadInputError("friction.dyno_alternatives must be [[friction.dyno_alternatives]] tables")

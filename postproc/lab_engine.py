@@ -110,7 +110,7 @@ def engine_toml(lab: dict[str, Any], *, oil_nu40: float | None = None, oil_nu100
               + ("  # PLACEHOLDER until postproc fit-friction" if ua_w_per_k is None else "")]
     if ua_fuel_g_per_s is not None:
         lines.append(f"ua_fuel_g_per_s = {ua_fuel_g_per_s:.6g}  # the dyno's fuel flow where UA was fitted")
-    for alt in alternatives or []:  # fit-friction's fits the warm-up does not rule out (postproc/dyno_ridge.py)
+    for alt in alternatives or []:  # fit-friction's fits the warm-up does not rule out (postproc/fits/dyno_ridge.py)
         lines += ["", "[[friction.dyno_alternatives]]",
                   *[f"{k} = {float(alt[k]):.6g}" for k in ("film_coolant_weight", "viscosity_exponent", "ua_w_per_k")]]
     return "\n".join(lines) + "\n"

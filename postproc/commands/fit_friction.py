@@ -60,8 +60,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  wall node (eq. 10 --wall-temperature estimate): follows {fit.wall_channel} within "
               f"{fit.wall_node_rms_k:.2f} K rms; engine file, [heat.wall]: heat_k_per_kj = {w.heat_k_per_kj:.4g}, "
               f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}")
-    if fit.alternatives:  # postproc/dyno_ridge.py: what the warm-up cannot tell apart
-        from postproc.dyno_ridge import toml_lines
+    if fit.alternatives:  # postproc/fits/dyno_ridge.py: what the warm-up cannot tell apart
+        from postproc.fits.dyno_ridge import toml_lines
         alts = fit.alternatives
         print(f"  the warm-up cannot tell the film from the sump: over the readings it does not rule out, "
               f"i = {min(a.viscosity_exponent for a in alts):.3f}..{max(a.viscosity_exponent for a in alts):.3f}, "

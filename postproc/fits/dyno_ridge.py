@@ -9,7 +9,7 @@ warm-up cannot pin down without a film or head thermocouple, so every w of the p
 0..1 (sump .. coolant) is fitted here with its own i and UA. The fits the data do not reject
 (i and UA inside their physical bounds, RMS within RMS_FACTOR of the best) are the engine's
 alternatives (engine file ``[[friction.dyno_alternatives]]``); the report evaluates the shares
-under each of them (postproc/structural.py), so the intervals include what the dyno left open.
+under each of them (postproc/results/structural.py), so the intervals include what the dyno left open.
 """
 
 from __future__ import annotations

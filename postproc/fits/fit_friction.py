@@ -76,7 +76,7 @@ class FrictionFit:
     notes: list[str] = field(default_factory=list)
     wall_node: WallNode | None = None  # fitted where the wall channel is a thermocouple, not the coolant
     wall_node_rms_k: float | None = None  # how closely the node then follows the wall channel
-    alternatives: list = field(default_factory=list)  # postproc/dyno_ridge.py: film weight, i, UA not ruled out
+    alternatives: list = field(default_factory=list)  # postproc/fits/dyno_ridge.py: film weight, i, UA not ruled out
     hot_fuel_g_s: float | None = None  # the fuel flow at the hot end, where UA holds
 
     @property

@@ -55,7 +55,7 @@ def prepare(path: Path, report: Progress = silent, share: tuple[float, float] = 
     loaded = load_run(path)
     report(f"decoding {path.name}", start + 0.3 * width)
     decoded = decode(loaded.frames, loaded.signals, loaded.dbc, loaded.origin_ns)
-    if channels.active() is not None:  # a channel map (postproc/channels.py): the file's names -> the contract's
+    if channels.active() is not None:  # a channel map (postproc/pipeline/channels.py): the file's names -> the contract's
         decoded.series, mapped = channels.apply(decoded.series, channels.active(), path)
         decoded.notes.extend(mapped)
     table = align(decoded.series, DT_S, columns=columns,

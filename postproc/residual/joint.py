@@ -6,7 +6,7 @@ engine whose structure differs from the model's, the model itself is 1-3 pt off,
 so the greedy fit either rejects every candidate or hands their fuel to the wrong term.
 
 Here the model is not one curve but what its data leave open: any convex mixture of the analysis'
-scenarios (postproc/intervals.py, postproc/structural.py: the dyno's film readings with their own
+scenarios (postproc/results/intervals.py, postproc/results/structural.py: the dyno's film readings with their own
 i and UA, UA at the cycle's heat flow, the ECU torque holding the cold friction, ...), each the
 whole cold-minus-hot excess of the paper's effects and the operating points. A model term can
 therefore move only as far as a scenario its data allow, never further: that is the prior.

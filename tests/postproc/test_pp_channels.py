@@ -1,4 +1,4 @@
-"""Channel maps (postproc/channels.py): a bench's own names and units read as the contract's."""
+"""Channel maps (postproc/pipeline/channels.py): a bench's own names and units read as the contract's."""
 
 from __future__ import annotations
 
