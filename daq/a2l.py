@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import re
 import sys
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ class A2lEvent:
     short_name: str
     channel: int
     cycle_ns: int  # 0: not cyclic
+    options: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)  # XCP 1.3+ tags, as read
 
 
 @dataclass(frozen=True)
@@ -122,9 +124,19 @@ def _import_session(path: Path) -> Any:
         sys.excepthook = hook
     try:
         with contextlib.redirect_stdout(io.StringIO()):
-            return pya2l.import_a2l(str(path), in_memory=True, progress_bar=False, loglevel="ERROR")
+            session = pya2l.import_a2l(str(path), in_memory=True, progress_bar=False, loglevel="ERROR")
     except Exception as error:  # pya2l raises plain Exceptions for syntax errors
         raise BadInputError(f"{path}: not a readable A2L: {error}") from error
+    _quiet_pya2l()
+    return session
+
+
+def _quiet_pya2l() -> None:
+    """pya2l's IF_DATA parser logs (through rich, at ERROR) each optional tag it cannot read, e.g.
+    a fractional float; what the recorder needs is checked here and named in one line instead."""
+    for name in list(logging.root.manager.loggerDict):
+        if name == "pya2l" or name.startswith("pya2l."):
+            logging.getLogger(name).disabled = True
 
 
 def _module_if_data(session: Any) -> dict[str, Any]:
@@ -142,16 +154,35 @@ def _module_if_data(session: Any) -> dict[str, Any]:
     return {}
 
 
-def _events(xcp: dict[str, Any]) -> list[A2lEvent]:
+def _events(xcp: dict[str, Any], origin: str) -> list[A2lEvent]:
     daq = xcp.get("DAQ") or []
     tagged = daq[-1] if daq and isinstance(daq[-1], dict) else {}
     raw_events = tagged.get("EVENT") or []
     if raw_events and not isinstance(raw_events[0], list):
         raw_events = [raw_events]
-    events = []
-    for name, short_name, channel, _kind, _max_daq, cycle, unit, _priority in raw_events:
-        events.append(A2lEvent(name, short_name, int(channel), int(cycle) * 10 ** int(unit) if unit <= 9 else 0))
-    return events
+    return [_event(raw, origin) for raw in raw_events]
+
+
+def _event(raw: list[Any], origin: str) -> A2lEvent:
+    """One IF_DATA XCP EVENT: the standard's 8 positional fields, then (XCP 1.3/1.4) a taggedstruct
+    of optional keywords (CONSISTENCY, MIN_CYCLE_TIME, CPU_LOAD, ...) that the recorder keeps but
+    does not need; TIME_CYCLE 0 is an event without a fixed cycle."""
+    fields = [value for value in raw if not isinstance(value, dict)]
+    options = next((value for value in raw if isinstance(value, dict)), {})
+    if len(fields) != 8 or "/end" in fields:  # pya2l hands a short block's "/end" on as a value
+        given = fields.index("/end") if "/end" in fields else len(fields)
+        raise BadInputError(f"{origin}: IF_DATA XCP EVENT {fields[0] if fields else ''!r} has {given} "
+                            f"positional fields; the standard's 8 are NAME SHORT_NAME NUMBER DIRECTION "
+                            f"MAX_DAQ_LIST TIME_CYCLE TIME_UNIT PRIORITY")
+    name, short_name, channel, _direction, _max_daq, cycle, unit, _priority = fields
+    try:
+        channel, cycle, unit = int(channel), int(cycle), int(unit)
+    except (TypeError, ValueError):
+        raise BadInputError(f"{origin}: IF_DATA XCP EVENT {name!r}: NUMBER, TIME_CYCLE and TIME_UNIT must be "
+                            f"integers, not {channel!r}, {cycle!r}, {unit!r}") from None
+    if cycle and not 0 <= unit <= 9:
+        raise BadInputError(f"{origin}: IF_DATA XCP EVENT {name!r}: TIME_UNIT {unit} is not 0 (1 ns) .. 9 (1 s)")
+    return A2lEvent(str(name), str(short_name), channel, cycle * 10 ** unit if cycle else 0, dict(options))
 
 
 def _eth(block: list[Any] | None) -> tuple[str, int] | None:
@@ -218,5 +249,5 @@ def load_a2l(path: str | Path) -> A2lDatabase:
     from pya2l import model
 
     names = frozenset(name for (name,) in session.query(model.Measurement.name))
-    _CACHE[key] = A2lDatabase(path, text, names, _events(xcp), _transports(xcp), session)
+    _CACHE[key] = A2lDatabase(path, text, names, _events(xcp, path.name), _transports(xcp), session)
     return _CACHE[key]
