@@ -12,6 +12,7 @@ import json
 import sys
 import threading
 import time
+from dataclasses import replace
 
 import can
 import numpy as np
@@ -19,6 +20,7 @@ import numpy as np
 from daq.sim.ecu.a2l_gen import generate_a2l
 from daq.sim.ecu.memory import EcuMemory
 from daq.sim.ecu.xcp_slave import XcpSlave
+from daq.sim.ecu.xcp_slave.protocol import SessionLimits
 
 TICK_NS = 10_000_000
 
@@ -88,9 +90,14 @@ class EcuDriver:
 
 
 def main(argv: list[str]) -> int:
-    """Serve, print the port, tick from "go" on stdin for SECONDS, print the ticks' wall times as JSON."""
+    """Serve, print the port, tick from "go" on stdin for SECONDS, print the ticks' wall times as JSON.
+
+    argv: TRANSPORT SPEEDUP SECONDS [RESET_AT|-] [CAN_GROUP|-] [allocated: MAX_DAQ counts allocated lists]"""
     transport, speedup, seconds = argv[0], float(argv[1]), float(argv[2])
     reset_at = int(argv[3]) if len(argv) > 3 and argv[3] != "-" else None
+    limits = SessionLimits.for_ethernet()
+    if len(argv) > 5 and argv[5] == "allocated":
+        limits = replace(limits, max_daq_counts_allocated=True)
     memory = EcuMemory()
     slave = XcpSlave(memory, generate_a2l())
     bus = None
@@ -99,9 +106,13 @@ def main(argv: list[str]) -> int:
         bus = can.Bus(interface="udp_multicast", channel=argv[4])
         slave.serve_can(bus)
     else:
-        port = slave.serve_udp("127.0.0.1", 0) if transport == "udp" else slave.serve_tcp("127.0.0.1", 0)
+        serve = slave.serve_udp if transport == "udp" else slave.serve_tcp
+        port = serve("127.0.0.1", 0, limits=limits)
     print(port, flush=True)
     sys.stdin.readline()
+    deadline = time.monotonic() + 120  # "go" may come before the master (another process) has armed DAQ
+    while not slave.daq_running and time.monotonic() < deadline:
+        time.sleep(0.01)
     driver = EcuDriver(slave, memory, speedup, reset_at).start()
     time.sleep(seconds)
     driver.stop()

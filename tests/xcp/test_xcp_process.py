@@ -22,10 +22,13 @@ ROOT = Path(__file__).resolve().parents[2]
 MEASURES = parse_measure_option(",".join(v.name for v in ECU_VARIABLES if v.raster == "10ms"))
 
 
-@pytest.mark.parametrize("transport, speedup", [("udp", 10), ("tcp", 10), ("can", 2)])  # CAN: bus capacity
-def test_separate_process_ecu(a2l_db, transport: str, speedup: int) -> None:
+@pytest.mark.parametrize("transport, speedup, max_daq", [
+    ("udp", 10, "fixed"), ("tcp", 10, "fixed"), ("can", 2, "fixed"),  # CAN: bus capacity
+    ("udp", 10, "allocated"),  # MAX_DAQ = MIN_DAQ = 0 before ALLOC_DAQ, as dynamic slaves may answer
+])
+def test_separate_process_ecu(a2l_db, transport: str, speedup: int, max_daq: str) -> None:
     group = "239.74.163.17"
-    child = subprocess.Popen([*DRIVER, transport, str(speedup), "2.0", "-", group],
+    child = subprocess.Popen([*DRIVER, transport, str(speedup), "2.0", "-", group, max_daq],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         port = int(child.stdout.readline())

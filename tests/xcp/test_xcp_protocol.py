@@ -127,6 +127,16 @@ def test_status_and_info_commands(s: ProtocolSession) -> None:
     assert s.handle(cmd(0xF5, "B", 5)) == [b"\xff100ms"]
 
 
+def test_max_daq_can_count_the_allocated_lists(memory: EcuMemory) -> None:
+    """The standard's reading for dynamic DAQ: MAX_DAQ = MIN_DAQ + lists allocated so far."""
+    s = session(memory, SessionLimits(max_cto=255, max_dto=1468, max_daq=3, max_daq_counts_allocated=True))
+    s.handle(b"\xff\x00")
+    assert s.handle(cmd(0xDA)) == [bytes([0xFF, 0x13]) + struct.pack("<HHBB", 0, 2, 0, 0)]  # MAX_DAQ = MIN_DAQ = 0
+    assert s.handle(cmd(0xD6)) == OK and s.handle(cmd(0xD5, "BH", 0, 2)) == OK  # FREE_DAQ, ALLOC_DAQ 2
+    assert s.handle(cmd(0xDA)) == [bytes([0xFF, 0x13]) + struct.pack("<HHBB", 2, 2, 0, 0)]
+    assert s.handle(cmd(0xD6)) == OK and s.handle(cmd(0xD5, "BH", 0, 4)) == err(ERR_MEMORY_OVERFLOW)  # > 3
+
+
 def test_allocation_sequence_errors(s: ProtocolSession) -> None:
     assert s.handle(cmd(0xD6)) == OK
     assert s.handle(cmd(0xD4, "BHB", 0, 0, 1)) == err(ERR_SEQUENCE)  # ALLOC_ODT before ALLOC_DAQ

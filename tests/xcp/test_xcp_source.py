@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import socket
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -155,16 +156,39 @@ def test_small_ecu_limits_are_respected(a2l_db) -> None:
     assert packets_per_sample == 3  # PID+ts+4 | PID+8 | PID+8 bytes
 
 
-def test_too_many_rasters_for_the_ecu_is_one_clear_error(a2l_db) -> None:
+@pytest.mark.parametrize("counts_allocated", [False, True])
+def test_more_lists_than_alloc_daq_accepts_is_one_clear_error(a2l_db, counts_allocated: bool) -> None:
+    """A dynamic slave's limit is what ALLOC_DAQ accepts, whatever MAX_DAQ said before (the standard
+    lets it count only the lists allocated so far, 0 at first)."""
     memory = EcuMemory()
     slave = XcpSlave(memory, generate_a2l())
-    port = slave.serve_udp("127.0.0.1", 0, limits=SessionLimits(max_cto=255, max_dto=1468, max_daq=1))
+    limits = SessionLimits(max_cto=255, max_dto=1468, max_daq=1, max_daq_counts_allocated=counts_allocated)
+    port = slave.serve_udp("127.0.0.1", 0, limits=limits)
     try:
         source = XcpSource(XcpSourceConfig(a2l_db, "udp", MEASURES, port=port))
-        with pytest.raises(DeviceError, match="the ECU allows 1 dynamic DAQ lists, the measurement needs 2"):
+        with pytest.raises(DeviceError, match=r"^the ECU refused ALLOC_DAQ of 2 DAQ lists with ERR_MEMORY_OVERFLOW: "
+                                              r"its DAQ memory cannot hold the measurement \(2 DAQ lists, \d+ ODTs, "
+                                              r"\d+ ODT entries\); measure fewer variables or rasters$"):
             source.start(Collected())
     finally:
         slave.close()
+
+
+def test_max_daq_zero_before_allocation_records_every_sample(a2l_db) -> None:
+    memory = EcuMemory()
+    slave = XcpSlave(memory, generate_a2l())
+    limits = replace(SessionLimits.for_ethernet(), max_daq_counts_allocated=True)
+    port = slave.serve_udp("127.0.0.1", 0, limits=limits)
+
+    class Ecu:
+        transport, can_channel = "udp", None
+    Ecu.port, Ecu.memory, Ecu.slave = port, memory, slave
+    try:
+        sink, _, driver = record(Ecu, a2l_db, seconds=1.0, speedup=10)
+    finally:
+        slave.close()
+    assert check_values(sink.signals("10ms")).tolist() == list(range(driver.ticks))
+    assert check_values(sink.signals("100ms")).tolist() == list(range(0, driver.ticks, 10))
 
 
 @pytest.mark.parametrize("transport", ["udp", "tcp"])

@@ -1,10 +1,11 @@
 """From "these variables at these rasters" to pyxcp DAQ lists that fit the ECU.
 
 One DAQ list per event channel (INCA does the same). Addresses, types and default
-events come from the A2L; the limits (DAQ list count, DTO size, entry size, PID
-space, lists per event) come from the slave at connect time, so a request the ECU
-cannot hold fails with one line before anything is allocated, instead of an
-ERR_MEMORY_OVERFLOW halfway through the allocation sequence.
+events come from the A2L; the limits the slave reports at connect time (DTO size,
+entry size, PID space, lists per event) are checked before anything is allocated.
+The number of DAQ lists is not among them: for dynamic configuration the standard's
+MAX_DAQ counts the lists allocated so far, so that limit is what ALLOC_DAQ accepts
+(``alloc.allocate`` names a refusal).
 """
 
 from __future__ import annotations
@@ -75,10 +76,6 @@ def check_limits(lists: list[PlannedList], daq_info: dict[str, Any], max_dto: in
     processor, resolution = daq_info["processor"], daq_info["resolution"]
     if processor["properties"]["configType"] != "DYNAMIC":
         raise DeviceError("the ECU has only static DAQ lists; dynamic DAQ configuration is required")
-    free_lists = int(processor["maxDaq"]) - int(processor["minDaq"])
-    if len(lists) > free_lists:
-        raise DeviceError(f"the ECU allows {free_lists} dynamic DAQ lists, the measurement needs {len(lists)} "
-                          f"(one per raster)")
     id_field = str(processor["keyByte"]["identificationField"])
     ts_size = 0
     if processor["properties"]["timestampSupported"]:

@@ -44,6 +44,7 @@ from coldphase.errors import BadInputError, DeviceError, UserError
 from daq.experiment import TRANSPORTS, MeasureRequest
 from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch
 from daq.sources.base import Sink
+from daq.sources.xcp.alloc import allocate
 from daq.sources.xcp.clock_map import ClockMap
 from daq.sources.xcp.plan import PlannedList, check_limits, plan_lists
 from daq.sources.xcp.policy import CollectingPolicy
@@ -234,7 +235,7 @@ class XcpSource:
                 raise DeviceError(f"the ECU has no event channel {planned.event.channel} ({planned.event.name})")
         check_limits(self.plan, info, int(master.slaveProperties.maxDto),
                      {i: int(c["maxDaqList"]) for i, c in enumerate(channels)})
-        policy.setup()
+        allocate(policy)
         policy.arm()
         # The ECU's clock may restart with the session; its pace does not change.
         self._clock = ClockMap(self._clock.rate if self._clock.trusted else 1.0 / self.config.time_scale)

@@ -73,6 +73,9 @@ class SessionLimits:
     max_dto: int
     max_daq: int = 8
     max_odt_entry_size: int = 255
+    # Some slaves report MAX_DAQ as the dynamic lists allocated so far (0 before ALLOC_DAQ),
+    # as the standard allows; ALLOC_DAQ still accepts up to ``max_daq``.
+    max_daq_counts_allocated: bool = False
 
     @classmethod
     def for_can(cls) -> "SessionLimits":
@@ -276,7 +279,8 @@ class ProtocolSession:
 
     def _get_daq_processor_info(self, packet: bytes) -> list[bytes]:
         key_byte = 0x00  # absolute ODT number, free address extension, default optimisation
-        return self._ok(struct.pack("<BHHBB", DAQ_PROPERTIES, self.limits.max_daq, len(self.events), 0, key_byte))
+        max_daq = len(self.daq.lists) if self.limits.max_daq_counts_allocated else self.limits.max_daq
+        return self._ok(struct.pack("<BHHBB", DAQ_PROPERTIES, max_daq, len(self.events), 0, key_byte))
 
     def _get_daq_resolution_info(self, packet: bytes) -> list[bytes]:
         return self._ok(struct.pack("<BBBBBH", 1, self.limits.max_odt_entry_size, 1, 0, TIMESTAMP_MODE, 1))
