@@ -27,7 +27,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                     "the DBC, the test metadata and the recorder's version. The bus is python-can's: "
                     "--interface/--channel, or a python-can configuration file (--config), so socketcan, pcan, "
                     "kvaser, vector, slcan, virtual and udp_multicast all work. Stop with Ctrl-C or SIGTERM; "
-                    "the file is closed cleanly (exit status 130), or after --duration (exit status 0).")
+                    "the file is closed cleanly (exit status 130), or after --duration (exit status 0). "
+                    "XCP on Ethernet (--xcp udp|tcp) records without a bus when no interface is named.")
     bus = p.add_argument_group("bus")
     bus.add_argument("--interface", help="python-can interface: socketcan, udp_multicast, pcan, kvaser, vector, ...")
     bus.add_argument("--channel", action="append", default=[], metavar="C",
@@ -58,7 +59,6 @@ def run(args: argparse.Namespace) -> int:
     from coldphase.runfile import open_writer
     from daq.recorder.checks import FrameChecker
     from daq.recorder.session import Recorder
-    from daq.sources.can.bus import resolve
     from daq.sources.can.source import CanSource
 
     _check_numbers(args)
@@ -66,15 +66,17 @@ def run(args: argparse.Namespace) -> int:
     # errors reach the user as one line, and the run file as events.
     logging.getLogger("can").addHandler(logging.NullHandler())
     logging.getLogger("can").propagate = False
-    base = resolve(args.interface, args.channel[0] if args.channel else None, bitrate=args.bitrate, fd=args.fd,
-                   config_file=args.config, context=args.context)
-    buses = [base] + [base.on_channel(c) for c in args.channel[1:]]
+    buses, no_bus = _buses(args)
     db = load_dbc(args.dbc) if args.dbc is not None else None
     test_toml = _test_metadata(args.test)
     _check_out(args.out, args.force)
     # XCP first: a slave that does not answer fails in start() before any CAN frame is written.
-    xcp = xcp_options.source_from_args(args, can_interface=base.interface, can_channel=base.channel,
-                                       can_options=base.options)
+    base = buses[0] if buses else None
+    xcp = xcp_options.source_from_args(args, can_interface=base.interface if base else None,
+                                       can_channel=base.channel if base else None,
+                                       can_options=base.options if base else None)
+    if no_bus is not None and (xcp is None or xcp.config.transport == "can"):
+        raise no_bus  # XCP on Ethernet is the one thing recorded without a CAN bus
     a2l = _read_text(args.a2l, "A2L") if xcp is not None else None
     sources: list[Any] = [xcp] if xcp is not None else []
     try:
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     stop, stopped_by = _stop_on_signals()
     recorder = Recorder(writer, sources, FrameChecker(db, restart_s=1.0 / args.time_scale),
                         duration_s=args.duration)
-    target = ", ".join(b.describe() for b in buses)
+    target = ", ".join(b.describe() for b in buses) or f"XCP {xcp.endpoint}"
     with _view(args, target, db) as view:
         recorder.on_tick = view.update if view is not None else None
         try:
@@ -103,6 +105,20 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         _summary(args.out, result, stopped_by)
     return EXIT_INTERRUPTED if stopped_by else 0
+
+
+def _buses(args: argparse.Namespace) -> tuple[list[Any], BadInputError | None]:
+    """The CAN buses to record, or none and the reason when nothing names an interface."""
+    from daq.sources.can.bus import NoInterfaceError, resolve
+
+    try:
+        base = resolve(args.interface, args.channel[0] if args.channel else None, bitrate=args.bitrate,
+                       fd=args.fd, config_file=args.config, context=args.context)
+    except NoInterfaceError as error:
+        if args.channel:
+            raise
+        return [], error
+    return [base] + [base.on_channel(c) for c in args.channel[1:]], None
 
 
 def _check_numbers(args: argparse.Namespace) -> None:

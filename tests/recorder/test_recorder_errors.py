@@ -8,7 +8,7 @@ import signal
 import pytest
 from tests.helpers.net import GROUP
 from tests.helpers.frames import as_batch, assert_same_frames
-from tests.helpers.paths import DBC
+from tests.helpers.paths import A2L, DBC
 from tests.helpers.processes import daq, one_line_error, start_record, start_sender
 from tests.helpers.sender import frames
 
@@ -68,12 +68,18 @@ def test_an_output_that_would_lose_data_is_refused(bad_files, udp_env, capsys, o
     assert {p.name: p.read_bytes() for p in bad_files.iterdir()} == before
 
 
-def test_no_interface_anywhere(tmp_path, monkeypatch):
-    """In a real process: nothing on the command line, in the environment or in ~/.canrc."""
+@pytest.mark.parametrize("extra", [
+    (),
+    ("--a2l", str(A2L), "--xcp", "can", "--measure", "LambdaAct"),  # XCP on CAN needs the bus
+    ("--channel", "vcan0", "--a2l", str(A2L), "--xcp", "udp", "--measure", "LambdaAct"),  # a channel, no interface
+])
+def test_no_interface_anywhere(tmp_path, monkeypatch, extra):
+    """In a real process: nothing on the command line, in the environment or in ~/.canrc
+    (XCP on Ethernet alone needs none: tests/xcp/test_xcp_only_record.py)."""
     for name in ("CAN_INTERFACE", "CAN_CHANNEL", "CAN_CONFIG"):
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setenv("HOME", str(tmp_path))
-    done = daq("record", "--out", str(tmp_path / "x.mcap"), env=None)
+    done = daq("record", "--out", str(tmp_path / "x.mcap"), *extra, env=None)
     assert done.returncode == EXIT_BAD_INPUT and "no CAN interface" in one_line_error(done.stderr)
     assert not (tmp_path / "x.mcap").exists()
 

@@ -23,6 +23,10 @@ _NOT_BACKEND = {"interface", "channel"}
 _NO_INTERFACE = "no CAN interface: give --interface, or --config with a python-can configuration"
 
 
+class NoInterfaceError(BadInputError):
+    """Nothing names a CAN interface: an error unless the caller has another source (XCP on Ethernet)."""
+
+
 @dataclass(frozen=True)
 class BusConfig:
     interface: str
@@ -54,12 +58,12 @@ def resolve(interface: str | None = None, channel: str | None = None, *, bitrate
         resolved = can.util.load_config(path=config_file, config=given, context=context)
     except can.CanInterfaceNotImplementedError as error:
         if not interface and '"None"' in str(error):  # nothing named one anywhere
-            raise BadInputError(_NO_INTERFACE) from None
+            raise NoInterfaceError(_NO_INTERFACE) from None
         raise BadInputError(f"unknown CAN interface: {error}") from None
     except (ValueError, TypeError) as error:  # a malformed CAN_CONFIG or config value
         raise BadInputError(f"bad python-can configuration: {error}") from None
     if not resolved.get("interface"):
-        raise BadInputError(_NO_INTERFACE)
+        raise NoInterfaceError(_NO_INTERFACE)
     if resolved.get("channel") is None:
         raise BadInputError(f"no channel for interface {resolved['interface']}: give --channel")
     options = {k: v for k, v in resolved.items() if k not in _NOT_BACKEND}
