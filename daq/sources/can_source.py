@@ -5,7 +5,8 @@ directly (``rx_socketcan``, ``rx_udp_multicast``), any other python-can backend 
 through ``bus.recv()`` (``rx_python_can``). When the interface fails (link down, USB
 adapter pulled, driver error) the failure is logged as an event in the run, the bus is
 reopened every ``retry_s`` and recording resumes with a second event saying how long it
-was away. The bus is opened in the constructor, so a wrong channel fails before any
+was away and every distinct reason a reopen failed meanwhile, in order (which of them a
+retry happens to see depends on when it falls, so none is dropped). The bus is opened in the constructor, so a wrong channel fails before any
 file is created.
 """
 
@@ -127,17 +128,17 @@ class CanSource:
 
     def _reopen(self) -> bool:
         """Try once per ``retry_s`` until the bus opens (True) or the source is stopped (False)."""
-        meanwhile = ""
+        meanwhile: dict[str, None] = {}  # distinct reasons, first seen first
         while not self._stop.wait(self.retry_s):
             try:
                 self._receiver = open_receiver(self.config, self.channel_index)
             except DeviceError as error:
-                meanwhile = str(error)
+                meanwhile.setdefault(str(error))
                 continue
             self.connected = True
             self._event("can_bus_back", f"{self.config.describe()}: reopened after "
                                         f"{time.monotonic() - self._lost_at:.1f} s"
-                                        + (f" (meanwhile: {meanwhile})" if meanwhile else ""))
+                                        + (f" (meanwhile: {'; '.join(meanwhile)})" if meanwhile else ""))
             return True
         return False
 

@@ -156,12 +156,14 @@ class _FlakyReceiver:
     """Delivers 3 batches, then fails; what a vanished interface looks like to CanSource."""
 
     opened = 0
-    refuse = 2  # the first reopen attempts fail, as while the adapter is still unplugged
+    # the first reopen attempts fail, as while the adapter is unplugged, then plugged in but not up
+    refusals = ("cannot open fake: No such device", "cannot open fake: No such device",
+                "cannot open fake: the interface is down", "cannot open fake: No such device")
 
     def __init__(self, config: BusConfig, channel_index: int) -> None:
         type(self).opened += 1
-        if 1 < type(self).opened <= 1 + type(self).refuse:
-            raise DeviceError("cannot open fake: No such device")
+        if 1 < type(self).opened <= 1 + len(self.refusals):
+            raise DeviceError(self.refusals[type(self).opened - 2])
         self.description, self.timestamps, self.dropped = "fake", "kernel", 7 * type(self).opened
         self.reads = 0
         self.closed = False
@@ -194,8 +196,11 @@ def test_a_vanished_bus_is_logged_reopened_and_recording_resumes(monkeypatch: py
     assert "can_bus_back" in kinds and kinds.index("can_bus_back") < len(kinds) - 1
     assert kinds[kinds.index("can_bus_back") + 1] == "frames"
     assert "ENODEV" in records[4].detail
+    back = next(r.detail for r in records if getattr(r, "kind", "") == "can_bus_back")
+    # every distinct reason of the outage, once each, first seen first (not only the last retry's)
+    assert back.endswith("(meanwhile: cannot open fake: No such device; cannot open fake: the interface is down)")
     assert "(7 in all)" in drops[0].detail
-    assert _FlakyReceiver.opened >= 4 and source.dropped >= 7 + 28  # drops of both sessions add up
+    assert _FlakyReceiver.opened >= 6 and source.dropped >= 7 + 42  # drops of both sessions add up
     assert source.frames == 5 * sum(k == "frames" for k in kinds)
 
 

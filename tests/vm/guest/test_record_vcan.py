@@ -90,20 +90,28 @@ class _Counter:
             bus.shutdown()
 
 
-def _outages() -> _Counter:
-    """The counter stream through: link down 2 s, up, interface deleted 2.5 s, created again."""
+def _outages() -> tuple[_Counter, dict[str, int]]:
+    """The counter stream through: link down, up, interface deleted, created again and up; the
+    counter and when (time_ns, the recorder's clock too) each step began. Each outage spans
+    several of the recorder's 1 s reopen attempts."""
     sender = _Counter()
     sender.thread.start()
+    steps: dict[str, int] = {}
+
+    def step(name: str, *args: str) -> None:
+        steps[name] = time.time_ns()
+        _ip(*args)
+
     try:
         time.sleep(2.0)
-        _ip("set", CHANNEL, "down")
-        time.sleep(2.0)
-        _ip("set", CHANNEL, "up")
+        step("down", "set", CHANNEL, "down")
         time.sleep(3.0)
-        _ip("del", CHANNEL)
-        time.sleep(2.5)
-        _ip("add", "dev", CHANNEL, "type", "vcan")
-        _ip("set", "up", CHANNEL)
+        step("up", "set", CHANNEL, "up")
+        time.sleep(3.0)
+        step("deleted", "del", CHANNEL)
+        time.sleep(4.0)
+        step("created", "add", "dev", CHANNEL, "type", "vcan")
+        step("up_again", "set", "up", CHANNEL)
         time.sleep(5.0)
     finally:
         if not os.path.exists(f"/sys/class/net/{CHANNEL}"):
@@ -111,7 +119,7 @@ def _outages() -> _Counter:
             _ip("set", "up", CHANNEL)
         sender.stop.set()
         sender.thread.join()
-    return sender
+    return sender, steps
 
 
 def _simulate_for_a_while(out: Path, until_bytes: int, wait_s: float) -> int:
@@ -155,7 +163,7 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
                 bus.send(message)
         finally:
             bus.shutdown()
-        counter = _outages()
+        counter, steps = _outages()
         time.sleep(1.0)
     finally:
         code, err = stop(recorder, signal.SIGTERM, timeout=300)
@@ -175,12 +183,17 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
     assert any(e["kind"] == "can_timestamps" and "kernel receive times" in e["detail"] for e in run.events)
     span_s = (stamps[n_sim - 1] - stamps[0]) / 1e9
 
-    # 3. both outages logged, recording resumed, counter frames never duplicated or reordered
-    outages = [(e["kind"], e["detail"]) for e in run.events if e["kind"].startswith("can_bus")]
-    assert [kind for kind, _ in outages] == ["can_bus_lost", "can_bus_back"] * 2, outages
-    (_, down), (_, up), (_, gone), (_, again) = outages
-    assert "ENETDOWN" in down and "the interface is down" in up, outages  # no "back" while the link is down
-    assert ("ENODEV" in gone or "ENETDOWN" in gone) and "No such device" in again, outages
+    # 3. both outages logged with the causes this test made, each "back" only once the test had
+    # brought vcan0 up again; which reasons the reopen attempts saw in between depends on when they
+    # fell, but the events keep every distinct one, so the deletion is among them whenever it fell
+    outages = [e for e in run.events if e["kind"].startswith("can_bus")]
+    assert [e["kind"] for e in outages] == ["can_bus_lost", "can_bus_back"] * 2, outages
+    down, up, gone, again = outages
+    assert steps["down"] < down["time_ns"] and steps["up"] < up["time_ns"], (steps, outages)
+    assert steps["deleted"] < gone["time_ns"] and steps["up_again"] < again["time_ns"], (steps, outages)
+    assert "ENETDOWN" in down["detail"] and "No such device" not in down["detail"] + up["detail"], outages
+    assert "No such device" in gone["detail"] + again["detail"], outages
+    assert all("reopened after" in e["detail"] for e in (up, again)), outages
     tail = run.frames.take(slice(n_sim + n_fd, None))
     assert set(tail.arbitration_id.tolist()) == {COUNTER_ID}
     got = np.frombuffer(np.ascontiguousarray(tail.data[:, :4]).tobytes(), "<u4").astype(np.int64)
