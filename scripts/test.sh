@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Sets up (the repo's .venv with the test extras, and the Debian packages and kernel image of the
-# SocketCAN VM suite) and runs the whole test suite in that .venv. Extra arguments go to pytest.
+# SocketCAN VM suite) and runs the whole test suite in that .venv, on 2 workers (pytest-xdist; tests
+# that share a session's fixtures or state run on one worker, by xdist_group: tests/conftest.py).
+# Extra arguments go to pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --with-vm
-exec .venv/bin/python -m pytest -q -p no:cacheprovider "$@"
+exec .venv/bin/python -m pytest -q -p no:cacheprovider -n 2 --dist loadgroup "$@"

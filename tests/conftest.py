@@ -1,4 +1,5 @@
-"""Fixtures the analysis suites share (tests/postproc, tests/beyond).
+"""Fixtures the analysis suites share (tests/postproc, tests/beyond), and how the suite is spread
+over pytest-xdist's workers.
 
 Imports of the post-processor stay inside the fixtures: the SocketCAN suite's guest
 collects below this folder too, and Python under QEMU TCG is slow to import pandas.
@@ -11,6 +12,24 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+# Folders whose tests share costly session fixtures (simulated runs, a Dask cluster) or session state
+# (the fault table): under pytest-xdist (scripts/test.sh: -n 2 --dist loadgroup) each runs on one worker.
+ONE_WORKER_FOLDERS = ("batch", "beyond", "faults", "postproc", "residual")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """xdist groups by folder, and the VM tests first and on one worker: they are the longest (minutes
+    of QEMU each, one core), so they overlap the host tests instead of trailing them, one VM at a time."""
+    tests_dir = Path(__file__).parent
+    for item in items:
+        if item.get_closest_marker("vm"):
+            item.add_marker(pytest.mark.xdist_group("vm"))
+            continue
+        folder = item.path.relative_to(tests_dir).parts[0] if item.path.is_relative_to(tests_dir) else ""
+        if folder in ONE_WORKER_FOLDERS:
+            item.add_marker(pytest.mark.xdist_group(folder))
+    items.sort(key=lambda item: item.get_closest_marker("vm") is None)  # stable: otherwise collection order
 
 
 @pytest.fixture(scope="session")

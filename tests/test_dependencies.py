@@ -30,6 +30,7 @@ USED_WITHOUT_IMPORT = {
     "msgpack": ("python-can's udp_multicast interface", "daq/commands/simulate.py", "udp_multicast"),
     "pytest-timeout": ("the suite's per-test timeout", "pyproject.toml", "timeout = "),
     "pytest": ("the test runner", "scripts/test.sh", "pytest"),
+    "pytest-xdist": ("the suite on 2 workers", "scripts/test.sh", "-n "),
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -65,8 +66,9 @@ def test_every_frame_arrives_on_a_virtual_bus_at_100x(short_run):
     assert stats.frames_sent == len(frames) == len(received)
     ids = np.array([m.arbitration_id for m in received])
     assert np.array_equal(np.sort(ids), np.sort(frames.arbitration_id))
-    # Paced to simulated time: never faster than 100x (slower only on a loaded machine).
-    assert 0.97 * 600 / 100 <= stats.wall_s < 4 * 600 / 100
+    # Paced to simulated time: never faster than 100x. How much slower a loaded machine makes it
+    # is not this test's to say (the pytest timeout bounds it).
+    assert 0.97 * 600 / 100 <= stats.wall_s
     # The ECU ticked every 10 ms of simulated time; the 100 ms event every tenth tick.
     fast = [e for e in slave.events if e[0] == EVENT_10MS]
     slow = [e for e in slave.events if e[0] == EVENT_100MS]
@@ -90,7 +92,7 @@ def test_key_on_after_the_soak_resets_the_ecu():
     assert (np.diff(ecu_times) < 0).sum() == 1   # the ECU clock restarts once, at the second key-on
 
 
-def _multicast_listener(group: str, port: int = 43113):
+def _multicast_listener(group: str, port: int):
     """A plain UDP socket in the group: counting datagrams keeps up where a per-message can.Message can't."""
     import socket
     import struct
@@ -110,10 +112,12 @@ def test_simulate_as_its_own_process_on_udp_multicast():
     from can.interfaces.udp_multicast.utils import unpack_message
 
     group = "239.74.163.7"
-    sock = _multicast_listener(group)
+    sock = _multicast_listener(group, 0)  # a port of its own: another test's bus on it would cross-talk
+    port = sock.getsockname()[1]
     proc = subprocess.Popen([sys.executable, "-m", "daq.cli", "simulate", "--cycle", "us06", "--interface",
                              "udp_multicast", "--channel", group, "--speedup", "100", "--quiet"],
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "CAN_CONFIG": json.dumps({"port": port})})
     datagrams = []
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import socket
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,19 @@ from daq.sim.ecu_memory import EcuMemory
 from daq.sim.xcp_slave import XcpSlave
 
 SHIPPED_A2L = Path(__file__).resolve().parents[2] / "dbc" / "ecu.a2l"
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.fixture
+def free_udp_port() -> Callable[[], int]:
+    """``free_udp_port()``: a UDP port no one holds now, for XCP or a udp_multicast bus (group + port:
+    every receiver on the port sees every group's datagrams), so tests running at once never cross-talk."""
+    return _free_udp_port
 
 
 @pytest.fixture(scope="session")

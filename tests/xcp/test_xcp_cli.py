@@ -3,10 +3,12 @@ every 10 ms sample equal to the simulator's own ECU raster."""
 
 from __future__ import annotations
 
-import socket
+import json
+import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +26,17 @@ def daq(*args: str) -> list[str]:
     return [sys.executable, "-m", "daq.cli", *args]
 
 
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
+def wait_until_bound(port: int, process: subprocess.Popen, timeout_s: float = 60) -> None:
+    """Until some socket holds UDP ``port`` (/proc/net/udp): the simulator computes its run before
+    it serves XCP, which takes as long as the machine's load makes it; probing with a bind would race it."""
+    needle = f":{port:04X} "
+    deadline = time.monotonic() + timeout_s
+    while process.poll() is None and time.monotonic() < deadline:
+        if needle in Path("/proc/net/udp").read_text():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"the simulator did not serve XCP on UDP {port} within {timeout_s:.0f} s "
+                         f"(exit status {process.poll()})")
 
 
 def block_start(truth: np.ndarray, recorded: np.ndarray) -> int:
@@ -39,23 +48,24 @@ def block_start(truth: np.ndarray, recorded: np.ndarray) -> int:
 
 
 @pytest.mark.slow
-def test_simulator_process_recorded_with_can_and_xcp(tmp_path: Path) -> None:
+def test_simulator_process_recorded_with_can_and_xcp(tmp_path: Path, free_udp_port: Callable[[], int]) -> None:
     subprocess.run(daq("simulate", "--cycle", "us06", "--out", str(tmp_path / "truth.mcap"), "--quiet"),
                    check=True, cwd=ROOT, timeout=120)
     truth = read_run(tmp_path / "truth.mcap").signals["10ms"]
     port = free_udp_port()
+    env = {**os.environ, "CAN_CONFIG": json.dumps({"port": free_udp_port()})}  # a CAN bus of its own
     simulator = subprocess.Popen(daq("simulate", "--cycle", "us06", "--interface", "udp_multicast", "--channel", GROUP,
                                      "--speedup", str(SPEEDUP), "--xcp", "udp", "--xcp-port", str(port), "--quiet"),
-                                 cwd=ROOT)
+                                 cwd=ROOT, env=env)
     try:
-        time.sleep(3)  # the simulator computes its run, then serves XCP and publishes
+        wait_until_bound(port, simulator)
         out = tmp_path / "run.mcap"
         record = subprocess.run(daq("record", "--interface", "udp_multicast", "--channel", GROUP,
                                     "--dbc", "dbc/vehicle.dbc", "--a2l", "dbc/ecu.a2l", "--xcp", "udp",
                                     "--xcp-port", str(port), "--measure", f"{FAST}@10ms",
                                     "--measure", "CatHeatActive@100ms", "--out", str(out), "--duration", "8",
                                     "--time-scale", str(SPEEDUP), "--quiet"),
-                                cwd=ROOT, timeout=120, capture_output=True, text=True)
+                                cwd=ROOT, env=env, timeout=120, capture_output=True, text=True)
     finally:
         simulator.kill()
         simulator.wait()

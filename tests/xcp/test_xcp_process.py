@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -23,15 +25,17 @@ MEASURES = parse_measure_option(",".join(v.name for v in ECU_VARIABLES if v.rast
 
 
 @pytest.mark.parametrize("transport, speedup", [("udp", 10), ("tcp", 10), ("can", 2)])  # CAN: bus capacity
-def test_separate_process_ecu(a2l_db, transport: str, speedup: int) -> None:
-    group = "239.74.163.17"
+def test_separate_process_ecu(a2l_db, transport: str, speedup: int, free_udp_port: Callable[[], int]) -> None:
+    group, bus_port = "239.74.163.17", free_udp_port()  # XCP on CAN: a udp_multicast bus of its own
     child = subprocess.Popen([sys.executable, str(DRIVER), transport, str(speedup), "2.0", "-", group],
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT)
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT,
+                             env={**os.environ, "CAN_CONFIG": json.dumps({"port": bus_port})})
     try:
         port = int(child.stdout.readline())
         items: list = []
         source = XcpSource(XcpSourceConfig(a2l_db, transport, MEASURES, port=port or None, time_scale=speedup,
-                                           can_interface="udp_multicast", can_channel=group))
+                                           can_interface="udp_multicast", can_channel=group,
+                                           can_options={"port": bus_port}))
         source.start(items.append)
         child.stdin.write("go\n")
         child.stdin.flush()

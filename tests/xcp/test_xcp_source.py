@@ -94,7 +94,9 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     assert fast_stats["ecu_period_ms"] == {"mean": 10.0, "std": 0.0, "min": 10.0, "max": 10.0}
     arrival = fast_stats["arrival_period_ms"]  # 10 ms of ECU time = 1 ms at 10x
     assert abs(arrival["mean"] * speedup / 10 - 1) < 0.05 and arrival["std"] > 0
-    assert fast_stats["delivery_delay_ms"]["p50"] < 3
+    # how long a DTO takes to reach the source is the machine's (the GIL, other processes: 4.3 ms
+    # seen at load 9 on 2 cores); the source's part is to measure it, well inside the 100 ms raster
+    assert 0 <= fast_stats["delivery_delay_ms"]["p50"] < 25
     assert sink.events("xcp_samples_lost") == [] and len(sink.events("xcp_stats")) == 1
     raw = sink.raw()
     ecu_times = np.unique(np.concatenate([r.ecu_time_ns[r.daq_list == 0] for r in raw]))
@@ -102,7 +104,9 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     assert sum(int(r.length.sum()) for r in raw) == sum(len(r.data) for r in raw)
 
 
-@pytest.mark.parametrize("reset_kind, within_s", [("reset", 0.5), ("power_cut", 3.0)])
+# nominally one reconnect, or the stall timeout plus a 1 s unanswered GET_STATUS and a reconnect;
+# the rest is margin for a loaded 2-core machine
+@pytest.mark.parametrize("reset_kind, within_s", [("reset", 1.5), ("power_cut", 3.0)])
 def test_ecu_reset_mid_run_is_survived_and_the_gap_marked(ecu, a2l_db, reset_kind: str, within_s: float) -> None:
     """A reset the ECU announces (EV_SESSION_TERMINATED; TCP: the connection closes) costs one
     reconnect; a silent power cut costs the stall timeout plus an unanswered GET_STATUS."""
