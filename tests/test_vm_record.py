@@ -34,7 +34,8 @@ def test_daq_record_on_vcan0_in_vm(tmp_path, record_property):
         [sys.executable, "-m", "pytest", GUEST_TESTS, "-q", "-rs", "-s", "-p", "no:cacheprovider",
          "-p", "pytest_timeout", "--durations=10"],
         timeout_s=VM_TIMEOUT_S, cwd=REPO_ROOT,
-        env={"PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1", "COLDPHASE_VM_US06": str(expected)},
+        env={"PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1", "COLDPHASE_VM_US06": str(expected),
+             "PYTHONPATH": str(REPO_ROOT / "tests" / "vm" / "without_asammdf")},  # ~40 s of imports a process
     )
     report = " ".join(line for line in result.stdout.splitlines() if line.startswith("VM_RECORD"))
     if result.timing:

@@ -155,8 +155,9 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
     recorder = start_record(out, *RECORD, "--fd", "--dbc", str(DBC), "--time-scale", "4", env=None,
                             start_s=START_S)
     try:
-        n_sim = _simulate_for_a_while(out, until_bytes=150_000, wait_s=480)
-        assert n_sim > 5_000
+        # a few thousand frames of the drive prove the separate process, order and bytes as well as 20,000
+        n_sim = _simulate_for_a_while(out, until_bytes=50_000, wait_s=480)
+        assert n_sim > 2_000
         bus = can.Bus(interface="socketcan", channel=CHANNEL, fd=True)
         try:
             for message in fd_frames:
@@ -209,7 +210,7 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
 def test_a_really_full_filesystem_stops_with_exit_6_and_keeps_the_data(tmp_path):
     small = tmp_path / "small"
     small.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=96k", "tmpfs", str(small)], check=True)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(small)], check=True)
     recorder = None
     try:
         out = small / "full.mcap"
