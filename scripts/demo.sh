@@ -8,17 +8,23 @@ bash scripts/setup.sh --runtime
 export PATH="$PWD/.venv/bin:$PATH"    # daq and postproc from the repo's own virtual environment
 GROUP=239.74.163.20
 SPEEDUP=20
+# UDP ports no one holds now, for XCP and the bus (python-can's udp_multicast bus is group + port, via
+# CAN_CONFIG): another demo or test suite on this machine can neither take them nor cross-talk.
+free_port() { .venv/bin/python -c 'import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("", 0)); print(s.getsockname()[1])'; }
+XCP_PORT=$(free_port)
+export CAN_CONFIG="{\"port\": $(free_port)}"
 mkdir -p runs out
 trap 'kill $(jobs -p) 2>/dev/null || true' EXIT     # a failed step leaves no car or recorder running
 daq simulate --out runs/demo-truth.mcap --quiet               # the same run, written directly (its truth too)
 cp runs/demo-truth.test.toml runs/demo.test.toml
 # The car serves its ECU over XCP on UDP and waits for the recorder before it drives off.
-daq simulate --interface udp_multicast --channel "$GROUP" --speedup "$SPEEDUP" --xcp udp --xcp-port 5555 \
+daq simulate --interface udp_multicast --channel "$GROUP" --speedup "$SPEEDUP" --xcp udp --xcp-port "$XCP_PORT" \
     --start-delay 10 &
 car=$!
-sleep 3
+# Once the car serves XCP (it computes its drive first: longer on a loaded machine), the recorder starts.
+for _ in $(seq 600); do grep -qi ":$(printf %04X "$XCP_PORT") " /proc/net/udp && break; kill -0 "$car"; sleep 0.1; done
 daq record --interface udp_multicast --channel "$GROUP" --dbc dbc/vehicle.dbc --out runs/demo.mcap --force \
-    --test runs/demo.test.toml --time-scale "$SPEEDUP" --a2l dbc/ecu.a2l --xcp udp --xcp-port 5555 \
+    --test runs/demo.test.toml --time-scale "$SPEEDUP" --a2l dbc/ecu.a2l --xcp udp --xcp-port "$XCP_PORT" \
     --measure IgnAngleAct,IgnAngleMbt,ExhValveOpen,LambdaAct,InjFuelMassFlow@10ms --measure CatHeatActive@100ms \
     --quiet &
 recorder=$!

@@ -12,7 +12,8 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tests" / "recorder"))
 
 from rec_frames import as_batch, assert_same_frames, mixed  # noqa: E402,F401
-from rec_proc import DBC, daq, one_line_error, send, start_record, start_sender, stop  # noqa: E402,F401
+from rec_proc import (DBC, daq, frames_on_disk, one_line_error, send, start_record, start_sender, stop,  # noqa: E402,F401
+                      wait_for_frames)
 
 GROUP = "239.74.163.9"
 BUS = ("--interface", "udp_multicast", "--channel", GROUP)

@@ -2,10 +2,11 @@
 
 Each trial: ``daq record`` (MCAP or MF4, alternating) on a udp_multicast bus of its own, a separate
 sender putting 10,000 known frames on it at 10,000 frames/s, a SIGKILL at a random moment between
-0.1 s and 3.5 s after the sender started (the last 4 trials: 2.5-3.5 s after its last frame). Just before the kill the file is opened by the real reader
-(what was flushed: on disk for sure); after it, ``daq recover`` must give back at least that many
-frames, exactly the first ones sent, byte for byte, and close the file. A trial killed 2.5 s or more
-after the last frame (the recorder flushes every second) must have every frame.
+0.1 s and 3.5 s after the sender started (the last 4 trials: 0-1 s after every frame was on disk, which
+the recorder's flush every second brings about without closing the file). Just before the kill the file
+is opened by the real reader (what was flushed: on disk for sure); after it, ``daq recover`` must give
+back at least that many frames, exactly the first ones sent, byte for byte, and close the file; the
+last 4 trials every frame.
 """
 
 from __future__ import annotations
@@ -17,17 +18,11 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 
 from coldphase.runfile import read_run
-from faults_helpers import BUS, DBC, as_batch, assert_same_frames, bus_env, daq, mixed, start_record, start_sender
+from faults_helpers import BUS, DBC, as_batch, assert_same_frames, bus_env, daq, frames_on_disk, mixed, start_record, \
+    start_sender, wait_for_frames
 
 TRIALS, SETTLED, N, RATE, SEED, PARALLEL = 20, 4, 10_000, 10_000, 2026, 4
 pytestmark = pytest.mark.timeout(600)
-
-
-def _frames_on_disk(path) -> int:
-    try:
-        return len(read_run(path).frames)
-    except Exception:  # noqa: BLE001 - the file may not hold a readable record yet
-        return 0
 
 
 def _trial(tmp_path, trial: int, delay: float, want) -> tuple[float, int, int]:
@@ -36,14 +31,15 @@ def _trial(tmp_path, trial: int, delay: float, want) -> tuple[float, int, int]:
     recorder = start_record(out, *BUS, "--dbc", str(DBC), "--quiet", env=env)
     sender = start_sender("mixed", N, BUS[-1], env, rate=RATE)
     started = time.monotonic()
-    settled = trial >= TRIALS - SETTLED  # the last trials: killed 2.5 s + delay after the sender's last frame
+    settled = trial >= TRIALS - SETTLED  # the last trials: killed `delay` after the whole burst was on disk
     try:
         if settled:
             sender.wait(120)
-            time.sleep(2.5 + delay)
+            wait_for_frames(out, N)  # flushed without closing; how soon, on a loaded machine, is not ours
+            time.sleep(delay)
         else:
             time.sleep(max(0.0, delay - (time.monotonic() - started)))
-        before = _frames_on_disk(out)
+        before = frames_on_disk(out)
         recorder.kill()
         recorder.wait(30)
     finally:
@@ -71,8 +67,8 @@ def test_kill_9_at_random_moments_loses_nothing_flushed(tmp_path, fault_row):
     assert kept_all == TRIALS
     mid = sum(1 for _, _, got in outcomes if got < N)
     fault_row("kill9", f"`daq record` killed with SIGKILL at a random moment (seed {SEED}): {TRIALS - SETTLED} "
-              f"trials 0.1-3.5 s into a {N:,}-frame burst at {RATE:,}/s, {SETTLED} trials 2.5-3.5 s after its last "
-              "frame; MCAP and MF4 alternating", TRIALS,
+              f"trials 0.1-3.5 s into a {N:,}-frame burst at {RATE:,}/s, {SETTLED} trials 0-1 s after all of it was "
+              "on disk; MCAP and MF4 alternating", TRIALS,
               f"{kept_all}/{TRIALS} trials: every frame on disk before the kill, as an exact prefix of what was sent; "
               f"all {N:,} in the {SETTLED} trials killed after the burst",
               "killed (-9); `daq recover` exit 0, file complete")

@@ -59,6 +59,26 @@ def start_sender(kind: str, n: int, group: str, env: dict[str, str], rate: float
     return process
 
 
+def frames_on_disk(path: Path) -> int:
+    """Frames a reader finds in a file still being written (0 before its first flush)."""
+    from coldphase.runfile import read_run
+
+    try:
+        return len(read_run(path).frames)
+    except Exception:  # noqa: BLE001 - the file may not hold a readable record yet
+        return 0
+
+
+def wait_for_frames(path: Path, n: int, timeout_s: float = 60) -> None:
+    """Until ``n`` frames are on disk. The recorder flushes every second, but when it gets the CPU
+    to do so on a loaded machine is not the test's to assert."""
+    deadline = time.monotonic() + timeout_s
+    while frames_on_disk(path) < n:
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{path.name}: fewer than {n} frames on disk after {timeout_s:g} s")
+        time.sleep(0.2)
+
+
 def one_line_error(stderr: str) -> str:
     """The single line a user error prints; fails on a traceback or chatter."""
     lines = [line for line in stderr.splitlines() if line.strip()]
