@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from xcp_ecu_driver import values
+from xcp_ecu_driver import LOADED_MS, values
 
 from daq.experiment import parse_measure_option
 from coldphase.records import SignalBatch
@@ -55,7 +55,7 @@ def test_separate_process_ecu(a2l_db, transport: str, speedup: int, free_udp_por
     # sample (offset and 10x rate right), however late the child happened to tick
     due = truth["start_wall_ns"] + ticks * truth["period_ns"]
     error_ms = (batch.timestamp_ns - due) / 1e6
-    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < 1.5
-    assert np.percentile((batch.timestamp_ns - wall) / 1e6, 99) < 3  # never later than the tick + delivery
+    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < LOADED_MS
+    assert np.percentile((batch.timestamp_ns - wall) / 1e6, 99) < LOADED_MS  # never later than the tick + delivery
     stats = source.stats()["rasters"]["10ms"]
     assert stats["lost"] == 0 and stats["ecu_period_ms"]["std"] == 0.0

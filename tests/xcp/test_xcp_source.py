@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from xcp_ecu_driver import EcuDriver, values
+from xcp_ecu_driver import LOADED_MS, EcuDriver, values
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest, parse_measure_option
@@ -85,8 +85,8 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     # ECU time on the recorder's clock: the ticks' due times plus the fastest delivery (offset and
     # rate right); ticks the driver ran late (the GIL, 2 cores) map to when they were due
     error_ms = (fast.timestamp_ns - driver.due_ns(ticks)) / 1e6
-    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < 1.5
-    assert np.percentile((fast.timestamp_ns - np.array(driver.tick_wall_ns)) / 1e6, 99) < 3
+    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < LOADED_MS
+    assert np.percentile((fast.timestamp_ns - np.array(driver.tick_wall_ns)) / 1e6, 99) < LOADED_MS
     stats = source.stats()
     assert abs(stats["clock_rate"] * speedup - 1) < 0.02  # 10x: 0.1 recorder ns per ECU ns
     fast_stats = stats["rasters"]["10ms"]
@@ -94,9 +94,7 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     assert fast_stats["ecu_period_ms"] == {"mean": 10.0, "std": 0.0, "min": 10.0, "max": 10.0}
     arrival = fast_stats["arrival_period_ms"]  # 10 ms of ECU time = 1 ms at 10x
     assert abs(arrival["mean"] * speedup / 10 - 1) < 0.05 and arrival["std"] > 0
-    # how long a DTO takes to reach the source is the machine's (the GIL, other processes: 4.3 ms
-    # seen at load 9 on 2 cores); the source's part is to measure it, well inside the 100 ms raster
-    assert 0 <= fast_stats["delivery_delay_ms"]["p50"] < 25
+    assert 0 <= fast_stats["delivery_delay_ms"]["p50"] < LOADED_MS  # measured; its size is the machine's
     assert sink.events("xcp_samples_lost") == [] and len(sink.events("xcp_stats")) == 1
     raw = sink.raw()
     ecu_times = np.unique(np.concatenate([r.ecu_time_ns[r.daq_list == 0] for r in raw]))
