@@ -67,9 +67,10 @@ def test_a_simulated_us06_is_recorded_whole_into_mcap_and_mf4(tmp_path, udp_env,
         assert all(m["checksum_failures"] == m["frames_lost"] == m["wrong_dlc"] == 0
                    for m in run.quality["messages"].values())
         assert [e["kind"] for e in run.events] == ["can_timestamps"]
-        # 100x: the 600 s cycle took ~6 s of receive time, stored as such; time_scale says how to stretch it
+        # 100x: the 600 s cycle took >= 6 s of receive time (more on a loaded machine), stored as such, not
+        # as the cycle's 600 s; time_scale says how to stretch it
         span_s = (run.frames.timestamp_ns[-1] - run.frames.timestamp_ns[0]) / 1e9
-        assert 600 / SPEEDUP * 0.9 < span_s < 600 / SPEEDUP * 3
+        assert 600 / SPEEDUP * 0.9 < span_s < 600 / 4
 
     # The MF4 is ASAM bus logging: asammdf decodes it with the DBC to the values cantools gives.
     with MDF(mf4) as mdf:
