@@ -17,9 +17,9 @@ mkdir -p runs out
 trap 'kill $(jobs -p) 2>/dev/null || true' EXIT     # a failed step leaves no car or recorder running
 daq simulate --out runs/demo-truth.mcap --quiet               # the same run, written directly (its truth too)
 cp runs/demo-truth.test.toml runs/demo.test.toml
-# The car serves its ECU over XCP on UDP and waits for the recorder before it drives off.
+# The car serves its ECU over XCP on UDP and drives off once the recorder has started DAQ (at most 5 min).
 daq simulate --interface udp_multicast --channel "$GROUP" --speedup "$SPEEDUP" --xcp udp --xcp-port "$XCP_PORT" \
-    --start-delay 10 &
+    --start-delay 300 &
 car=$!
 # Once the car serves XCP (it computes its drive first: longer on a loaded machine), the recorder starts.
 for _ in $(seq 600); do grep -qi ":$(printf %04X "$XCP_PORT") " /proc/net/udp && break; kill -0 "$car"; sleep 0.1; done

@@ -6,6 +6,7 @@ import argparse
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 from coldphase.errors import BadInputError, DeviceError
@@ -45,8 +46,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--xcp-host", default="127.0.0.1")
     p.add_argument("--xcp-port", type=int, default=5555)
     p.add_argument("--start-delay", type=float, default=0.0, metavar="S",
-                   help="with --interface: serve XCP and wait S seconds before driving, so a recorder can "
-                        "connect first")
+                   help="with --interface: wait up to S seconds before driving, so a recorder can connect "
+                        "first; with --xcp, drive as soon as a recorder has started DAQ")
     p.add_argument("--truth", type=Path, help="where to write the truth JSON when publishing on a bus")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=run)
@@ -116,7 +117,7 @@ def _publish(sim_run, args: argparse.Namespace, say) -> None:
             from daq.sim.output import write_truth
             write_truth(sim_run, args.truth)
         publisher = Publisher(broadcast_frames(sim_run), ecu_samples(sim_run), bus, args.speedup, memory, slaves)
-        if args.start_delay > 0 and stop.wait(args.start_delay):
+        if args.start_delay > 0 and _stopped_before_daq(slaves, args.start_delay, stop):
             return
         progress = None if args.quiet else _progress_printer()
         try:
@@ -129,6 +130,19 @@ def _publish(sim_run, args: argparse.Namespace, say) -> None:
         for slave in slaves:
             slave.close()
         bus.shutdown()
+
+
+def _stopped_before_daq(slaves: list, delay_s: float, stop: threading.Event) -> bool:
+    """Wait ``delay_s``, or less once a master runs DAQ (a recorder slow to start on a loaded machine
+    then misses nothing, a quick one waits for nothing); True if stopped meanwhile."""
+    deadline = time.monotonic() + delay_s
+    while not any(slave.daq_running for slave in slaves):
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            return False
+        if stop.wait(min(remaining, 0.05)):
+            return True
+    return False
 
 
 def _progress_printer():

@@ -55,7 +55,8 @@ def test_simulator_process_recorded_with_can_and_xcp(tmp_path: Path, free_udp_po
     port = free_udp_port()
     env = {**os.environ, "CAN_CONFIG": json.dumps({"port": free_udp_port()})}  # a CAN bus of its own
     simulator = subprocess.Popen(daq("simulate", "--cycle", "us06", "--interface", "udp_multicast", "--channel", GROUP,
-                                     "--speedup", str(SPEEDUP), "--xcp", "udp", "--xcp-port", str(port), "--quiet"),
+                                     "--speedup", str(SPEEDUP), "--xcp", "udp", "--xcp-port", str(port),
+                                     "--start-delay", "300", "--quiet"),  # drives once DAQ runs
                                  cwd=ROOT, env=env)
     try:
         wait_until_bound(port, simulator)

@@ -55,6 +55,11 @@ class XcpSlave:
         """Serve XCP on CAN on ``bus`` (ids as the A2L's XCP_ON_CAN gives them)."""
         self._add(CanTransport(self._session(SessionLimits.for_can()), bus, rx_id, tx_id))
 
+    @property
+    def daq_running(self) -> bool:
+        """A master has started DAQ on one of the transports (a recorder is measuring)."""
+        return any(transport.session.daq.running for transport in self._transports)
+
     def trigger_event(self, event_channel: int, ecu_time_ns: int) -> None:
         """One occurrence of an event: sample the memory image into DTOs on every session."""
         ticks = self.clock.tick(ecu_time_ns)
