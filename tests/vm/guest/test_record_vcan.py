@@ -93,7 +93,7 @@ class _Counter:
 def _outages() -> tuple[_Counter, dict[str, int]]:
     """The counter stream through: link down, up, interface deleted, created again and up; the
     counter and when (time_ns, the recorder's clock too) each step began. Each outage spans
-    several of the recorder's 1 s reopen attempts."""
+    several of the recorder's 1 s reopen attempts; the end waits for 300 counter frames after it."""
     sender = _Counter()
     sender.thread.start()
     steps: dict[str, int] = {}
@@ -112,7 +112,10 @@ def _outages() -> tuple[_Counter, dict[str, int]]:
         time.sleep(4.0)
         step("created", "add", "dev", CHANNEL, "type", "vcan")
         step("up_again", "set", "up", CHANNEL)
+        since, deadline = len(sender.sent), time.monotonic() + 120
         time.sleep(5.0)
+        while len(sender.sent) - since < 300 and time.monotonic() < deadline:  # ~50 frames/s on a loaded host
+            time.sleep(0.5)
     finally:
         if not os.path.exists(f"/sys/class/net/{CHANNEL}"):
             _ip("add", "dev", CHANNEL, "type", "vcan")
