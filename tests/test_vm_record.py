@@ -17,7 +17,7 @@ from daq.sim.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from vm.harness import REPO_ROOT, require_vm, run_in_vm
 
-VM_TIMEOUT_S = 900  # TCG: ~10 s per Python start, the simulator's physics ~1 min; ~3 min measured
+VM_TIMEOUT_S = 1500  # TCG: seconds per Python start; the guest tests took 10 min at load 12-20 on 2 cores
 GUEST_TESTS = "tests/vm/guest/test_record_vcan.py"
 
 
