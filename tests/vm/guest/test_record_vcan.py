@@ -129,10 +129,11 @@ def _simulate_for_a_while(out: Path, until_bytes: int, wait_s: float) -> int:
     """``daq simulate`` US06 on vcan0 in its own process, stopped with SIGTERM once the run file
     holds ``until_bytes`` (a whole US06 takes tens of minutes under TCG); the frames it says it sent.
 
-    At 4x the simulator keeps up even under TCG; much faster, it falls behind, sends the backlog in
-    one burst and only sees SIGTERM after it."""
+    At 2x the simulator keeps up even under TCG on a loaded host; faster (4x at host load 20, where
+    python-can sends ~700 frames/s in the guest), it falls behind, sends the backlog in ever longer
+    bursts and only sees SIGTERM after one."""
     sim = subprocess.Popen([sys.executable, "-m", "daq.cli", "simulate", "--cycle", "us06", "--interface", "socketcan",
-                            "--channel", CHANNEL, "--speedup", "4"],  # not --quiet: it says how many it sent
+                            "--channel", CHANNEL, "--speedup", "2"],  # not --quiet: it says how many it sent
                            stderr=subprocess.PIPE, text=True, cwd=DBC.parents[1])
     try:
         deadline = time.monotonic() + wait_s
@@ -155,7 +156,7 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
     fd_frames = mixed(3_500)
     out = tmp_path / "vcan.mcap"
     started = time.time_ns()
-    recorder = start_record(out, *RECORD, "--fd", "--dbc", str(DBC), "--time-scale", "4", env=None,
+    recorder = start_record(out, *RECORD, "--fd", "--dbc", str(DBC), "--time-scale", "2", env=None,
                             start_s=START_S)
     try:
         # a few thousand frames of the drive prove the separate process, order and bytes as well as 20,000
