@@ -108,12 +108,12 @@ class Publisher:
             ecu_cursor = stop_row
             # Frames due.
             frame_end = int(np.searchsorted(ts, now_ns, side="right"))
-            for row in range(frame_cursor, frame_end):
-                self._send(row)
             if frame_end > frame_cursor:
                 late_ms = (now_ns - int(ts[frame_cursor])) / 1e6 / self.speedup
                 self.stats.late_max_ms = max(self.stats.late_max_ms, late_ms)
-            frame_cursor = frame_end
+            while frame_cursor < frame_end and not stop.is_set():  # a starved machine's backlog: stop ends it too
+                self._send(frame_cursor)
+                frame_cursor += 1
             if progress is not None and time.perf_counter() >= next_progress:
                 progress((now_ns - self.t0_ns) / max(end_ns - self.t0_ns, 1), self.stats)
                 next_progress = time.perf_counter() + 0.5

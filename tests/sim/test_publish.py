@@ -79,6 +79,25 @@ def test_every_frame_arrives_on_a_virtual_bus_at_100x(short_run):
     assert slave.resets == 1
 
 
+def test_stop_ends_a_backlog_burst(short_run):
+    """A publisher far behind (a starved machine; here a speedup that makes the whole run due at once)
+    sends its backlog in one go: a stop (SIGTERM in ``daq simulate``) must end it, not wait for it."""
+    frames = broadcast_frames(short_run)
+    channel = f"burst-{os.getpid()}"
+    stop = threading.Event()
+    with can.Bus(interface="virtual", channel=channel) as tx, can.Bus(interface="virtual", channel=channel) as rx:
+        def stop_after_100() -> None:
+            for _ in range(100):
+                rx.recv(10)
+            stop.set()
+
+        watcher = threading.Thread(target=stop_after_100)
+        watcher.start()
+        stats = Publisher(frames, ecu_samples(short_run), tx, speedup=1e9, memory=EcuMemory()).run(stop=stop)
+        watcher.join()
+    assert 100 <= stats.frames_sent < len(frames) // 2
+
+
 def test_key_on_after_the_soak_resets_the_ecu():
     run = simulate(SimConfig(soak_s=30.0))
     ecu = ecu_samples(run)
