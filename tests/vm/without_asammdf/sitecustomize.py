@@ -3,6 +3,9 @@
 python-can imports asammdf for its MF4 logger whenever it is installed, and asammdf pulls in pandas
 and more: ~40 s of imports per Python process under the VM's TCG, in every ``daq record`` and
 ``daq simulate`` there, none of it used (the guest records MCAP; python-can then leaves MF4 out).
+Python imports ``sitecustomize`` at start-up from its path.
 """
 
-raise ImportError("asammdf is kept out of the SocketCAN VM's processes (tests/vm/without_asammdf)")
+import sys
+
+sys.modules["asammdf"] = None  # the import system then raises ImportError
