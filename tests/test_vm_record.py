@@ -17,7 +17,7 @@ from daq.sim.ecu.signals import broadcast_frames
 from daq.sim.simulator import SimConfig, simulate
 from tests.vm.harness import REPO_ROOT, require_vm, run_in_vm
 
-VM_TIMEOUT_S = 900  # TCG: ~10 s per Python start, the simulator's physics ~1 min; ~3 min measured
+VM_TIMEOUT_S = 1500  # TCG: seconds per Python start; the guest tests took 10 min at load 12-20 on 2 cores
 GUEST_TESTS = "tests/vm/guest/test_record_vcan.py"
 
 
@@ -34,7 +34,8 @@ def test_daq_record_on_vcan0_in_vm(tmp_path, record_property):
         [sys.executable, "-m", "pytest", GUEST_TESTS, "-q", "-rs", "-s", "-p", "no:cacheprovider",
          "-p", "pytest_timeout", "--durations=10"],
         timeout_s=VM_TIMEOUT_S, cwd=REPO_ROOT,
-        env={"PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1", "COLDPHASE_VM_US06": str(expected)},
+        env={"PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1", "COLDPHASE_VM_US06": str(expected),
+             "PYTHONPATH": str(REPO_ROOT / "tests" / "vm" / "without_asammdf")},  # ~40 s of imports a process
     )
     report = " ".join(line for line in result.stdout.splitlines() if line.startswith("VM_RECORD"))
     if result.timing:

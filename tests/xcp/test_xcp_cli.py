@@ -3,6 +3,8 @@ every 10 ms sample equal to the simulator's own ECU raster."""
 
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 import sys
 import time
@@ -24,6 +26,19 @@ def daq(*args: str) -> list[str]:
     return [sys.executable, "-m", "daq.cli", *args]
 
 
+def wait_until_bound(port: int, process: subprocess.Popen, timeout_s: float = 60) -> None:
+    """Until some socket holds UDP ``port`` (/proc/net/udp): the simulator computes its run before
+    it serves XCP, which takes as long as the machine's load makes it; probing with a bind would race it."""
+    needle = f":{port:04X} "
+    deadline = time.monotonic() + timeout_s
+    while process.poll() is None and time.monotonic() < deadline:
+        if needle in Path("/proc/net/udp").read_text():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"the simulator did not serve XCP on UDP {port} within {timeout_s:.0f} s "
+                         f"(exit status {process.poll()})")
+
+
 def block_start(truth: np.ndarray, recorded: np.ndarray) -> int:
     """Where the recorded rows sit in the simulator's rows (they must be one unbroken block)."""
     for start in np.flatnonzero(np.all(truth == recorded[0], axis=1)):
@@ -38,18 +53,20 @@ def test_simulator_process_recorded_with_can_and_xcp(tmp_path: Path, free_udp_po
                    check=True, cwd=ROOT, timeout=120)
     truth = read_run(tmp_path / "truth.mcap").signals["10ms"]
     port = free_udp_port()
+    env = {**os.environ, "CAN_CONFIG": json.dumps({"port": free_udp_port()})}  # a CAN bus of its own
     simulator = subprocess.Popen(daq("simulate", "--cycle", "us06", "--interface", "udp_multicast", "--channel", GROUP,
-                                     "--speedup", str(SPEEDUP), "--xcp", "udp", "--xcp-port", str(port), "--quiet"),
-                                 cwd=ROOT)
+                                     "--speedup", str(SPEEDUP), "--xcp", "udp", "--xcp-port", str(port),
+                                     "--start-delay", "300", "--quiet"),  # drives once DAQ runs
+                                 cwd=ROOT, env=env)
     try:
-        time.sleep(3)  # the simulator computes its run, then serves XCP and publishes
+        wait_until_bound(port, simulator)
         out = tmp_path / "run.mcap"
         record = subprocess.run(daq("record", "--interface", "udp_multicast", "--channel", GROUP,
                                     "--dbc", "dbc/vehicle.dbc", "--a2l", "dbc/ecu.a2l", "--xcp", "udp",
                                     "--xcp-port", str(port), "--measure", f"{FAST}@10ms",
                                     "--measure", "CatHeatActive@100ms", "--out", str(out), "--duration", "8",
                                     "--time-scale", str(SPEEDUP), "--quiet"),
-                                cwd=ROOT, timeout=120, capture_output=True, text=True)
+                                cwd=ROOT, env=env, timeout=120, capture_output=True, text=True)
     finally:
         simulator.kill()
         simulator.wait()

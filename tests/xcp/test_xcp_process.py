@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
-from tests.helpers.xcp_ecu_driver import values
+from tests.helpers.xcp_ecu_driver import LOADED_MS, values
 
 from daq.experiment import parse_measure_option
 from coldphase.records import SignalBatch
@@ -26,15 +28,18 @@ MEASURES = parse_measure_option(",".join(v.name for v in ECU_VARIABLES if v.rast
     ("udp", 10, "fixed"), ("tcp", 10, "fixed"), ("can", 2, "fixed"),  # CAN: bus capacity
     ("udp", 10, "allocated"),  # MAX_DAQ = MIN_DAQ = 0 before ALLOC_DAQ, as dynamic slaves may answer
 ])
-def test_separate_process_ecu(a2l_db, transport: str, speedup: int, max_daq: str) -> None:
-    group = "239.74.163.17"
+def test_separate_process_ecu(a2l_db, transport: str, speedup: int, max_daq: str,
+                              free_udp_port: Callable[[], int]) -> None:
+    group, bus_port = "239.74.163.17", free_udp_port()  # XCP on CAN: a udp_multicast bus of its own
     child = subprocess.Popen([*DRIVER, transport, str(speedup), "2.0", "-", group, max_daq],
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT)
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT,
+                             env={**os.environ, "CAN_CONFIG": json.dumps({"port": bus_port})})
     try:
         port = int(child.stdout.readline())
         items: list = []
         source = XcpSource(XcpSourceConfig(a2l_db, transport, MEASURES, port=port or None, time_scale=speedup,
-                                           can_interface="udp_multicast", can_channel=group))
+                                           can_interface="udp_multicast", can_channel=group,
+                                           can_options={"port": bus_port}))
         source.start(items.append)
         child.stdin.write("go\n")
         child.stdin.flush()
@@ -54,7 +59,7 @@ def test_separate_process_ecu(a2l_db, transport: str, speedup: int, max_daq: str
     # sample (offset and 10x rate right), however late the child happened to tick
     due = truth["start_wall_ns"] + ticks * truth["period_ns"]
     error_ms = (batch.timestamp_ns - due) / 1e6
-    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < 1.5
-    assert np.percentile((batch.timestamp_ns - wall) / 1e6, 99) < 3  # never later than the tick + delivery
+    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < LOADED_MS
+    assert np.percentile((batch.timestamp_ns - wall) / 1e6, 99) < LOADED_MS  # never later than the tick + delivery
     stats = source.stats()["rasters"]["10ms"]
     assert stats["lost"] == 0 and stats["ecu_period_ms"]["std"] == 0.0

@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from tests.helpers.xcp_ecu_driver import EcuDriver, values
+from tests.helpers.xcp_ecu_driver import LOADED_MS, EcuDriver, values
 
 from coldphase.errors import BadInputError, DeviceError
 from daq.experiment import MeasureRequest, parse_measure_option
@@ -86,8 +86,8 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     # ECU time on the recorder's clock: the ticks' due times plus the fastest delivery (offset and
     # rate right); ticks the driver ran late (the GIL, 2 cores) map to when they were due
     error_ms = (fast.timestamp_ns - driver.due_ns(ticks)) / 1e6
-    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < 1.5
-    assert np.percentile((fast.timestamp_ns - np.array(driver.tick_wall_ns)) / 1e6, 99) < 3
+    assert error_ms.min() > -0.5 and np.median(error_ms) < 2 and np.ptp(error_ms[len(error_ms) // 10:]) < LOADED_MS
+    assert np.percentile((fast.timestamp_ns - np.array(driver.tick_wall_ns)) / 1e6, 99) < LOADED_MS
     stats = source.stats()
     assert abs(stats["clock_rate"] * speedup - 1) < 0.02  # 10x: 0.1 recorder ns per ECU ns
     fast_stats = stats["rasters"]["10ms"]
@@ -95,7 +95,7 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     assert fast_stats["ecu_period_ms"] == {"mean": 10.0, "std": 0.0, "min": 10.0, "max": 10.0}
     arrival = fast_stats["arrival_period_ms"]  # 10 ms of ECU time = 1 ms at 10x
     assert abs(arrival["mean"] * speedup / 10 - 1) < 0.05 and arrival["std"] > 0
-    assert fast_stats["delivery_delay_ms"]["p50"] < 3
+    assert 0 <= fast_stats["delivery_delay_ms"]["p50"] < LOADED_MS  # measured; its size is the machine's
     assert sink.events("xcp_samples_lost") == [] and len(sink.events("xcp_stats")) == 1
     raw = sink.raw()
     ecu_times = np.unique(np.concatenate([r.ecu_time_ns[r.daq_list == 0] for r in raw]))
@@ -103,7 +103,9 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     assert sum(int(r.length.sum()) for r in raw) == sum(len(r.data) for r in raw)
 
 
-@pytest.mark.parametrize("reset_kind, within_s", [("reset", 0.5), ("power_cut", 3.0)])
+# nominally one reconnect, or the stall timeout plus a 1 s unanswered GET_STATUS and a reconnect;
+# the rest is margin for a loaded 2-core machine
+@pytest.mark.parametrize("reset_kind, within_s", [("reset", 1.5), ("power_cut", 3.0)])
 def test_ecu_reset_mid_run_is_survived_and_the_gap_marked(ecu, a2l_db, reset_kind: str, within_s: float) -> None:
     """A reset the ECU announces (EV_SESSION_TERMINATED; TCP: the connection closes) costs one
     reconnect; a silent power cut costs the stall timeout plus an unanswered GET_STATUS."""

@@ -90,38 +90,50 @@ class _Counter:
             bus.shutdown()
 
 
-def _outages() -> _Counter:
-    """The counter stream through: link down 2 s, up, interface deleted 2.5 s, created again."""
+def _outages() -> tuple[_Counter, dict[str, int]]:
+    """The counter stream through: link down, up, interface deleted, created again and up; the
+    counter and when (time_ns, the recorder's clock too) each step began. Each outage spans
+    several of the recorder's 1 s reopen attempts; the end waits for 300 counter frames after it."""
     sender = _Counter()
     sender.thread.start()
+    steps: dict[str, int] = {}
+
+    def step(name: str, *args: str) -> None:
+        steps[name] = time.time_ns()
+        _ip(*args)
+
     try:
         time.sleep(2.0)
-        _ip("set", CHANNEL, "down")
-        time.sleep(2.0)
-        _ip("set", CHANNEL, "up")
+        step("down", "set", CHANNEL, "down")
         time.sleep(3.0)
-        _ip("del", CHANNEL)
-        time.sleep(2.5)
-        _ip("add", "dev", CHANNEL, "type", "vcan")
-        _ip("set", "up", CHANNEL)
+        step("up", "set", CHANNEL, "up")
+        time.sleep(3.0)
+        step("deleted", "del", CHANNEL)
+        time.sleep(4.0)
+        step("created", "add", "dev", CHANNEL, "type", "vcan")
+        step("up_again", "set", "up", CHANNEL)
+        since, deadline = len(sender.sent), time.monotonic() + 120
         time.sleep(5.0)
+        while len(sender.sent) - since < 300 and time.monotonic() < deadline:  # ~50 frames/s on a loaded host
+            time.sleep(0.5)
     finally:
         if not os.path.exists(f"/sys/class/net/{CHANNEL}"):
             _ip("add", "dev", CHANNEL, "type", "vcan")
             _ip("set", "up", CHANNEL)
         sender.stop.set()
         sender.thread.join()
-    return sender
+    return sender, steps
 
 
 def _simulate_for_a_while(out: Path, until_bytes: int, wait_s: float) -> int:
     """``daq simulate`` US06 on vcan0 in its own process, stopped with SIGTERM once the run file
     holds ``until_bytes`` (a whole US06 takes tens of minutes under TCG); the frames it says it sent.
 
-    At 4x the simulator keeps up even under TCG; much faster, it falls behind, sends the backlog in
-    one burst and only sees SIGTERM after it."""
+    At 2x the simulator keeps up even under TCG on a loaded host; faster (4x at host load 20, where
+    python-can sends ~700 frames/s in the guest), it falls behind, sends the backlog in ever longer
+    bursts and only sees SIGTERM after one."""
     sim = subprocess.Popen([sys.executable, "-m", "daq.cli", "simulate", "--cycle", "us06", "--interface", "socketcan",
-                            "--channel", CHANNEL, "--speedup", "4"],  # not --quiet: it says how many it sent
+                            "--channel", CHANNEL, "--speedup", "2"],  # not --quiet: it says how many it sent
                            stderr=subprocess.PIPE, text=True, cwd=DBC.parents[1])
     try:
         deadline = time.monotonic() + wait_s
@@ -144,18 +156,19 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
     fd_frames = mixed(3_500)
     out = tmp_path / "vcan.mcap"
     started = time.time_ns()
-    recorder = start_record(out, *RECORD, "--fd", "--dbc", str(DBC), "--time-scale", "4", env=None,
+    recorder = start_record(out, *RECORD, "--fd", "--dbc", str(DBC), "--time-scale", "2", env=None,
                             start_s=START_S)
     try:
-        n_sim = _simulate_for_a_while(out, until_bytes=150_000, wait_s=480)
-        assert n_sim > 5_000
+        # a few thousand frames of the drive prove the separate process, order and bytes as well as 20,000
+        n_sim = _simulate_for_a_while(out, until_bytes=50_000, wait_s=480)
+        assert n_sim > 2_000
         bus = can.Bus(interface="socketcan", channel=CHANNEL, fd=True)
         try:
             for message in fd_frames:
                 bus.send(message)
         finally:
             bus.shutdown()
-        counter = _outages()
+        counter, steps = _outages()
         time.sleep(1.0)
     finally:
         code, err = stop(recorder, signal.SIGTERM, timeout=300)
@@ -175,12 +188,17 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
     assert any(e["kind"] == "can_timestamps" and "kernel receive times" in e["detail"] for e in run.events)
     span_s = (stamps[n_sim - 1] - stamps[0]) / 1e9
 
-    # 3. both outages logged, recording resumed, counter frames never duplicated or reordered
-    outages = [(e["kind"], e["detail"]) for e in run.events if e["kind"].startswith("can_bus")]
-    assert [kind for kind, _ in outages] == ["can_bus_lost", "can_bus_back"] * 2, outages
-    (_, down), (_, up), (_, gone), (_, again) = outages
-    assert "ENETDOWN" in down and "the interface is down" in up, outages  # no "back" while the link is down
-    assert ("ENODEV" in gone or "ENETDOWN" in gone) and "No such device" in again, outages
+    # 3. both outages logged with the causes this test made, each "back" only once the test had
+    # brought vcan0 up again; which reasons the reopen attempts saw in between depends on when they
+    # fell, but the events keep every distinct one, so the deletion is among them whenever it fell
+    outages = [e for e in run.events if e["kind"].startswith("can_bus")]
+    assert [e["kind"] for e in outages] == ["can_bus_lost", "can_bus_back"] * 2, outages
+    down, up, gone, again = outages
+    assert steps["down"] < down["time_ns"] and steps["up"] < up["time_ns"], (steps, outages)
+    assert steps["deleted"] < gone["time_ns"] and steps["up_again"] < again["time_ns"], (steps, outages)
+    assert "ENETDOWN" in down["detail"] and "No such device" not in down["detail"] + up["detail"], outages
+    assert "No such device" in gone["detail"] + again["detail"], outages
+    assert all("reopened after" in e["detail"] for e in (up, again)), outages
     tail = run.frames.take(slice(n_sim + n_fd, None))
     assert set(tail.arbitration_id.tolist()) == {COUNTER_ID}
     got = np.frombuffer(np.ascontiguousarray(tail.data[:, :4]).tobytes(), "<u4").astype(np.int64)
@@ -196,7 +214,7 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
 def test_a_really_full_filesystem_stops_with_exit_6_and_keeps_the_data(tmp_path):
     small = tmp_path / "small"
     small.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=96k", "tmpfs", str(small)], check=True)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(small)], check=True)
     recorder = None
     try:
         out = small / "full.mcap"
