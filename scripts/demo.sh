@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# End to end on the simulated vehicle, no hardware: the car drives a whole FTP-75 at 20x real time on a
+# End to end on the simulated vehicle, no hardware: the car drives a whole FTP-75 at 10x real time on a
 # loopback CAN bus (python-can udp_multicast) while `daq record` records it, then `postproc report`
-# explains the cold-phase fuel penalty. About 3 minutes. Output: runs/demo.mcap and out/demo/report.html.
+# explains the cold-phase fuel penalty. About 5 minutes. Output: runs/demo.mcap and out/demo/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --runtime
 export PATH="$PWD/.venv/bin:$PATH"    # daq and postproc from the repo's own virtual environment
 GROUP=239.74.163.20
-SPEEDUP=20
+SPEEDUP=10    # 20x and more fall behind real time on a loaded 2-core machine, and a late car skews the phases
 # UDP ports no one holds now, for XCP and the bus (python-can's udp_multicast bus is group + port, via
 # CAN_CONFIG): another demo or test suite on this machine can neither take them nor cross-talk.
 free_port() { .venv/bin/python -c 'import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("", 0)); print(s.getsockname()[1])'; }
