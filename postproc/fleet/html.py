@@ -95,7 +95,7 @@ def _residual(ok: pd.DataFrame) -> str:
     """Per effect beyond the paper: in how many runs the residual loop added it, and how large it was."""
     added = ok["residual_added_effects"].apply(lambda names: set(names) if isinstance(names, (list, np.ndarray))
                                                else set())
-    declared = ok["test_effects"].fillna("").str.split(",").apply(lambda names: {n for n in names if n})
+    declared = ok["test_effects"].apply(lambda text: {n for n in text.split(",") if n} if isinstance(text, str) else set())
     simulated = bool(declared.apply(len).sum())
     rows = []
     for name in CANDIDATES:
