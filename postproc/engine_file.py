@@ -7,7 +7,6 @@ that a bad file is one clear line for the user and not a NaN deep in a model.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from coldphase.errors import BadInputError
+from coldphase.tomlfile import read_toml
 from coldphase.shipped import SIM_ENGINE
 
 DEFAULT_ENGINE = SIM_ENGINE
@@ -158,14 +158,7 @@ def _section(data: dict[str, Any], name: str, path: Path) -> dict[str, Any]:
 def load_engine(path: str | Path | None = None) -> EngineData:
     """Read and check an engine file; the simulated vehicle's own when ``path`` is None."""
     path = Path(path) if path is not None else DEFAULT_ENGINE
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise BadInputError(f"engine file {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise BadInputError(f"cannot read engine file {path}: {error}") from None
-    except tomllib.TOMLDecodeError as error:
-        raise BadInputError(f"engine file {path}: not valid TOML: {error}") from None
+    data = read_toml(path, "engine file")
     engine, fuel = _section(data, "engine", path), _section(data, "fuel", path)
     fmap, full = _section(data, "fuel_map", path), _section(data, "full_load", path)
     friction, spark = _section(data, "friction", path), _section(data, "spark", path)

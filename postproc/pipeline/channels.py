@@ -22,7 +22,6 @@ import contextlib
 import contextvars
 import fnmatch
 import re
-import tomllib
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from functools import lru_cache
@@ -32,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from coldphase.errors import BadInputError, DataError
+from coldphase.tomlfile import read_toml
 from postproc import names
 
 # The unit the analysis reads each contract signal in (docs/contract.md, postproc/names.py).
@@ -116,14 +116,7 @@ class ChannelMap:
 def load_map(path: str | Path) -> ChannelMap:
     """Read and check a channel map (TOML, ``[channels]``: contract name -> {channel|glob|regex, unit})."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise BadInputError(f"channel map {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise BadInputError(f"cannot read channel map {path}: {error}") from None
-    except tomllib.TOMLDecodeError as error:
-        raise BadInputError(f"channel map {path}: not valid TOML: {error}") from None
+    data = read_toml(path, "channel map")
     table = data.get("channels")
     if not isinstance(table, dict) or not table:
         raise BadInputError(f"channel map {path}: no [channels] table (docs/channels.md)")

@@ -19,6 +19,7 @@ from daq.sim.ecu.memory import ECU_VARIABLES, EcuMemory
 from daq.sim.ecu.xcp_slave import XcpSlave
 from daq.sim.ecu.xcp_slave.protocol import SessionLimits
 from daq.sources.xcp.source import XcpSource, XcpSourceConfig
+from tests.xcp.conftest import Ecu
 
 ALL_10MS = [v.name for v in ECU_VARIABLES if v.raster == "10ms"]
 MEASURES = parse_measure_option(",".join(ALL_10MS)) + parse_measure_option("CatHeatActive,ExhValveOpen@100ms")
@@ -57,6 +58,18 @@ def record(ecu, a2l_db, seconds: float, speedup: float, reset_at: int | None = N
     time.sleep(0.3)  # the last DTOs reach the source
     source.stop()
     return sink, source, driver
+
+
+def _record_one_second(limits: SessionLimits, a2l_db):
+    """A second of DAQ at 10x from a UDP slave with ``limits``: (what was recorded, the driver)."""
+    memory = EcuMemory()
+    slave = XcpSlave(memory, generate_a2l())
+    ecu = Ecu(memory, slave, "udp", slave.serve_udp("127.0.0.1", 0, limits=limits), None)
+    try:
+        sink, _, driver = record(ecu, a2l_db, seconds=1.0, speedup=10)
+    finally:
+        slave.close()
+    return sink, driver
 
 
 def check_values(batch: SignalBatch) -> np.ndarray:
@@ -142,17 +155,8 @@ def test_missing_samples_are_counted_and_marked(ecu, a2l_db) -> None:
 
 def test_small_ecu_limits_are_respected(a2l_db) -> None:
     """A slave with 24-byte DTOs: the 10 ms list needs several ODTs; still every value exact."""
-    memory = EcuMemory()
-    slave = XcpSlave(memory, generate_a2l())
-    port = slave.serve_udp("127.0.0.1", 0, limits=SessionLimits(max_cto=255, max_dto=12, max_odt_entry_size=4))
-
-    class Ecu:
-        transport, can_channel = "udp", None
-    Ecu.port, Ecu.memory, Ecu.slave = port, memory, slave
-    try:
-        sink, _, driver = record(Ecu, a2l_db, seconds=1.0, speedup=10)
-    finally:
-        slave.close()
+    limits = SessionLimits(max_cto=255, max_dto=12, max_odt_entry_size=4)
+    sink, driver = _record_one_second(limits, a2l_db)
     assert check_values(sink.signals("10ms")).tolist() == list(range(driver.ticks))
     packets_per_sample = np.bincount(np.concatenate([r.daq_list for r in sink.raw()]))[0] / driver.ticks
     assert packets_per_sample == 3  # PID+ts+4 | PID+8 | PID+8 bytes
@@ -177,18 +181,8 @@ def test_more_lists_than_alloc_daq_accepts_is_one_clear_error(a2l_db, counts_all
 
 
 def test_max_daq_zero_before_allocation_records_every_sample(a2l_db) -> None:
-    memory = EcuMemory()
-    slave = XcpSlave(memory, generate_a2l())
     limits = replace(SessionLimits.for_ethernet(), max_daq_counts_allocated=True)
-    port = slave.serve_udp("127.0.0.1", 0, limits=limits)
-
-    class Ecu:
-        transport, can_channel = "udp", None
-    Ecu.port, Ecu.memory, Ecu.slave = port, memory, slave
-    try:
-        sink, _, driver = record(Ecu, a2l_db, seconds=1.0, speedup=10)
-    finally:
-        slave.close()
+    sink, driver = _record_one_second(limits, a2l_db)
     assert check_values(sink.signals("10ms")).tolist() == list(range(driver.ticks))
     assert check_values(sink.signals("100ms")).tolist() == list(range(0, driver.ticks, 10))
 
