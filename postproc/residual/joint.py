@@ -30,7 +30,7 @@ from postproc.results.intervals import KEYS
 from postproc.residual.candidates import LIBRARY, Candidate, PhasePair
 from postproc.residual.curve import measured_flows_g_s
 from postproc.residual.fit import bin_grams, fold_of_bins
-from postproc.residual.loop import _signatures
+from postproc.residual.loop import candidate_signatures
 
 EVIDENCE_PCT = 0.5  # pt a candidate moves the curve at its physical minimum: its own signals show it directly
 ADD_BAR = 0.2  # between the gains absent (<= 0.00) and present (>= 0.37) candidates get on the simulator (seeds 1-3,
@@ -102,7 +102,7 @@ def joint_fit(a: Analysis, library: tuple[Candidate, ...] = LIBRARY, add_bar: fl
     scen = _scenario_rows_g_s(a)
     names = list(scen)
     mix = np.column_stack([bin_grams(scen[n], a.dt_s) for n in names])
-    signatures, _ = _signatures(pair, a.bags.hot_g, library)
+    signatures, _ = candidate_signatures(pair, a.bags.hot_g, library)
     by_name = {c.name: c for c in library}
     cols = {n: bin_grams(s, a.dt_s) for n, s in signatures.items()}
     in_play = list(cols)

@@ -26,7 +26,7 @@ from postproc.results.analysis import Analysis
 MIN_SIGNAL_PCT = 0.1  # points of the hot bag: a signature that cannot move the curve by this is not in play
 
 
-def _signatures(pair: PhasePair, hot_bag_g: float, library: tuple[Candidate, ...]
+def candidate_signatures(pair: PhasePair, hot_bag_g: float, library: tuple[Candidate, ...]
                 ) -> tuple[dict[str, np.ndarray], list[CandidateOutcome]]:
     signatures, outcomes = {}, []
     for c in library:
@@ -80,7 +80,7 @@ def close_loop(a: Analysis, min_gain: float = MIN_GAIN, max_rms_pct: float = MAX
     residual = residual_of(a)
     pair = PhasePair(a)
     drive = drive_shift_g_s(pair)
-    signatures, outcomes = _signatures(pair, a.bags.hot_g, library)
+    signatures, outcomes = candidate_signatures(pair, a.bags.hot_g, library)
     by_name = {c.name: c for c in library}
     columns = {n: bin_grams(s, a.dt_s) for n, s in signatures.items()}
     y = bin_grams(residual.flow_g_s - drive, a.dt_s)
