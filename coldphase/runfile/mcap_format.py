@@ -363,10 +363,14 @@ class Collector:
         self.test_toml: str | None = None
         self.attachments: dict[str, bytes] = {}
         self.bad_messages = 0
+        self.schemas: dict[int, Schema] = {}
+        self.foreign: dict[str, int] = {}  # topic not in our layout -> messages on it
 
     def add(self, record: McapRecord) -> None:
         if isinstance(record, Channel):
             self.channels[record.id] = record
+        elif isinstance(record, Schema):
+            self.schemas[record.id] = record
         elif isinstance(record, Attachment):
             self.attachments[record.name] = record.data
         elif isinstance(record, Metadata):
@@ -398,11 +402,30 @@ class Collector:
                 self.events.append(json.loads(message.data))
             elif topic == QUALITY_TOPIC:
                 self.quality = json.loads(message.data)
+            else:
+                self.foreign[topic] = self.foreign.get(topic, 0) + 1
         except ValueError:  # CdrError, or JSON that is not JSON (json.JSONDecodeError is a ValueError)
             self.bad_messages += 1
 
+    def foreign_topics(self) -> str:
+        """The topics of another writer's layout (a ROS bag, a JSON or protobuf logger), with their schemas."""
+        described = set()
+        for channel in self.channels.values():
+            if channel.topic in self.foreign:
+                schema = self.schemas.get(channel.schema_id)
+                described.add(f"{channel.topic} [{schema.name} ({schema.encoding})]" if schema is not None
+                              else f"{channel.topic} [{channel.message_encoding}]")
+        return ", ".join(sorted(described)[:6]) + (" ..." if len(described) > 6 else "")
+
+    def only_foreign(self) -> bool:
+        """Nothing of ours in the file, but messages of another layout."""
+        return bool(self.foreign) and not (self.frame_count or self.sample_count or self.xcp or self.events
+                                           or self.recorder)
+
     def run_data(self) -> RunData:
         notes = list(self.scan.notes)
+        if self.foreign:
+            notes.append(f"topics of another layout ignored: {self.foreign_topics()}")
         if self.bad_messages:
             notes.append(f"{self.bad_messages} messages could not be decoded: skipped")
         signals = {}
@@ -437,6 +460,10 @@ def read(path: Path) -> RunData:
     collector = Collector(scan)
     for record in scan.records():
         collector.add(record)
+    if collector.only_foreign():
+        raise BadInputError(f"{path}: an MCAP file of another layout (topics {collector.foreign_topics()}); "
+                            f"coldphase reads {FRAMES_TOPIC} and {SIGNALS_PREFIX}RASTER (docs/file-format.md): "
+                            "no CAN frames or ECU samples in it")
     return collector.run_data()
 
 

@@ -64,13 +64,14 @@ def _stretch(stamps: np.ndarray, origin_ns: int, scale: float) -> np.ndarray:
     return origin_ns + np.rint((stamps - origin_ns).astype(np.float64) * scale).astype(np.int64)
 
 
-def _dbc(attachments: dict[str, bytes], notes: list[str]) -> Database:
+def _dbc(attachments: dict[str, bytes], notes: list[str], frames: int) -> Database:
+    """The run's own DBC, else the project's; a file of physical channels only (INCA) needs none."""
     if DBC_NAME in attachments:
         try:
             return load_dbc(text=attachments[DBC_NAME].decode())
         except (UnicodeDecodeError, BadInputError) as error:
             notes.append(f"the embedded DBC is unusable ({error}); used the project's dbc/vehicle.dbc")
-    else:
+    elif frames:
         notes.append("no DBC embedded in the run file; used the project's dbc/vehicle.dbc")
     return load_dbc()
 
@@ -81,7 +82,7 @@ def load_run(path: str | Path) -> LoadedRun:
     run = read_run(path)
     notes = list(run.notes)
     scale = _time_scale(run.metadata.get("recorder", {}), path)
-    loaded = LoadedRun(path, run.frames, dict(run.signals), _dbc(run.attachments, notes),
+    loaded = LoadedRun(path, run.frames, dict(run.signals), _dbc(run.attachments, notes, len(run.frames)),
                        run.metadata.get("test") or {}, scale, list(run.events), run.quality, notes)
     if scale != 1.0:
         origin = loaded.origin_ns
