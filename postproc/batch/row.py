@@ -37,20 +37,33 @@ def _test_metadata(run: Path) -> dict[str, Any]:
     return read_run(run).metadata.get("test") or {}
 
 
+# What a lab's test sheet is expected to say of a run ([test] and [fuel]; effects and seed are the simulator's).
+LAB_METADATA = (("vehicle", "vehicle"), ("cycle", "cycle"), ("ambient_degc", "ambient_degC"), ("soak_s", "soak_s"),
+                ("fuel", "fuel name"))
+
+
+def _lacking(meta: dict[str, Any]) -> list[str]:
+    """The test-sheet fields a row has no value for, by their names in NAME.test.toml."""
+    return [label for column, label in LAB_METADATA if meta.get(column) is None]
+
+
 def run_metadata(run: Path) -> tuple[dict[str, Any], str | None]:
-    """Vehicle, cycle, ambient, ... of a run, and why they are missing if they are."""
+    """Vehicle, cycle, ambient, ... of a run (``metadata_missing`` lists what the test sheet lacks),
+    and why they are all missing if the sheet is unreadable."""
     try:
         meta = _test_metadata(run)
     except (OSError, UnicodeDecodeError, UserError) as error:
-        return {}, f"no readable test metadata ({error.__class__.__name__}): vehicle, cycle and ambient unknown"
+        return ({"metadata_missing": [label for _, label in LAB_METADATA]},
+                f"no readable test metadata ({error.__class__.__name__}): vehicle, cycle and ambient unknown")
     test, fuel, bags = meta.get("test") or {}, meta.get("fuel") or {}, meta.get("bags") or {}
     effects, seed = test.get("effects"), test.get("seed")
-    return {"vehicle": _text(test.get("vehicle")), "cycle": _text(test.get("cycle")),
-            "ambient_degc": _number(test.get("ambient_degC")), "soak_s": _number(test.get("soak_s")),
-            "seed": seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
-            "test_effects": ",".join(map(str, effects)) if isinstance(effects, list) else None,
-            "fuel": _text(fuel.get("name")), "bag_cold_g": _number(bags.get("phase1_fuel_g")),
-            "bag_hot_g": _number(bags.get("phase3_fuel_g"))}, None
+    row = {"vehicle": _text(test.get("vehicle")), "cycle": _text(test.get("cycle")),
+           "ambient_degc": _number(test.get("ambient_degC")), "soak_s": _number(test.get("soak_s")),
+           "seed": seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
+           "test_effects": ",".join(map(str, effects)) if isinstance(effects, list) else None,
+           "fuel": _text(fuel.get("name")), "bag_cold_g": _number(bags.get("phase1_fuel_g")),
+           "bag_hot_g": _number(bags.get("phase3_fuel_g"))}
+    return row | {"metadata_missing": _lacking(row)}, None
 
 
 def _phase(role: str, phase: dict[str, Any]) -> dict[str, Any]:

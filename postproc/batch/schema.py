@@ -38,6 +38,7 @@ COLUMNS: list[tuple[str, pa.DataType]] = [
     ("vehicle", pa.string()), ("cycle", pa.string()), ("ambient_degc", pa.float64()), ("soak_s", pa.float64()),
     ("seed", pa.int64()), ("test_effects", pa.string()), ("fuel", pa.string()),
     ("bag_cold_g", pa.float64()), ("bag_hot_g", pa.float64()),
+    ("metadata_missing", pa.list_(pa.string())),  # the test sheet's fields it lacks (vehicle, cycle, ...)
     *_phase_columns("cold"), *_phase_columns("hot"), ("hot_engine_off_before_s", pa.float64()),
     # each effect's share of the cold phase's excess, % of the hot bag (summary.json's increase_pct)
     *[(f"{s}_pct", pa.float64()) for s in SHARES],

@@ -31,9 +31,23 @@ def _pct(value: float) -> str:
     return "-" if value is None or not np.isfinite(value) else f"{value:+.1f} %"
 
 
+def _number(value: object) -> str:
+    return f"{value:.2f}" if isinstance(value, (int, float)) and np.isfinite(value) else "-"
+
+
+def _count(value: object) -> str:
+    return str(int(value)) if isinstance(value, (int, float, np.integer)) and np.isfinite(value) else "-"
+
+
 def _text(value: object) -> str:
     """A text cell; a test sheet without the field (None, or NaN in the Parquet table) shows "-"."""
     return "-" if value is None or (isinstance(value, float) and np.isnan(value)) or value == "" else escape(str(value))
+
+
+def _listed(value: object) -> str:
+    """A list cell (the test-sheet fields a run lacks): "-" when empty or absent."""
+    items = [str(v) for v in value] if isinstance(value, (list, tuple, np.ndarray)) else []
+    return escape(", ".join(items)) if items else "-"
 
 
 def _pt(value: float) -> str:
@@ -131,20 +145,22 @@ def _quality(table: pd.DataFrame, ok: pd.DataFrame) -> str:
     failed = table[table["status"] != "ok"]
     if failed.empty:
         return html + "<p>Every run was analysed.</p>"
-    rows = [[escape(r.run_name), escape(str(r.error_kind)), escape(str(r.error))] for r in failed.itertuples()]
-    return html + f"<h3>{len(failed)} runs failed</h3>" + _table(["run", "kind", "error"], rows)
+    rows = [[escape(r.run_name), _text(r.error_kind), _text(r.error), _listed(getattr(r, "metadata_missing", None))]
+            for r in failed.itertuples()]
+    return html + f"<h3>{len(failed)} runs failed</h3>" + _table(["run", "kind", "error", "test sheet lacks"], rows)
 
 
 def _runs(ok: pd.DataFrame) -> str:
     head = ["run", "vehicle", "ambient [°C]", "test effects", "measured", "model",
-            *[EFFECT_LABELS[e] for e in EFFECTS], "12 km trip", "notes"]
+            *[EFFECT_LABELS[e] for e in EFFECTS], "12 km trip", "notes", "test sheet lacks"]
     rows = []
     twelve = trips.penalty_pct(ok, "measured", 12.0)
     for k, r in ok.sort_values("ambient_degc").iterrows():
         rows.append([escape(r["run_name"]), _text(r["vehicle"]),
                      "-" if pd.isna(r["ambient_degc"]) else f"{r['ambient_degc']:.1f}",
                      _text(r["test_effects"]), _pct(r["measured_pct"]), _pct(r["model_total_pct"]),
-                     *[f"{r[f'{e}_pct']:.2f}" for e in EFFECTS], _pct(twelve[k]), str(r["dq_note_count"])])
+                     *[_number(r[f"{e}_pct"]) for e in EFFECTS], _pct(twelve[k]), _count(r["dq_note_count"]),
+                     _listed(r.get("metadata_missing"))])
     return _table(head, rows)
 
 

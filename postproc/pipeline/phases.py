@@ -142,10 +142,10 @@ def following(speed_kmh: np.ndarray, dt_s: float) -> dict[str, float]:
             "outside_tolerance_s": _outside_tolerance_s(speed, template, dt_s)}
 
 
-def _search(table: pd.DataFrame, dt_s: float) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
+def _search(table: pd.DataFrame, dt_s: float, source: Path) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
     """Lags of the trace drives, the correlation at every lag, the 10 Hz schedule, engine-on rows."""
     if names.VEHICLE_SPEED not in table:
-        raise DataError(f"no vehicle speed ({names.VEHICLE_SPEED}) in the run: cannot find the phases")
+        raise DataError(f"{source}: no vehicle speed ({names.VEHICLE_SPEED}) in the run: cannot find the phases")
     template = phase1_kmh(dt_s)
     speed = np.nan_to_num(table[names.VEHICLE_SPEED].to_numpy())
     rho = normalised_xcorr(speed, template)
@@ -155,7 +155,7 @@ def _search(table: pd.DataFrame, dt_s: float) -> tuple[list[int], np.ndarray, np
 
 def find_phases(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.ndarray) -> tuple[Phase, Phase]:
     """Cold and hot phase in one FTP-75 recording (``starts_s``: its exact engine starts)."""
-    lags, rho, template, running = _search(table, dt_s)
+    lags, rho, template, running = _search(table, dt_s, source)
     if len(lags) < 2:
         raise DataError(f"{source}: found {len(lags)} drive(s) of the FTP-75 phase 1/3 trace (correlation >= "
                         f"{MIN_CORRELATION}), need the cold and the hot one; give the hot phase's file with --hot")
@@ -166,7 +166,7 @@ def find_phases(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.nda
 
 def find_phase(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.ndarray, role: str) -> Phase:
     """One phase in a file of its own: the first trace drive for the cold, the last for the hot."""
-    lags, rho, template, running = _search(table, dt_s)
+    lags, rho, template, running = _search(table, dt_s, source)
     if not lags:
         raise DataError(f"{source}: no drive of the FTP-75 phase 1/3 trace found (best correlation "
                         f"{float(rho.max(initial=0.0)):.2f} < {MIN_CORRELATION})")
