@@ -64,3 +64,19 @@ def free_udp_port() -> Callable[[], int]:
     from tests.helpers.net import free_udp_port
 
     return free_udp_port
+
+
+@pytest.fixture(scope="session")
+def foreign_small(tmp_path_factory: pytest.TempPathFactory) -> list:
+    """Small run files other tools wrote (``tests.helpers.foreign``), once per session (~1 s)."""
+    from tests.helpers import foreign
+
+    return foreign.small_corpus(tmp_path_factory.mktemp("foreign_small"))
+
+
+@pytest.fixture(scope="session")
+def foreign_full(tmp_path_factory: pytest.TempPathFactory) -> list:
+    """Two whole simulated FTP-75 runs as INCA's MDF 3.30 and CANape's MDF 4.11 (~5 s, once per session)."""
+    from tests.helpers import foreign
+
+    return foreign.full_corpus(tmp_path_factory.mktemp("foreign_full"))

@@ -37,6 +37,18 @@ PRODUCERS = [
     "time_backwards_mf4",
     "time_jitter",
     "damaged_report",
+    # files other tools wrote (tests/faults/test_fault_foreign.py, tests/helpers/foreign.py)
+    "foreign_canape_ftp75",
+    "foreign_inca_ftp75",
+    "foreign_asammdf410_bus_only",
+    "foreign_asammdf411_two_buses",
+    "foreign_asammdf410_own_timebases",
+    "foreign_asammdf330_inca",
+    "foreign_python_can_logger",
+    "foreign_mcap_json_signals",
+    "foreign_mcap_protobuf_can",
+    "foreign_mcap_ros2_can_msgs",
+    "foreign_batch",
 ]
 
 # Faults proven by existing tests elsewhere (not repeated here): fault, trials, recovered, outcome, test.
