@@ -343,9 +343,14 @@ def _why(error: Exception) -> str:
 
 def _check_layout(mdf: MDF) -> None:
     """Refuse channels that lie outside their record: asammdf's C record slicer reads
-    past its buffer on such a file (a flipped byte offset) and takes the process down."""
+    past its buffer on such a file (a flipped byte offset) and takes the process down;
+    and records larger than all the data their group stores."""
     for index, group in enumerate(mdf.groups):
         record_bytes = group.channel_group.samples_byte_nr
+        stored = sum(block.original_size for block in group.data_blocks)
+        if group.data_blocks and record_bytes + group.channel_group.invalidation_bytes_nr > stored:
+            # A huge record size (a flipped count): asammdf would spend minutes slicing records that are not there.
+            raise ValueError(f"group {index} claims records of {record_bytes} bytes but stores {stored} bytes")
         for channel in group.channels:
             if channel.channel_type in (3, 6):  # virtual channels occupy no bytes
                 continue

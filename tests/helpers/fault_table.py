@@ -44,6 +44,7 @@ PRODUCERS = [
     "foreign_asammdf411_two_buses",
     "foreign_asammdf410_own_timebases",
     "foreign_asammdf330_inca",
+    "foreign_asammdf330_own_timebases",
     "foreign_python_can_logger",
     "foreign_mcap_json_signals",
     "foreign_mcap_protobuf_can",

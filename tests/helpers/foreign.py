@@ -245,6 +245,8 @@ def small_corpus(root: Path) -> list[ForeignFile]:
         _physical_own_timebases(root, "4.10", "", "asammdf410_own_timebases.mf4",
                                 "MDF 4.10, physical channels only, own time bases, none in common"),
         _mdf3_raster(root),
+        _physical_own_timebases(root, "3.30", "\\ETKC:1", "asammdf330_own_timebases.mdf",
+                                "MDF 3.30, INCA channels in groups of their own time bases, none in common"),
         _python_can_mf4(root),
         _mcap_json(root),
         _mcap_protobuf(root),
