@@ -341,27 +341,35 @@ def _why(error: Exception) -> str:
     return f"{type(error).__name__}: {text}"[:160] if text else type(error).__name__
 
 
-def _check_layout(mdf: MDF) -> None:
+def _check_layout(mdf: MDF) -> list[str]:
     """Refuse channels that lie outside their record: asammdf's C record slicer reads
     past its buffer on such a file (a flipped byte offset) and takes the process down;
-    and records larger than all the data their group stores."""
+    and records larger than all the data their group stores. A record count beyond the
+    stored data (a flipped count, or a writer that died) is cut to what is stored, with a
+    note: asammdf would otherwise spend seconds on records that are not there."""
+    notes = []
     for index, group in enumerate(mdf.groups):
-        record_bytes = group.channel_group.samples_byte_nr
+        cg = group.channel_group
+        record_bytes = cg.samples_byte_nr + cg.invalidation_bytes_nr
         stored = sum(block.original_size for block in group.data_blocks)
-        if group.data_blocks and record_bytes + group.channel_group.invalidation_bytes_nr > stored:
-            # A huge record size (a flipped count): asammdf would spend minutes slicing records that are not there.
-            raise ValueError(f"group {index} claims records of {record_bytes} bytes but stores {stored} bytes")
+        if group.data_blocks and record_bytes > stored:
+            raise ValueError(f"group {index} claims records of {cg.samples_byte_nr} bytes but stores {stored} bytes")
+        if group.data_blocks and record_bytes and getattr(group, "sorted", True) and cg.cycles_nr * record_bytes > stored:
+            notes.append(f"group {index} claims {cg.cycles_nr} records but stores {stored // record_bytes}: "
+                         "read those (file damaged or not closed)")
+            cg.cycles_nr = stored // record_bytes
         for channel in group.channels:
             if channel.channel_type in (3, 6):  # virtual channels occupy no bytes
                 continue
             end = channel.byte_offset + -(-(channel.bit_offset + channel.bit_count) // 8)
-            if end > record_bytes:
+            if end > cg.samples_byte_nr:
                 raise ValueError(f"channel {channel.name!r} of group {index} lies outside its record")
+    return notes
 
 
 def _read_mdf(mdf: MDF, path: Path) -> RunData:
-    _check_layout(mdf)
-    notes: list[str] = []
+    notes = _check_layout(mdf)
+    clamped = bool(notes)
     frames: list[FrameBatch] = []
     xcp: list[XcpDaqBatch] = []
     signals: dict[str, SignalBatch] = {}
@@ -394,7 +402,7 @@ def _read_mdf(mdf: MDF, path: Path) -> RunData:
         notes.append(f"a journal {journal.name} is left beside the file (close was interrupted after saving)")
     return RunData(_merge(frames), signals, _json(attachments.pop(EVENTS_NAME, None), [], notes),
                    _json(attachments.pop(QUALITY_NAME, None), {}, notes), metadata, attachments,
-                   xcp=concat_xcp(xcp), complete=intact, notes=notes)
+                   xcp=concat_xcp(xcp), complete=intact and not clamped, notes=notes)
 
 
 def _verify(stored: str | None, sums: _Checksums, notes: list[str]) -> bool:

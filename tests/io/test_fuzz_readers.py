@@ -23,6 +23,7 @@ EXAMPLES = 12  # per reader in CI (~1 s each on a loaded machine, most of it asa
 # (corpus file, kind, seed) of mutations that once made a reader fail: each is a fixed test.
 REGRESSIONS: list[tuple[str, str, int]] = [
     ("asammdf410_own_timebases.mf4", "count", 462),  # record size 2^31-1: 51 s in asammdf, now refused at once
+    ("asammdf410_own_timebases.mf4", "count", 9294),  # 2^64-1 records: 4-12 s in asammdf, now cut to the stored 150
 ]
 
 
