@@ -23,6 +23,8 @@ from daq.cli import main as daq_main
 from postproc.cli import main as postproc_main
 from tests.helpers.foreign import BAGS_ONLY, ForeignFile
 
+pytestmark = pytest.mark.timeout(900)  # two whole reports and a batch: minutes on a loaded 2-core machine
+
 ANSWERS = (0, 3, 5)  # a result, bad input (unsupported), or data that cannot answer
 COMMANDS = ("report", "residual", "fit-friction", "fit-motoring", "recover")
 

@@ -74,6 +74,10 @@ REFERENCED = [
      "tests/io/test_runfile_damage.py::test_bit_flipped_mcap_never_raises_anything_else"),
     ("truncated / bit-flipped MF4 (hypothesis)", "30 examples", "CRC-checked columns", "BadInputError or partial",
      "tests/io/test_runfile_damage.py::test_damaged_mf4_gives_bad_input_or_data_never_another_exception"),
+    ("foreign MCAP / MF4 / MDF 3 files mutated: truncated, bit-flipped, block links pointed elsewhere, counts set huge "
+     "(hypothesis, each read in a child process with a 10 s limit)", "12 per reader (10,000 in benchmarks/fuzz_readers.py)",
+     "what the intact part holds", "a RunData or one line; never another exception, a crash or a hang",
+     "tests/io/test_fuzz_readers.py::test_a_damaged_foreign_file_is_read_or_refused_in_one_line"),
     ("empty file, wrong file type, directory, unknown suffix", "per case", "-", "one-line BadInputError, exit 3",
      "tests/io/test_runfile_damage.py (test_empty_file, test_wrong_file_type, test_cli_reports_bad_input_in_one_line)"),
     ("malformed DBC / TOML for `daq record`", "per case", "-", "one line, exit 3, no file",
