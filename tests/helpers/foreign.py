@@ -11,6 +11,7 @@ have: no DBC, no recorder metadata, and at most a sidecar test sheet holding onl
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -76,8 +77,6 @@ def _append_raster(mdf: MDF, batch: SignalBatch, origin_ns: int, suffix: str, de
 
 
 def _new_mdf(version: str, origin_ns: int) -> MDF:
-    import datetime as _dt
-
     mdf = MDF(version=version)
     mdf.header.start_time = _dt.datetime.fromtimestamp(origin_ns / 1e9, _dt.timezone.utc)
     return mdf
@@ -256,7 +255,7 @@ def small_corpus(root: Path) -> list[ForeignFile]:
 
 # ---- whole runs: a simulated FTP-75 as INCA and CANape would have recorded it -----------------
 
-def _extracted(canape: Path, origin_ns: int) -> MDF:
+def _extracted(canape: Path) -> MDF:
     """The bus logging decoded with the DBC by asammdf's ``extract_bus_logging`` (what a CANape user
     does to get physical channels), a group per CAN message on its own time base."""
     from coldphase.codec import DEFAULT_DBC
@@ -285,7 +284,7 @@ def full_corpus(root: Path, seed: int = 1) -> list[ForeignFile]:
         _append_raster(canape, batch, origin, "", "XCP1")
     canape_path = _save(canape, root / "canape_ftp75.mf4", compression=2)
     inca = _new_mdf("3.30", origin)
-    decoded = _extracted(canape_path, origin)
+    decoded = _extracted(canape_path)
     for index, group in enumerate(decoded.groups):
         master = decoded.masters_db.get(index)
         signals = [decoded.get(group=index, index=k) for k in range(len(group.channels)) if k != master]
