@@ -1,7 +1,9 @@
 """Run files: pick the format module from the suffix (like python-can's ``can.Logger``).
 
 Each format module (``mcap_format``, ``mf4_format``) holds its writer class, ``read``
-and ``recover`` side by side; adding a format is one module and one table entry.
+and ``recover`` side by side; adding a format is one module and one table entry. The
+labs' CAN logs (BLF, ASC, TRC, candump) are read only, through python-can's readers
+(``canlog`` and a module per format): they have no writer here.
 """
 
 from __future__ import annotations
@@ -15,13 +17,18 @@ from coldphase.errors import BadInputError
 from coldphase.testsheet import JOURNAL_SUFFIX, sidecar_path
 from coldphase.runfile.base import Recovered, RunData, RunWriter, parse_test_toml
 
-# Suffix -> (module, writer class). Modules load on first use: importing asammdf alone
-# takes ~0.45 s, which every ``daq`` command would pay otherwise.
-FORMATS: dict[str, tuple[str, str]] = {
+# Suffix -> (module, writer class or None: read only). Modules load on first use: importing
+# asammdf alone takes ~0.45 s, which every ``daq`` command would pay otherwise.
+FORMATS: dict[str, tuple[str, str | None]] = {
     ".mcap": ("coldphase.runfile.mcap_format", "McapRunWriter"),
     ".mf4": ("coldphase.runfile.mf4_format", "Mf4RunWriter"),
     ".mdf": ("coldphase.runfile.mf4_format", "Mf4RunWriter"),
+    ".blf": ("coldphase.runfile.blf_format", None),
+    ".asc": ("coldphase.runfile.asc_format", None),
+    ".trc": ("coldphase.runfile.trc_format", None),
+    ".log": ("coldphase.runfile.candump_format", None),  # candump -l, as python-can's LogReader takes .log
 }
+CAN_LOGS = tuple(suffix for suffix, (_, writer) in FORMATS.items() if writer is None)
 
 __all__ = ["RunData", "RunWriter", "Recovered", "open_writer", "read_run", "recover_run", "sidecar_path"]
 
@@ -30,20 +37,23 @@ def _is_journal(path: Path) -> bool:
     return path.name.lower().endswith((".mf4" + JOURNAL_SUFFIX, ".mdf" + JOURNAL_SUFFIX))
 
 
-def _format(path: Path) -> tuple[ModuleType, type[RunWriter]]:
+def _format(path: Path) -> tuple[ModuleType, type[RunWriter] | None]:
     suffix = ".mf4" if _is_journal(path) else path.suffix.lower()
     if suffix not in FORMATS:
-        raise BadInputError(f"{path}: unknown run-file type {path.suffix or '(no suffix)'!r}; "
-                            "expected .mcap or .mf4")
+        raise BadInputError(f"{path}: unknown run-file type {path.suffix or '(no suffix)'!r}; expected .mcap or "
+                            f".mf4 (or a CAN log: {', '.join(CAN_LOGS)})")
     module_name, writer = FORMATS[suffix]
     module = importlib.import_module(module_name)
-    return module, getattr(module, writer)
+    return module, None if writer is None else getattr(module, writer)
 
 
 def open_writer(path: str | Path, **kw: Any) -> RunWriter:
     """A writer for ``path``'s format; ``kw`` as ``RunWriter`` takes them."""
     path = Path(path)
-    return _format(path)[1](path, **kw)
+    writer = _format(path)[1]
+    if writer is None:
+        raise BadInputError(f"{path}: {path.suffix} logs are read, not written: record into .mcap or .mf4")
+    return writer(path, **kw)
 
 
 def read_run(path: str | Path) -> RunData:

@@ -20,8 +20,12 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         description="Find phase 1 (cold) and phase 3 (hot) in a run, split the cold phase's extra fuel into "
                     "lubricant, catalyst ignition, catalyst EVVT and engine hardware (Rovai & Mady 2024), and "
                     "write DIR/report.html, DIR/summary.json and CSVs of the aligned time series.")
-    p.add_argument("run", type=Path, help="the run (.mcap or .mf4); its NAME.test.toml beside it holds the bags")
+    p.add_argument("run", type=Path, help="the run (.mcap or .mf4, or a CAN log: .blf, .asc, .trc, candump .log); "
+                                          "its NAME.test.toml beside it holds the bags")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the report")
+    p.add_argument("--ecu", type=Path, metavar="FILE",
+                   help="the ECU's variables in a second file (INCA or CANape .mf4, .mcap), its clock aligned on "
+                        "the run's engine speed (docs/can-logs.md)")
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
     p.add_argument("--engine", type=Path, metavar="TOML",
                    help="engine characterization (docs/engine-file.md); default: the simulated vehicle's")
@@ -42,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
     options = model_options(args)
     with progress_bar(not args.quiet) as report:
         with channels.using(args.channels):  # the file's names -> the contract's
-            analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, progress=report)
+            analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, progress=report,
+                               ecu_path=args.ecu)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)

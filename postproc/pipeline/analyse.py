@@ -45,17 +45,18 @@ def _naming_file(path: Path) -> Iterator[None]:
 
 def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_path: str | Path | None = None,
             options: ModelOptions = ModelOptions(), loop: LoopOptions = LoopOptions(),
-            progress: Progress | None = None) -> Analysis:
+            progress: Progress | None = None, ecu_path: str | Path | None = None) -> Analysis:
     """The paper's cold-phase analysis of one FTP-75 recording, or of a cold and a separate hot file.
 
     ``engine_path`` None takes the simulated vehicle's engine file; ``options`` choose beyond
     the paper and override the engine file's i and UA (models/options.py); ``loop`` holds the
-    residual loop's bars.
+    residual loop's bars; ``ecu_path`` the ECU's variables in a second file beside a CAN log.
     """
     report = progress or silent
     cold_path = Path(run_path)
     engine = load_engine(engine_path)
-    found = find(cold_path, None if hot_path is None else Path(hot_path), report)
+    found = find(cold_path, None if hot_path is None else Path(hot_path), report,
+                 None if ecu_path is None else Path(ecu_path))
     cold_file, hot_file = found.cold_file, found.hot_file
     hot_path = found.hot_phase.source
     bags = bags_of(cold_file.loaded.test, str(cold_path), hot_file.loaded.test if hot_file is not cold_file else None)
@@ -82,7 +83,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
-                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs)
+                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs,
+                        clock=found.cold_file.clock)
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)

@@ -152,16 +152,21 @@ def _entry(contract: str, spec: Any, path: Path) -> Entry:
     return entry
 
 
-def apply(series: dict, channel_map: ChannelMap, source: Path) -> tuple[dict, list[str]]:
+def apply(series: dict, channel_map: ChannelMap, source: Path,
+          unmatched: list[Entry] | None = None) -> tuple[dict, list[str]]:
     """The decoded signals with each mapped one added under its contract name, in the contract's unit.
 
-    A map entry that matches no channel, or more than one, is one line (exit 5 / 3)."""
+    A map entry that matches no channel, or more than one, is one line (exit 5 / 3); with
+    ``unmatched`` given (a log and its ECU file, each holding part of the map), entries that
+    match nothing are put there instead."""
     out, notes = dict(series), []
     for entry in channel_map.entries:
         found = [name for name in series if entry.matches(name)]
+        if not found and unmatched is not None:
+            unmatched.append(entry)
+            continue
         if not found:
-            raise DataError(f"{source}: channel map {channel_map.path.name}: {entry.contract} -> "
-                            f"{entry.pattern!r} matches no channel of the recording")
+            raise unmatched_error(entry, channel_map, source)
         if len(found) > 1:
             raise BadInputError(f"{source}: channel map {channel_map.path.name}: {entry.contract} -> "
                                 f"{entry.pattern!r} matches {len(found)} channels ({', '.join(sorted(found)[:3])}...)")
@@ -173,6 +178,11 @@ def apply(series: dict, channel_map: ChannelMap, source: Path) -> tuple[dict, li
             notes.append(f"{entry.contract} read from {found[0]} ({unit or 'no unit'} -> "
                          f"{CONTRACT_UNITS[entry.contract] or 'no unit'}, channel map {channel_map.path.name})")
     return out, notes
+
+
+def unmatched_error(entry: Entry, channel_map: ChannelMap, source: Path | str) -> DataError:
+    return DataError(f"{source}: channel map {channel_map.path.name}: {entry.contract} -> "
+                     f"{entry.pattern!r} matches no channel of the recording")
 
 
 _ACTIVE: contextvars.ContextVar[ChannelMap | None] = contextvars.ContextVar("channel_map", default=None)

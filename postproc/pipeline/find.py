@@ -43,15 +43,16 @@ def _naming_damage(prepared: Prepared) -> Iterator[None]:
         raise DataError(f"{error} (the file is damaged and may have lost it: {lost})") from None
 
 
-def find(cold_path: Path, hot_path: Path | None, report: Progress) -> Found:
-    """Prepare the file(s) (0..80 % of the progress) and find phase 1 and phase 3 in them."""
+def find(cold_path: Path, hot_path: Path | None, report: Progress, ecu_path: Path | None = None) -> Found:
+    """Prepare the file(s) (0..80 % of the progress) and find phase 1 and phase 3 in them; ``ecu_path``:
+    the ECU's variables of the (cold) run in a second file."""
     if hot_path is None:
-        cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING)
+        cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING, ecu_path)
         report("finding the phases", 0.8)
         with _naming_damage(cold_file):
             cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s())
         return Found(cold_file, hot_file, cold_phase, hot_phase)
-    cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING)
+    cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING, ecu_path)
     hot_file = prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING)
     report("finding the phases", 0.8)
     with _naming_damage(cold_file):

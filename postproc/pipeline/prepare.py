@@ -9,12 +9,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from coldphase.errors import DataError
+
 import numpy as np
 import pandas as pd
 
 from postproc import names
 from postproc.pipeline import channels
 from postproc.pipeline.align import DT_S, align
+from postproc.pipeline.clock import ClockFit
 from postproc.pipeline.decode import Decoded, decode
 from postproc.pipeline.load import LoadedRun, load_run
 from postproc.pipeline.phases import engine_starts_s
@@ -31,6 +34,7 @@ class Prepared:
     loaded: LoadedRun
     decoded: Decoded
     table: pd.DataFrame  # the whole run (all or some signals), a row per DT_S from the run's origin
+    clock: ClockFit | None = None  # with the ECU's variables from a second file: how its clock was aligned
 
     @property
     def path(self) -> Path:
@@ -46,18 +50,36 @@ class Prepared:
 
 
 def prepare(path: Path, report: Progress = silent, share: tuple[float, float] = (0.0, 1.0),
-            columns: tuple[str, ...] | None = None) -> Prepared:
+            columns: tuple[str, ...] | None = None, ecu: Path | None = None) -> Prepared:
     """Read, decode and align ``path`` (only ``columns`` on the whole-run table, when given: the
     phases are re-aligned on their own time base anyway); ``share`` is this step's part of the
-    overall progress."""
+    overall progress; ``ecu``: the ECU's variables from a second file (pipeline/ecu_file.py)."""
     start, width = share
     report(f"reading {path.name}", start)
     loaded = load_run(path)
     report(f"decoding {path.name}", start + 0.3 * width)
     decoded = decode(loaded.frames, loaded.signals, loaded.dbc, loaded.origin_ns)
-    if channels.active() is not None:  # a channel map (postproc/pipeline/channels.py): the file's names -> the contract's
+    _some_frame_known(loaded, decoded)
+    clock = None
+    if ecu is not None:
+        from postproc.pipeline.ecu_file import with_ecu
+
+        report(f"aligning {Path(ecu).name} on {path.name}", start + 0.4 * width)
+        merged = with_ecu(loaded, decoded, Path(ecu))
+        decoded, clock = merged.decoded, merged.clock
+    elif channels.active() is not None:  # a channel map (postproc/pipeline/channels.py): the file's names -> the contract's
         decoded.series, mapped = channels.apply(decoded.series, channels.active(), path)
         decoded.notes.extend(mapped)
     table = align(decoded.series, DT_S, columns=columns,
                   progress=lambda f: report(f"aligning {path.name}", start + (0.5 + 0.5 * f) * width))
-    return Prepared(loaded, decoded, table)
+    return Prepared(loaded, decoded, table, clock)
+
+
+def _some_frame_known(loaded: LoadedRun, decoded: Decoded) -> None:
+    """A file of CAN frames only, none of them a message of the DBC: the wrong DBC, or another car's log."""
+    if not len(loaded.frames) or loaded.signals or any(m.frames for m in decoded.quality.messages):
+        return
+    ids = sorted(decoded.quality.unknown_ids, key=decoded.quality.unknown_ids.get, reverse=True)
+    shown = ", ".join(f"0x{i:X}" for i in ids[:4]) + (" ..." if len(ids) > 4 else "")
+    raise DataError(f"{loaded.path}: none of its {len(loaded.frames)} CAN frames is a message of the DBC "
+                    f"(ids {shown or 'none'}): another vehicle's log, or the wrong DBC")

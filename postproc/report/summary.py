@@ -61,6 +61,7 @@ def summary(a: Analysis) -> dict[str, Any]:
                   "ua_w_per_k": a.model.ua_w_per_k, "engine_file": str(a.engine.path),
                   "effects": list(EFFECTS)},
         "measured_source": a.cold_ecu.source if a.cold_ecu is not None else None,
+        "clock_alignment": a.clock.as_dict() if a.clock is not None else None,
         "residual": residual_entry(a),
         "data_quality": {
             "notes": a.notes,

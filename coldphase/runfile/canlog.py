@@ -1,0 +1,117 @@
+"""CAN logs from other tools (Vector BLF and ASC, PCAN TRC, candump): read through python-can's readers.
+
+Labs record with CANalyzer, CANoe, PCAN-View or candump, not with ``daq record``. Those logs
+hold CAN frames only: no DBC, no ECU variables, no test metadata (the sidecar
+``NAME.test.toml`` gives the bags; ``postproc report LOG --ecu FILE`` the ECU variables).
+python-can parses each format (one module per format here, as its ``can.io`` has one per
+reader); this module turns its ``can.Message`` stream into one ``FrameBatch``, once per file,
+and says in one line what is wrong with a damaged file instead of letting the reader's
+exception through.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from coldphase.errors import BadInputError
+from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
+                               FLAG_RX, FrameBatch)
+from coldphase.runfile.base import Recovered, RunData, check_file, concat_xcp
+
+_DIGITS = re.compile(r"(\d+)$")
+
+
+def _channel(value: Any) -> int:
+    """python-can's channel: an int (BLF, ASC, TRC) or an interface name ("can0", candump)."""
+    if isinstance(value, int):
+        return value & 0xFF
+    match = _DIGITS.search(str(value or ""))
+    return int(match.group(1)) & 0xFF if match else 0
+
+
+class _Columns:
+    """Messages gathered into lists, then into one FrameBatch (one numpy pass at the end)."""
+
+    def __init__(self) -> None:
+        self.stamps: list[float] = []
+        self.channels: list[int] = []
+        self.ids: list[int] = []
+        self.flags: list[int] = []
+        self.lengths: list[int] = []
+        self.payload: list[bytes] = []
+
+    def add(self, message: Any) -> None:
+        flags = (FLAG_EXTENDED * message.is_extended_id | FLAG_REMOTE * message.is_remote_frame
+                 | FLAG_ERROR * message.is_error_frame | FLAG_FD * message.is_fd | FLAG_BRS * message.bitrate_switch
+                 | FLAG_ESI * message.error_state_indicator | FLAG_RX * message.is_rx)
+        data = bytes(message.data or b"")[:64]
+        self.stamps.append(message.timestamp)
+        self.channels.append(_channel(message.channel))
+        self.ids.append(message.arbitration_id & 0x1FFFFFFF)
+        self.flags.append(flags)
+        self.lengths.append(message.dlc if message.is_remote_frame else len(data))
+        self.payload.append(data)
+
+    def __len__(self) -> int:
+        return len(self.stamps)
+
+    def batch(self) -> FrameBatch:
+        n = len(self.stamps)
+        flags = np.array(self.flags, np.uint8)
+        lengths = np.array(self.lengths, np.int64)
+        fd = (flags & FLAG_FD) != 0
+        # python-can's ``dlc`` is the payload length; the wire's DLC code differs for FD frames over 8 bytes.
+        dlc = np.where(fd, np.searchsorted(DLC_TO_LENGTH, np.minimum(lengths, 64)), np.minimum(lengths, 15))
+        sizes = np.fromiter((len(p) for p in self.payload), np.int64, n)
+        data = np.zeros((n, 64 if fd.any() else 8), np.uint8)
+        sizes = np.minimum(sizes, data.shape[1])
+        mask = np.arange(data.shape[1])[None, :] < sizes[:, None]
+        data[mask] = np.frombuffer(b"".join(p[:data.shape[1]] for p in self.payload), np.uint8)
+        stamps = np.rint(np.array(self.stamps, np.float64) * 1e9).astype(np.int64)
+        return FrameBatch(stamps, np.array(self.channels, np.uint8), np.array(self.ids, np.uint32), flags,
+                          dlc.astype(np.uint8), data)
+
+
+def _why(error: Exception) -> str:
+    text = str(error).splitlines()[0] if str(error) else ""
+    return f"{type(error).__name__}: {text}"[:160] if text else type(error).__name__
+
+
+def read_log(path: Path, kind: str, open_reader: Callable[[Path], Iterable[Any]]) -> RunData:
+    """Every frame of a CAN log, in time order. A log cut or damaged part way keeps the frames
+    before the damage (``complete`` False, a note); one with no frame at all is one line."""
+    check_file(path)
+    columns, notes, complete = _Columns(), [], True
+    try:
+        reader = open_reader(path)
+        try:
+            for message in reader:
+                columns.add(message)
+        finally:
+            stop = getattr(reader, "stop", None)
+            if stop is not None:
+                stop()
+    except Exception as error:  # noqa: BLE001 - python-can's parsers raise anything on a damaged file
+        if not len(columns):
+            raise BadInputError(f"{path}: not a readable {kind} log ({_why(error)})") from None
+        complete = False
+        notes.append(f"the {kind} log is damaged after {len(columns)} frames ({_why(error)}): read up to there")
+    if not len(columns):
+        raise BadInputError(f"{path}: no CAN frame in it (not a {kind} log, or an empty one)")
+    frames = columns.batch()
+    if np.any(np.diff(frames.timestamp_ns) < 0):
+        frames = frames.take(np.argsort(frames.timestamp_ns, kind="stable"))
+    recorder = {"name": f"{kind} log", "source": f"CAN log ({kind}, read with python-can)"}
+    metadata = {"recorder": recorder, "test_toml": None, "test": {}}
+    return RunData(frames, {}, [], {}, metadata, {}, xcp=concat_xcp([]), complete=complete, notes=notes)
+
+
+def not_recoverable(path: Path, kind: str) -> Recovered:
+    """A lab's log is read as it is: there is no journal of ours to rebuild it from."""
+    raise BadInputError(f"{path}: a {kind} log is not a coldphase recording: nothing to recover "
+                        "(postproc reads what it holds as it is)")
