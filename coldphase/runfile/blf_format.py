@@ -6,6 +6,7 @@ Read with python-can's ``can.BLFReader``, frames only (coldphase/runfile/canlog.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from coldphase.runfile.base import Recovered, RunData
 from coldphase.runfile.canlog import not_recoverable, read_log
@@ -16,7 +17,14 @@ KIND = "BLF"
 def read(path: Path) -> RunData:
     import can  # python-can's io package loads only for a log
 
-    return read_log(path, KIND, lambda p: can.BLFReader(p))
+    return read_log(path, KIND, can.BLFReader, _cut)
+
+
+def _cut(reader: Any, path: Path) -> str | None:
+    """python-can's reader stops quietly at a cut container; the file header says how long the file was."""
+    size = path.stat().st_size
+    declared = int(getattr(reader, "file_size", 0) or 0)
+    return f"{size} of the {declared} bytes its header declares" if 0 < size < declared else None
 
 
 def recover(path: Path, out: Path | None) -> Recovered:

@@ -16,7 +16,7 @@ KIND = "candump"
 def read(path: Path) -> RunData:
     import can  # python-can's io package loads only for a log
 
-    return read_log(path, KIND, lambda p: can.CanutilsLogReader(p))
+    return read_log(path, KIND, can.CanutilsLogReader)
 
 
 def recover(path: Path, out: Path | None) -> Recovered:

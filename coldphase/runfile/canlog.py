@@ -82,9 +82,11 @@ def _why(error: Exception) -> str:
     return f"{type(error).__name__}: {text}"[:160] if text else type(error).__name__
 
 
-def read_log(path: Path, kind: str, open_reader: Callable[[Path], Iterable[Any]]) -> RunData:
+def read_log(path: Path, kind: str, open_reader: Callable[[Path], Iterable[Any]],
+             cut: Callable[[Any, Path], str | None] | None = None) -> RunData:
     """Every frame of a CAN log, in time order. A log cut or damaged part way keeps the frames
-    before the damage (``complete`` False, a note); one with no frame at all is one line."""
+    before the damage (``complete`` False, a note); one with no frame at all is one line.
+    ``cut(reader, path)``: why the format's own header says the file is incomplete, if it does."""
     check_file(path)
     columns, notes, complete = _Columns(), [], True
     try:
@@ -92,6 +94,10 @@ def read_log(path: Path, kind: str, open_reader: Callable[[Path], Iterable[Any]]
         try:
             for message in reader:
                 columns.add(message)
+            short = cut(reader, path) if cut is not None else None
+            if short:
+                complete = False
+                notes.append(f"the {kind} log is cut short ({short}): read the {len(columns)} frames it holds")
         finally:
             stop = getattr(reader, "stop", None)
             if stop is not None:

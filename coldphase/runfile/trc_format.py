@@ -16,7 +16,7 @@ KIND = "TRC"
 def read(path: Path) -> RunData:
     import can  # python-can's io package loads only for a log
 
-    return read_log(path, KIND, lambda p: can.TRCReader(p))
+    return read_log(path, KIND, can.TRCReader)
 
 
 def recover(path: Path, out: Path | None) -> Recovered:
