@@ -12,3 +12,5 @@ DATA = Path(__file__).resolve().parent / "data"
 VEHICLE_DBC = DATA / "vehicle.dbc"  # the vehicle's CAN database (the contract's, every name kept)
 ECU_A2L = DATA / "ecu.a2l"  # the simulated ECU's A2L
 SIM_ENGINE = DATA / "sim-engine.toml"  # the simulated vehicle's engine characterization
+SIM_VEHICLE = "coldphase simulated vehicle"  # how `daq simulate` names its car in a test sheet and a run file
+SIM_SOURCE = "simulation"  # the recorder metadata's ``source`` of a run `daq simulate` wrote

@@ -14,6 +14,7 @@ import numpy as np
 from coldphase import testsheet
 from coldphase.codec import DEFAULT_DBC
 from coldphase.records import FrameBatch, SignalBatch
+from coldphase.shipped import SIM_SOURCE, SIM_VEHICLE
 from daq.sim.ecu.signals import broadcast_frames, ecu_samples, test_metadata
 from daq.sim.run import SimulatedRun
 
@@ -47,7 +48,7 @@ def write_run(run: SimulatedRun, path: str | Path, command: str = "daq simulate"
     meta_text = testsheet.dumps(test_metadata(run))
     frames = broadcast_frames(run)
     signals = ecu_samples(run)
-    recorder = {"recorder": "coldphase simulated vehicle", "command": command, "source": "simulation"}
+    recorder = {"recorder": SIM_VEHICLE, "command": command, "source": SIM_SOURCE}
     with open_writer(path, dbc=DEFAULT_DBC, test_toml=meta_text, recorder=recorder) as writer:
         _write_interleaved(writer, frames, signals)
     sidecar = testsheet.sidecar_path(path)

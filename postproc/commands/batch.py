@@ -38,7 +38,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     where.add_argument("--workers", type=int, default=2, metavar="N",
                        help="worker processes of the LocalCluster (default 2)")
     p.add_argument("--engine", type=Path, metavar="TOML",
-                   help="engine characterization for every run; default: the simulated vehicle's")
+                   help="engine characterization for every run; default, for runs of `daq simulate` only: the "
+                        "simulated vehicle's")
     add_model_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary lines")
     p.set_defaults(func=run)

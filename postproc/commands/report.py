@@ -28,7 +28,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                         "the run's engine speed (docs/can-logs.md)")
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
     p.add_argument("--engine", type=Path, metavar="TOML",
-                   help="engine characterization (docs/engine-file.md); default: the simulated vehicle's")
+                   help="engine characterization (docs/engine-file.md); default, for a run of `daq simulate` only: "
+                        "the simulated vehicle's")
     add_model_options(p)
     p.add_argument("--channels", type=Path, metavar="MAP.toml",
                    help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")

@@ -29,8 +29,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                     "out-of-sample error enough; the residual before and after. `postproc report` includes it.")
     p.add_argument("run", type=Path, help="the run (.mcap or .mf4); its NAME.test.toml beside it holds the bags")
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
-    p.add_argument("--engine", type=Path, metavar="TOML", help="engine characterization (default: the simulated "
-                                                               "vehicle's)")
+    p.add_argument("--engine", type=Path, metavar="TOML", help="engine characterization (default, for a run of "
+                                                               "`daq simulate` only: the simulated vehicle's)")
     add_model_options(p)
     p.add_argument("--channels", type=Path, metavar="MAP.toml",
                    help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")

@@ -24,7 +24,7 @@ from postproc.models.options import ModelOptions
 from postproc.pipeline.align import DT_S
 from postproc.pipeline.find import find
 from postproc.pipeline.inputs import checked, phase_inputs, phase_table
-from postproc.pipeline.load import bags_of
+from postproc.pipeline.load import LoadedRun, bags_of
 from postproc.pipeline.measured import ecu_fuel
 from postproc.pipeline.notes import data_notes
 from postproc.pipeline.phases import following
@@ -57,6 +57,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     engine = load_engine(engine_path)
     found = find(cold_path, None if hot_path is None else Path(hot_path), report,
                  None if ecu_path is None else Path(ecu_path))
+    if engine_path is None:
+        _simulated_or_stop(found.cold_file.loaded)
     cold_file, hot_file = found.cold_file, found.hot_file
     hot_path = found.hot_phase.source
     bags = bags_of(cold_file.loaded.test, str(cold_path), hot_file.loaded.test if hot_file is not cold_file else None)
@@ -89,6 +91,18 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     analysis = with_residual(analysis, loop)
     report("done", 1.0)
     return analysis
+
+
+def _simulated_or_stop(loaded: LoadedRun) -> None:
+    """The simulated vehicle's engine file is the default only for the simulated vehicle: for
+    another car it would make up the engine, and the report would not say so."""
+    if loaded.from_simulator:
+        return
+    who = (loaded.test.get("test") or {}).get("vehicle") or loaded.recorder.get("name") \
+        or loaded.recorder.get("recorder") or "not named"
+    raise DataError(f"{loaded.path}: not a run of `daq simulate` (vehicle: {who}), and no --engine given: the "
+                    "simulated vehicle's engine file would stand in for this car's; give the lab's with --engine "
+                    "(docs/engine-file.md)")
 
 
 def with_residual(a: Analysis, loop: LoopOptions = LoopOptions()) -> Analysis:

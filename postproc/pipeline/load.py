@@ -20,6 +20,7 @@ from coldphase.codec import load_dbc
 from coldphase.errors import BadInputError, DataError
 from coldphase.runfile import read_run
 from coldphase.runfile.base import DBC_NAME
+from coldphase.shipped import SIM_SOURCE, SIM_VEHICLE
 from coldphase.records import FrameBatch, SignalBatch
 
 
@@ -37,6 +38,13 @@ class LoadedRun:
     recorder_quality: dict[str, Any]
     notes: list[str] = field(default_factory=list)
     complete: bool = True  # False: the file was not closed or is damaged; the reader's notes say what was lost
+    recorder: dict[str, Any] = field(default_factory=dict)  # who wrote the file (recorder metadata)
+
+    @property
+    def from_simulator(self) -> bool:
+        """Written by ``daq simulate``, or recorded from it (its test sheet names the simulated car)."""
+        vehicle = (self.test.get("test") or {}).get("vehicle")
+        return self.recorder.get("source") == SIM_SOURCE or vehicle == SIM_VEHICLE
 
     @property
     def origin_ns(self) -> int:
@@ -82,7 +90,8 @@ def load_run(path: str | Path) -> LoadedRun:
     notes = list(run.notes)
     scale = _time_scale(run.metadata.get("recorder", {}), path)
     loaded = LoadedRun(path, run.frames, dict(run.signals), _dbc(run.attachments, notes),
-                       run.metadata.get("test") or {}, scale, list(run.events), run.quality, notes)
+                       run.metadata.get("test") or {}, scale, list(run.events), run.quality, notes,
+                       recorder=dict(run.metadata.get("recorder") or {}))
     if scale != 1.0:
         origin = loaded.origin_ns
         frames = run.frames

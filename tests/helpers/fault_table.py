@@ -70,6 +70,20 @@ REFERENCED = [
      "exact unwrapped totals",
      "tests/postproc/test_pp_decode.py::test_fuel_counter_unwraps_through_wraps_and_restarts_at_key_on"),
     ("no bag results", "1", "-", "one line, exit 5", "tests/postproc/test_pp_cli.py::test_run_without_bags_is_a_data_error"),
+    ("a CAN log (BLF) with no frame of the DBC: another car's, or the wrong DBC", "1", "-",
+     "one line, exit 5: \"…none of its 50 CAN frames is a message of the DBC…\"",
+     "tests/postproc/test_pp_canlogs.py::test_cli_a_log_with_no_frame_of_the_dbc_is_one_line_exit_5"),
+    ("a CAN log and an ECU file with no signal in common to align their clocks on", "1", "-",
+     "one line, exit 5: \"…no signal in common…\"",
+     "tests/postproc/test_pp_canlogs.py::test_cli_an_ecu_file_with_no_signal_in_common_is_one_line_exit_5"),
+    ("an ECU file of another run: its engine speed matches the log's nowhere", "1", "-",
+     "DataError (exit 5): \"…not of the same run\"",
+     "tests/postproc/test_pp_canlogs.py::test_the_clock_fit_recovers_a_known_offset_and_drift_from_a_synthetic_trace"),
+    ("junk or cut in half: BLF, ASC, TRC, candump log", "4 formats x 2", "the frames before the cut",
+     "one-line BadInputError (exit 3), or the frames before the cut (a cut BLF marked incomplete)",
+     "tests/postproc/test_pp_canlogs.py::test_a_damaged_log_is_one_line_or_keeps_what_precedes_the_damage"),
+    ("another car's run and no `--engine`", "1", "-", "DataError (exit 5): \"…not a run of `daq simulate`…\"",
+     "tests/postproc/test_pp_canlogs.py::test_another_cars_run_without_engine_file_stops_instead_of_borrowing_the_simulated_engine"),
 ]
 
 

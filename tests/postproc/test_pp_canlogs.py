@@ -159,3 +159,15 @@ def test_a_damaged_log_is_one_line_or_keeps_what_precedes_the_damage(lab, tmp_pa
 def test_a_lab_log_is_read_only(tmp_path):
     with pytest.raises(BadInputError, match="read, not written"):
         open_writer(tmp_path / "x.blf")
+
+
+def test_another_cars_run_without_engine_file_stops_instead_of_borrowing_the_simulated_engine(lab, tmp_path):
+    """A lab's log of its own car (its test sheet names it) is not analysed with runs/sim-vehicle/engine.toml."""
+    from postproc.pipeline.analyse import analyse
+
+    log = tmp_path / "car7.blf"
+    log.write_bytes(lab[".blf"].read_bytes())
+    sheet = lab[".blf"].with_name("run.test.toml").read_text().replace("coldphase simulated vehicle", "lab car 7")
+    (tmp_path / "car7.test.toml").write_text(sheet)
+    with pytest.raises(DataError, match="not a run of `daq simulate` \\(vehicle: lab car 7\\), and no --engine"):
+        analyse(log, ecu_path=lab["ecu"])

@@ -11,6 +11,7 @@ import numpy as np
 
 from coldphase.codec import encode_message, load_dbc
 from coldphase.records import FrameBatch, SignalBatch
+from coldphase.shipped import SIM_VEHICLE
 from daq.sim.ecu.memory import ECU_VARIABLES
 from daq.sim.params import FUEL_DENSITY_KG_PER_L
 from daq.sim.run import DYNO_CYCLE, SimulatedRun
@@ -169,7 +170,7 @@ def test_metadata(run: SimulatedRun) -> dict:
     cfg = run.config
     return {
         "test": {"cycle": "FTP-75" if cfg.cycle == "ftp75" else cfg.cycle.upper(), "ambient_degC": cfg.ambient_degc,
-                 "soak_s": cfg.soak_s if cfg.cycle == "ftp75" else 0.0, "vehicle": "coldphase simulated vehicle",
+                 "soak_s": cfg.soak_s if cfg.cycle == "ftp75" else 0.0, "vehicle": SIM_VEHICLE,
                  "seed": cfg.seed, "effects": list(cfg.effects)},
         "fuel": {"name": "E22", "lhv_mj_per_kg": 38.92, "density_kg_per_l": FUEL_DENSITY_KG_PER_L},
         "bags": dict(run.truth["bags"]),
