@@ -61,3 +61,19 @@ def test_lubricant_and_hardware_are_given_jointly_where_one_warm_up_cannot_split
 
 def test_the_residual_loop_adds_no_absent_effect(result):
     assert all(not run["residual"]["false"] for run in result["runs"])
+
+
+def test_postproc_channels_lists_the_dyno_files_channels_resolved():
+    """The bench's own names, each under the contract name the map gives it; what a report would miss named."""
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "channels", str(DATA / "dyno_warmup.mf4"),
+                           "--channels", str(ROOT / "docs" / "channels" / "dyno-bench.toml"), "--json"],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    listed = json.loads(done.stdout)
+    resolved = {r["channel"]: r["contract"] for r in listed["channels"]}
+    assert resolved["EngineSpeed"] == "EMS_EngSpeed" and resolved["OilTemp"] == "TC_Ch1_OilSump"
+    assert resolved["FuelMassFlow"] == "InjFuelMassFlow" and resolved["EngineTorque"] == "EMS_EngTorqueAct"
+    assert "ESP_VehicleSpeed" in listed["missing"]  # a dyno warm-up drives no cycle
+    assert not listed["map_unmatched"]

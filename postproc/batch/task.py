@@ -20,6 +20,7 @@ from coldphase.errors import UserError
 from postproc.batch.row import analysis_row, run_metadata
 from postproc.batch.runs import RunRef
 from postproc.models.options import ModelOptions
+from postproc.pipeline import channels
 from postproc.pipeline.analyse import analyse
 
 
@@ -29,10 +30,18 @@ class BatchOptions:
 
     engine: str | None = None
     model: ModelOptions = ModelOptions()
+    channels: str | None = None  # a channel map for every run, or a folder of one per vehicle (VEHICLE.toml)
 
     def as_dict(self) -> dict[str, Any]:
-        """One flat dict, the engine file and every model option: what DIR/batch.json keeps."""
-        return {"engine": self.engine, **self.model.as_dict()}
+        """One flat dict, the engine file, the channel map if any and every model option: what DIR/batch.json keeps."""
+        return {"engine": self.engine, **({"channels": self.channels} if self.channels else {}), **self.model.as_dict()}
+
+    def channel_map(self, vehicle: str | None) -> Path | None:
+        """The map for a run of ``vehicle``: the one map, or the folder's VEHICLE.toml (none: contract names)."""
+        if self.channels is None or not Path(self.channels).is_dir():
+            return None if self.channels is None else Path(self.channels)
+        candidate = Path(self.channels) / f"{vehicle}.toml"
+        return candidate if vehicle and candidate.is_file() else None
 
 
 def _memory_mb() -> tuple[float | None, float | None]:
@@ -58,7 +67,9 @@ def analyse_run(run: RunRef, options: BatchOptions) -> dict[str, Any]:
     started, cpu_started = time.perf_counter(), time.process_time()
     meta, missing = run_metadata(run.path)
     try:
-        row = analysis_row(analyse(run.path, options.engine, options=options.model), meta)
+        with channels.using(options.channel_map(meta.get("vehicle"))):
+            analysis = analyse(run.path, options.engine, options=options.model)
+        row = analysis_row(analysis, meta)
         if missing:
             row["dq_notes"] = [*row["dq_notes"], missing]
             row["dq_note_count"] += 1

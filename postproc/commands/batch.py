@@ -41,6 +41,9 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="engine characterization for every run; default, for runs of `daq simulate` only: the "
                         "simulated vehicle's")
     add_model_options(p)
+    p.add_argument("--channels", type=Path, metavar="MAP.toml|DIR",
+                   help="channel map for every run, or a folder of maps, one per vehicle: DIR/VEHICLE.toml, the "
+                        "vehicle as the run's test sheet names it (docs/channels.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary lines")
     p.set_defaults(func=run)
 
@@ -54,7 +57,16 @@ def _options(args: argparse.Namespace) -> BatchOptions:
     if args.engine is not None and not args.engine.is_file():
         raise BadInputError(f"engine file {args.engine} does not exist")
     engine = str(args.engine.resolve()) if args.engine is not None else None
-    return BatchOptions(engine, options)
+    maps = None
+    if args.channels is not None:
+        from postproc.pipeline.channels import load_map
+
+        if not args.channels.exists():
+            raise BadInputError(f"channel map {args.channels} does not exist")
+        for path in sorted(args.channels.glob("*.toml")) if args.channels.is_dir() else [args.channels]:
+            load_map(path)  # a bad map is one line now, not an error row per run
+        maps = str(args.channels.resolve())
+    return BatchOptions(engine, options, maps)
 
 
 def _stop(signum: int, frame: object) -> None:

@@ -26,6 +26,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--friction-temperature", choices=FRICTION_TEMPERATURES, default="sump",
                    help="the oil temperature eq. 2 takes: the sump (default) or the engine file's film estimate; "
                         "fit with the choice the report will use")
+    p.add_argument("--channels", type=Path, metavar="MAP.toml",
+                   help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the fit as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -34,9 +36,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from postproc.fits.fit_motoring import fit_motoring
     from postproc.output import write_json
+    from postproc.pipeline import channels
     from postproc.progress import progress_bar
 
-    with progress_bar(not args.quiet) as report:
+    with progress_bar(not args.quiet) as report, channels.using(args.channels):
         fit = fit_motoring(args.run, args.engine, args.friction_temperature, progress=report)
     pairs = fit.pairs
     print(f"{fit.source.name}: {len(fit.plateaus)} motoring plateaus, {len(pairs)} speeds at both oil settings "

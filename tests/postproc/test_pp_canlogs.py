@@ -171,3 +171,36 @@ def test_another_cars_run_without_engine_file_stops_instead_of_borrowing_the_sim
     (tmp_path / "car7.test.toml").write_text(sheet)
     with pytest.raises(DataError, match="not a run of `daq simulate` \\(vehicle: lab car 7\\), and no --engine"):
         analyse(log, ecu_path=lab["ecu"])
+
+
+def test_cli_channels_lists_a_logs_signals_resolved_and_what_the_analysis_misses(lab):
+    done = _cli("channels", str(lab["short.blf"]), "--json")
+    assert done.returncode == 0, done.stderr
+    listed = json.loads(done.stdout)
+    rows = {r["channel"]: r for r in listed["channels"]}
+    speed = rows["EMS_EngSpeed"]
+    assert speed["contract"] == "EMS_EngSpeed" and speed["unit"] == "rpm" and speed["source"] == "CAN EMS_1"
+    assert speed["rate_hz"] == pytest.approx(10.0, rel=0.01)  # the thinned log: one frame per 100 ms
+    assert speed["samples"] == pytest.approx(600, abs=2)  # 60 s of it
+    assert "IgnAngleAct" in listed["missing"] and "ESP_VehicleSpeed" not in listed["missing"]  # no ECU file
+
+
+def test_batch_takes_the_channel_map_of_each_runs_vehicle(lab, tmp_path):
+    """A folder of maps, one per vehicle: a run is read with its vehicle's map, another vehicle's without one."""
+    from postproc.batch.runs import RunRef
+    from postproc.batch.task import BatchOptions, analyse_run
+
+    maps = tmp_path / "maps"
+    maps.mkdir()
+    (maps / "lab car 7.toml").write_text('[channels]\nTC_Ch2 = { channel = "HeadThermocouple", unit = "K" }\n')
+    options = BatchOptions(channels=str(maps))
+    sheet = lab["short.blf"].with_name("short.test.toml").read_text()
+    rows = {}
+    for vehicle in ("lab car 7", "lab car 8"):
+        log = tmp_path / f"{vehicle.replace(' ', '_')}.blf"
+        log.write_bytes(lab["short.blf"].read_bytes())
+        log.with_suffix(".test.toml").write_text(sheet.replace("coldphase simulated vehicle", vehicle))
+        rows[vehicle] = analyse_run(RunRef(log, log.stat().st_size, log.stat().st_mtime_ns), options)
+    assert options.channel_map("lab car 7") == maps / "lab car 7.toml" and options.channel_map("lab car 8") is None
+    assert "HeadThermocouple' matches no channel" in rows["lab car 7"]["error"]  # its map was applied
+    assert "channel map" not in rows["lab car 8"]["error"]  # no map for it: read under the contract's names

@@ -1,0 +1,62 @@
+"""``postproc channels RUN [--channels MAP] [--json]``: what a run holds and what the analysis will read of it.
+
+The analysis loads in ``run()``: every ``postproc`` command imports this module to register
+its options, and ``--help`` must not pay for numpy, pandas, scipy and matplotlib.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_subparser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "channels", help="list a run's channels, the contract name each resolves to, and what the analysis misses",
+        description="Every channel of the run (DBC signals decoded from its frames, ECU and bench channels) with "
+                    "its unit, rate and source; which contract name each is read as, directly or through a channel "
+                    "map (docs/channels.md); and what the analysis will go without.")
+    p.add_argument("run", type=Path, help="the run (.mcap, .mf4, or a CAN log: .blf, .asc, .trc, candump .log)")
+    p.add_argument("--channels", type=Path, metavar="MAP.toml",
+                   help="channel map: the file's channel names and units -> the contract's")
+    p.add_argument("--json", action="store_true", help="the same as JSON on stdout")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from postproc.pipeline import channels
+    from postproc.pipeline.inventory import inventory
+
+    with channels.using(args.channels):
+        found = inventory(args.run)
+    if args.json:
+        print(json.dumps(found.as_dict(), indent=1))
+        return 0
+    _print_table(found)
+    return 0
+
+
+def _print_table(found) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{found.path.name}: {len(found.rows)} channels")
+    for column in ("channel", "contract name", "unit", "-> unit", "rate Hz", "samples", "source"):
+        table.add_column(column, justify="right" if column in ("rate Hz", "samples") else "left")
+    for r in found.rows:
+        table.add_row(r.channel, r.contract or "-", r.unit or "-", r.contract_unit or "-" if r.contract else "",
+                      "-" if r.rate_hz is None else f"{r.rate_hz:g}", str(r.samples), r.source)
+    console = Console(width=160)
+    console.print(table)
+    for entry in found.unmatched:
+        print(f"channel map: {entry} matches no channel", file=sys.stdout)
+    for entry in found.ambiguous:
+        print(f"channel map: {entry} matches several channels", file=sys.stdout)
+    if found.missing:
+        print("the analysis will miss:")
+        for name, what in found.missing.items():
+            print(f"  {name}: {what}")
+    else:
+        print("every signal the analysis reads is there")

@@ -1,0 +1,99 @@
+"""What a run holds, under which contract name each channel is read, and what the analysis will miss.
+
+``postproc channels RUN [--channels MAP]`` prints it before a report is tried: a lab's file from
+INCA or a bench names its channels its own way, and the question is which of them the analysis
+will find (directly, or through the map) and what it goes without.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from postproc import names
+from postproc.pipeline import channels
+from postproc.pipeline.decode import Series, decode
+from postproc.pipeline.load import load_run
+
+# What goes without a contract signal (docs/contract.md); the rest only thins a note or a candidate.
+MISSED = {
+    names.VEHICLE_SPEED: "report: the phases cannot be found (exit 5)",
+    names.ENGINE_RUNNING: "report: engine starts are taken from the speed alone",
+    names.ENGINE_SPEED: "report, fit-friction, fit-motoring: cannot run (exit 5)",
+    names.ENGINE_TORQUE: "report, fit-friction, fit-motoring: cannot run (exit 5)",
+    names.COOLANT: "report, fit-friction: cannot run (exit 5)",
+    names.OIL: "report, fit-friction, fit-motoring: cannot run (exit 5)",
+    names.SPARK_ACT: "report: the catalyst ignition share cannot be computed (exit 5)",
+    names.SPARK_MBT: "report: the catalyst ignition share cannot be computed (exit 5)",
+    names.EVO: "report: the catalyst EVVT share cannot be computed (exit 5)",
+    names.INJ_FUEL: "report: no ECU fuel curve (the residual loop has none to close); fit-friction cannot run",
+    names.FUEL_COUNTER: "report: the fuel counter's cross-check of the bags is missing",
+    names.HEAD: "fit-friction: the walls' UA is fitted without a head temperature",
+    names.FUEL_CUTOFF: "report: fuel cut-off rows are found from the fuel flow alone",
+}
+
+
+@dataclass(frozen=True)
+class ChannelRow:
+    channel: str  # as the file names it (a DBC signal, an ECU variable, a bench channel)
+    contract: str  # the contract name the analysis reads it as ("" if none)
+    unit: str  # as the file gives it
+    contract_unit: str  # what the analysis converts it to
+    rate_hz: float | None
+    samples: int
+    source: str  # "CAN EMS_1", "ECU 10ms", ...
+
+
+@dataclass(frozen=True)
+class Inventory:
+    path: Path
+    rows: list[ChannelRow]
+    missing: dict[str, str]  # contract name -> what the analysis misses without it
+    unmatched: list[str]  # map entries that match no channel: "contract -> pattern"
+    ambiguous: list[str]  # map entries that match several channels
+
+    def as_dict(self) -> dict:
+        return {"run": str(self.path), "channels": [asdict(r) for r in self.rows], "missing": self.missing,
+                "map_unmatched": self.unmatched, "map_ambiguous": self.ambiguous}
+
+
+def _rate_hz(series: Series) -> float | None:
+    t = series.time_s[np.isfinite(series.values)]
+    if t.size < 2:
+        return None
+    step = float(np.median(np.diff(t[:10_000])))
+    return round(1.0 / step, 2) if step > 0 else None
+
+
+def _resolved(series: dict[str, Series], channel_map: channels.ChannelMap | None) -> tuple[dict, list, list]:
+    """channel -> contract name, and the map entries that match nothing or several channels."""
+    contract = {name: name for name in series if name in channels.CONTRACT_UNITS}
+    unmatched, ambiguous = [], []
+    for entry in channel_map.entries if channel_map is not None else ():
+        found = [name for name in series if entry.matches(name)]
+        if len(found) == 1:
+            contract = {k: v for k, v in contract.items() if v != entry.contract} | {found[0]: entry.contract}
+        else:
+            (unmatched if not found else ambiguous).append(f"{entry.contract} -> {entry.pattern}")
+    return contract, unmatched, ambiguous
+
+
+def inventory(path: Path) -> Inventory:
+    """The run's channels resolved with the active channel map (``channels.using``)."""
+    loaded = load_run(path)
+    series = decode(loaded.frames, loaded.signals, loaded.dbc, loaded.origin_ns).series
+    series.pop(names.FUEL_COUNTER_UL, None)  # derived, not in the file
+    contract, unmatched, ambiguous = _resolved(series, channels.active())
+    entries = {e.contract: e for e in channels.active().entries} if channels.active() is not None else {}
+    rows = []
+    for name in sorted(series, key=lambda n: (n not in contract, series[n].source, n)):
+        s, role = series[name], contract.get(name, "")
+        entry = entries.get(role)
+        unit = entry.unit if entry is not None and entry.unit is not None and role != name else s.unit
+        rows.append(ChannelRow(name, role, unit, channels.CONTRACT_UNITS.get(role, ""), _rate_hz(s),
+                               int(np.isfinite(s.values).sum()), s.source))
+    found = set(contract.values())
+    missing = {name: what for name, what in MISSED.items() if name not in found}
+    return Inventory(path, rows, missing, unmatched, ambiguous)
