@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import fields
 
-from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, HOT_MAPS, WALL_TEMPERATURES
 from postproc.models.options import ModelOptions
 
 
@@ -30,6 +30,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                    help="wall temperature of eq. 10: the coolant (the paper), a cylinder-head thermocouple on "
                         "TC_Ch2, or the engine file's wall node driven by coolant, oil and fuel ([heat.wall], "
                         "fitted by fit-friction); the walls lead the coolant while the engine warms")
+    p.add_argument("--hot-map", choices=HOT_MAPS, default="engine",
+                   help="the hot fuel map: the engine file's [fuel_map], or one fitted on the hot phase's own running "
+                        "(Willans lines per speed band from the ECU's fuel flow; its slopes' error in the intervals)")
 
 
 def model_options(args: argparse.Namespace) -> ModelOptions:

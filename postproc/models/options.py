@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from coldphase.errors import BadInputError
-from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, HOT_MAPS, WALL_TEMPERATURES
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class ModelOptions:
     evo_loss: str = "linear"  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
     wall_temperature: str = "coolant"  # eq. 10's: the coolant, a head thermocouple, the wall node's estimate
     viscous_fraction: float | None = None  # share of hot friction that scales with viscosity (fit-motoring's)
+    hot_map: str = "engine"  # the engine file's fuel map, or "data": fitted on the hot phase (models/data_map.py)
 
     def __post_init__(self) -> None:
         if self.viscosity_exponent is not None and not 0 < self.viscosity_exponent < 1:
@@ -38,7 +39,8 @@ class ModelOptions:
         for what, value, allowed in (("EVO reference", self.evo_reference, EVO_REFERENCES),
                                      ("friction temperature", self.friction_temperature, FRICTION_TEMPERATURES),
                                      ("EVO loss", self.evo_loss, EVO_LOSSES),
-                                     ("wall temperature", self.wall_temperature, WALL_TEMPERATURES)):
+                                     ("wall temperature", self.wall_temperature, WALL_TEMPERATURES),
+                                     ("hot map", self.hot_map, HOT_MAPS)):
             if value not in allowed:
                 raise BadInputError(f"{what} {value!r}: use {' or '.join(allowed)}")
 

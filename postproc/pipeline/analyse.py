@@ -15,17 +15,20 @@ from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from coldphase.errors import DataError
 from postproc import names
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
 from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
+from postproc.models.data_map import DataMap, fit_hot_map
 from postproc.models.options import ModelOptions
 from postproc.pipeline.align import DT_S
 from postproc.pipeline.find import find
 from postproc.pipeline.inputs import checked, phase_inputs, phase_table
 from postproc.pipeline.load import LoadedRun, bags_of
-from postproc.pipeline.measured import ecu_fuel
+from postproc.pipeline.measured import MeasuredFuel, ecu_fuel
 from postproc.pipeline.notes import data_notes
 from postproc.pipeline.phases import following
 from postproc.pipeline.prepare import Progress, silent
@@ -75,22 +78,38 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
     inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
                          phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
+    engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path)
     with _naming_file(cold_path):
         model = run_model(inputs, engine, options)
     alternatives = alternative_shares(inputs, engine, options)
     scenarios = scenario_curves(inputs, engine, replace(options, viscosity_exponent=model.viscosity_exponent),
-                                engine.viscosity_exponent_sigma)
+                                engine.viscosity_exponent_sigma,
+                                {} if data_map is None else {"data map, slopes -1.96 sigma": data_map.low,
+                                                             "data map, slopes +1.96 sigma": data_map.high})
     sampling_g = sampling_halfwidth_g(inputs.cold, inputs.hot, engine.fuel_map, model.hot_scale, DT_S)
 
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
+    notes += [data_map.sentence()] if data_map is not None else []
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
                         cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs,
-                        clock=found.cold_file.clock)
+                        clock=found.cold_file.clock, data_map=data_map)
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)
     return analysis
+
+
+def _hot_map(options: ModelOptions, engine: EngineData, inputs: ModelInputs, hot_ecu: MeasuredFuel | None,
+             hot_path: Path) -> tuple[EngineData, DataMap | None]:
+    """The engine with the hot map fitted on the hot phase (``--hot-map data``), or as it is."""
+    if options.hot_map != "data":
+        return engine, None
+    if hot_ecu is None:
+        raise DataError(f"{hot_path}: --hot-map data needs the ECU's fuel flow ({names.INJ_FUEL} or "
+                        f"{names.FUEL_COUNTER}) in the hot phase")
+    fitted = fit_hot_map(inputs.hot, hot_ecu.ecu_g_s, float(np.max(engine.full_load_nm)))
+    return replace(engine, fuel_map=fitted.fuel_map), fitted
 
 
 def _simulated_or_stop(loaded: LoadedRun) -> None:

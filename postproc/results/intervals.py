@@ -69,10 +69,11 @@ def _other_choices(inputs: ModelInputs, options: ModelOptions) -> list[tuple[str
                      for w in wall_temperatures(inputs.cold, inputs.hot) if w != options.wall_temperature]
 
 
-def scenario_curves(inputs: ModelInputs, engine: EngineData, options: ModelOptions,
-                    i_sigma: float) -> dict[str, dict[str, np.ndarray]]:
+def scenario_curves(inputs: ModelInputs, engine: EngineData, options: ModelOptions, i_sigma: float,
+                    maps: dict[str, FuelMap] | None = None) -> dict[str, dict[str, np.ndarray]]:
     """Scenario name -> every share's cumulative fuel per row (g), so that an interval can be had at
-    any distance (shares_at); ``options`` carry the i the chosen model ran with."""
+    any distance (shares_at); ``options`` carry the i the chosen model ran with; ``maps``: other hot
+    maps the data allow (a map fitted on the run: its slopes at +- 1.96 sigma)."""
     dt_s, base = inputs.dt_s, options
     chosen = run_model(inputs, engine, base)
     out = {"chosen": _cumulative_g(chosen, dt_s)}
@@ -85,6 +86,8 @@ def scenario_curves(inputs: ModelInputs, engine: EngineData, options: ModelOptio
     for name, cols in (("map, even torque points", slice(None, None, 2)), ("map, odd torque points", slice(1, None, 2))):
         coarse = replace(engine, fuel_map=FuelMap(fmap.speed_rpm, fmap.torque_nm[cols], fmap.fuel_g_per_s[:, cols]))
         out[name] = _cumulative_g(run_model(inputs, coarse, base), dt_s)
+    for name, other_map in (maps or {}).items():
+        out[name] = _cumulative_g(run_model(inputs, replace(engine, fuel_map=other_map), base), dt_s)
     for name, m in structural.scenarios(inputs, engine, base).items():
         out[name] = _cumulative_g(m, dt_s)  # what the lab's data leave open (results/structural.py)
     # Every effect on the cold phase's operating points, the hot map on the same bag scale.

@@ -1,0 +1,49 @@
+"""The hot map fitted on the run's own hot phase (``--hot-map data``, postproc/models/data_map.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coldphase.errors import DataError
+from postproc.models.cold_phase import PhaseInputs
+from postproc.models.data_map import fit_hot_map
+
+EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
+
+
+def _phase(speed: np.ndarray, torque: np.ndarray, fuelled: np.ndarray) -> PhaseInputs:
+    nothing = np.zeros_like(speed)
+    return PhaseInputs(speed, torque, fuelled, nothing, nothing, nothing, nothing)
+
+
+def test_willans_lines_of_a_known_engine_are_found_and_cut_off_rows_left_out():
+    rng = np.random.default_rng(7)
+    speed = rng.uniform(900, 3500, 6000)
+    torque = rng.uniform(-10, 150, 6000)
+    truth = 0.15 + 0.00012 * speed + (0.0045 + 0.0000009 * speed) * torque  # g/s: friction + efficiency
+    fuelled = np.where(rng.random(6000) < 0.1, 0.0, 1.0)
+    fuel = np.where(fuelled > 0, truth, 0.0)  # cut-off rows burn nothing: they must not pull the lines down
+    fitted = fit_hot_map(_phase(speed, torque, fuelled), fuel, 160.0)
+    probe_n, probe_t = rng.uniform(1200, 3200, 500), rng.uniform(0, 140, 500)
+    want = 0.15 + 0.00012 * probe_n + (0.0045 + 0.0000009 * probe_n) * probe_t
+    np.testing.assert_allclose(fitted.fuel_map(probe_n, probe_t), want, rtol=0.03)
+    assert fitted.rows == int(fuelled.sum()) and fitted.rms_pct < 1.0
+    assert np.all(fitted.low.fuel_g_per_s[:, -1] <= fitted.fuel_map.fuel_g_per_s[:, -1])
+    with pytest.raises(DataError, match="too few"):
+        fit_hot_map(_phase(speed[:100], torque[:100], fuelled[:100]), fuel[:100], 160.0)
+
+
+def test_the_data_map_gives_the_true_maps_shares_within_half_a_point(ftp_runs, analysis_of):
+    """The simulated car at 25 degC: every effect's share with the map fitted on its own hot phase within
+    0.5 pt of the share with the engine file's map, which lies inside the data map's interval."""
+    run = ftp_runs[25.0]
+    engine_map, data_map = analysis_of(run), analysis_of(run, hot_map="data")
+    want, got = engine_map.shares_pct(), data_map.shares_pct()
+    for effect in EFFECTS:
+        assert got[effect] == pytest.approx(want[effect], abs=0.5), effect
+        lo, hi = data_map.intervals_pct[effect]
+        assert lo <= want[effect] <= hi, effect
+    assert data_map.data_map.rms_pct < 10.0
+    assert np.all(np.diff(data_map.engine.fuel_map.fuel_g_per_s, axis=1) >= 0)  # more torque, more fuel
+    assert any("hot map fitted on the hot phase" in n for n in data_map.notes)
