@@ -60,7 +60,7 @@ def _band_fit(speed: np.ndarray, torque: np.ndarray, fuel: np.ndarray) -> tuple[
     """(median speed, [a, b, c], their standard errors, residual sum of squares) of one band."""
     centre = float(np.median(speed))
     design = np.column_stack([np.ones_like(torque), torque, speed - centre])
-    coef, residual, rank, _ = np.linalg.lstsq(design, fuel, rcond=None)
+    coef = np.linalg.lstsq(design, fuel, rcond=None)[0]
     resid = fuel - design @ coef
     dof = max(fuel.size - 3, 1)
     sigma2 = float(resid @ resid) / dof

@@ -67,7 +67,7 @@ def prepare(path: Path, report: Progress = silent, share: tuple[float, float] = 
         report(f"aligning {Path(ecu).name} on {path.name}", start + 0.4 * width)
         merged = with_ecu(loaded, decoded, Path(ecu))
         decoded, clock = merged.decoded, merged.clock
-    elif channels.active() is not None:  # a channel map (postproc/pipeline/channels.py): the file's names -> the contract's
+    elif channels.active() is not None:  # a channel map (pipeline/channels.py): the file's names -> the contract's
         decoded.series, mapped = channels.apply(decoded.series, channels.active(), path)
         decoded.notes.extend(mapped)
     table = align(decoded.series, DT_S, columns=columns,

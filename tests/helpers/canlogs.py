@@ -9,8 +9,9 @@ import can
 import numpy as np
 
 from coldphase import testsheet
-from coldphase.records import FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FrameBatch, SignalBatch
-from coldphase.runfile import open_writer, read_run
+from coldphase.records import (FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FrameBatch,
+                               SignalBatch)
+from coldphase.runfile import open_writer
 from coldphase.runfile.base import RunData
 
 WRITERS = {".blf": can.BLFWriter, ".asc": can.ASCWriter, ".trc": can.TRCWriter, ".log": can.CanutilsLogWriter}
@@ -78,10 +79,6 @@ def write_ecu_file(run: RunData, path: Path, offset_s: float = 0.0, drift_ppm: f
             stamps = origin + np.rint(offset_s * 1e9 + since * (1 + drift_ppm * 1e-6)).astype(np.int64)
             writer.write_signals(SignalBatch(batch.raster, batch.names, stamps, batch.values[keep], batch.units))
     return path
-
-
-def load(path: Path) -> RunData:
-    return read_run(path)
 
 
 def write_mcap(run: RunData, path: Path) -> Path:

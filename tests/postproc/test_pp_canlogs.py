@@ -29,7 +29,8 @@ OFFSET_S, DRIFT_PPM = 3.7, 50.0
 
 @pytest.fixture(scope="module")
 def lab(ftp_runs, tmp_path_factory) -> dict[str, Path]:
-    """The reference run file, the four logs, and the ECU file on the log's clock and on one 3.7 s ahead, 50 ppm fast."""
+    """The reference run file, the four logs (and their first minute), and the ECU file on the log's clock and
+    on one 3.7 s ahead, 50 ppm fast."""
     out = tmp_path_factory.mktemp("canlogs")
     run = canlogs.decimated(read_run(ftp_runs[25.0]))
     files = {"ref": canlogs.write_mcap(run, out / "ref.mcap"),
