@@ -15,17 +15,20 @@ from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from coldphase.errors import DataError
 from postproc import names
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
 from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
+from postproc.models.data_map import DataMap, fit_hot_map
 from postproc.models.options import ModelOptions
 from postproc.pipeline.align import DT_S
 from postproc.pipeline.find import find
 from postproc.pipeline.inputs import checked, phase_inputs, phase_table
-from postproc.pipeline.load import bags_of
-from postproc.pipeline.measured import ecu_fuel
+from postproc.pipeline.load import LoadedRun, bags_of
+from postproc.pipeline.measured import MeasuredFuel, ecu_fuel
 from postproc.pipeline.notes import data_notes
 from postproc.pipeline.phases import following
 from postproc.pipeline.prepare import Progress, silent
@@ -45,17 +48,20 @@ def _naming_file(path: Path) -> Iterator[None]:
 
 def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_path: str | Path | None = None,
             options: ModelOptions = ModelOptions(), loop: LoopOptions = LoopOptions(),
-            progress: Progress | None = None) -> Analysis:
+            progress: Progress | None = None, ecu_path: str | Path | None = None) -> Analysis:
     """The paper's cold-phase analysis of one FTP-75 recording, or of a cold and a separate hot file.
 
     ``engine_path`` None takes the simulated vehicle's engine file; ``options`` choose beyond
     the paper and override the engine file's i and UA (models/options.py); ``loop`` holds the
-    residual loop's bars.
+    residual loop's bars; ``ecu_path`` the ECU's variables in a second file beside a CAN log.
     """
     report = progress or silent
     cold_path = Path(run_path)
     engine = load_engine(engine_path)
-    found = find(cold_path, None if hot_path is None else Path(hot_path), report)
+    found = find(cold_path, None if hot_path is None else Path(hot_path), report,
+                 None if ecu_path is None else Path(ecu_path))
+    if engine_path is None:
+        _simulated_or_stop(found.cold_file.loaded)
     cold_file, hot_file = found.cold_file, found.hot_file
     hot_path = found.hot_phase.source
     bags = bags_of(cold_file.loaded.test, str(cold_path), hot_file.loaded.test if hot_file is not cold_file else None)
@@ -72,21 +78,50 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
     inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
                          phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
+    engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path)
     with _naming_file(cold_path):
         model = run_model(inputs, engine, options)
     alternatives = alternative_shares(inputs, engine, options)
     scenarios = scenario_curves(inputs, engine, replace(options, viscosity_exponent=model.viscosity_exponent),
-                                engine.viscosity_exponent_sigma)
+                                engine.viscosity_exponent_sigma,
+                                {} if data_map is None else {"data map, slopes -1.96 sigma": data_map.low,
+                                                             "data map, slopes +1.96 sigma": data_map.high})
     sampling_g = sampling_halfwidth_g(inputs.cold, inputs.hot, engine.fuel_map, model.hot_scale, DT_S)
 
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
+    notes += [data_map.sentence()] if data_map is not None else []
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
-                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs)
+                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs,
+                        clock=found.cold_file.clock, data_map=data_map)
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)
     return analysis
+
+
+def _hot_map(options: ModelOptions, engine: EngineData, inputs: ModelInputs, hot_ecu: MeasuredFuel | None,
+             hot_path: Path) -> tuple[EngineData, DataMap | None]:
+    """The engine with the hot map fitted on the hot phase (``--hot-map data``), or as it is."""
+    if options.hot_map != "data":
+        return engine, None
+    if hot_ecu is None:
+        raise DataError(f"{hot_path}: --hot-map data needs the ECU's fuel flow ({names.INJ_FUEL} or "
+                        f"{names.FUEL_COUNTER}) in the hot phase")
+    fitted = fit_hot_map(inputs.hot, hot_ecu.ecu_g_s, float(np.max(engine.full_load_nm)))
+    return replace(engine, fuel_map=fitted.fuel_map), fitted
+
+
+def _simulated_or_stop(loaded: LoadedRun) -> None:
+    """The simulated vehicle's engine file is the default only for the simulated vehicle: for
+    another car it would make up the engine, and the report would not say so."""
+    if loaded.from_simulator:
+        return
+    who = (loaded.test.get("test") or {}).get("vehicle") or loaded.recorder.get("name") \
+        or loaded.recorder.get("recorder") or "not named"
+    raise DataError(f"{loaded.path}: not a run of `daq simulate` (vehicle: {who}), and no --engine given: the "
+                    "simulated vehicle's engine file would stand in for this car's; give the lab's with --engine "
+                    "(docs/engine-file.md)")
 
 
 def with_residual(a: Analysis, loop: LoopOptions = LoopOptions()) -> Analysis:
