@@ -7,7 +7,11 @@ collects below this folder too, and Python under QEMU TCG is slow to import pand
 
 from __future__ import annotations
 
+import atexit
 import json
+import os
+import shutil
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -16,6 +20,14 @@ import pytest
 # Folders whose tests share costly session fixtures (simulated runs, a Dask cluster) or session state
 # (the fault table): under pytest-xdist (scripts/test.sh: -n 2 --dist loadgroup) each runs on one worker.
 ONE_WORKER_FOLDERS = ("batch", "beyond", "faults", "postproc", "residual")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Parsed A2Ls (daq/a2l_cache.py) go to a folder of this run, not the user's ~/.cache."""
+    if not os.environ.get("COLDPHASE_CACHE_DIR"):
+        folder = tempfile.mkdtemp(prefix="coldphase-test-cache-")
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        os.environ["COLDPHASE_CACHE_DIR"] = folder
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -50,17 +50,18 @@ def plan_lists(a2l: A2lDatabase, requests: list[MeasureRequest]) -> list[Planned
         raise BadInputError("nothing to measure over XCP (give --measure or a measurement file)")
     by_channel: dict[int, PlannedList] = {}
     for request in requests:
-        measurement = a2l.measurement(request.name)
-        if request.raster is not None:
-            event = a2l.event(request.raster)
-        elif measurement.default_events:
-            event = a2l.event(str(measurement.default_events[0]))
-        else:
-            raise BadInputError(f"{request.name} has no default XCP event in {a2l.path.name}: "
-                                f"give one, e.g. {request.name}@{a2l.events[0].name if a2l.events else '10ms'}")
-        planned = by_channel.setdefault(event.channel, PlannedList(event, []))
-        if measurement not in planned.measurements:
-            planned.measurements.append(measurement)
+        for measurement in a2l.resolve(request.name):  # an array or structure: each of its values
+            if request.raster is not None:
+                event = a2l.event(request.raster)
+            elif measurement.default_events:
+                event = a2l.event(str(measurement.default_events[0]))
+            else:
+                example = a2l.events[0].name if a2l.events else "10ms"
+                raise BadInputError(f"{request.name} has no default XCP event in {a2l.path.name}: "
+                                    f"give one, e.g. {request.name}@{example}")
+            planned = by_channel.setdefault(event.channel, PlannedList(event, []))
+            if measurement not in planned.measurements:
+                planned.measurements.append(measurement)
     return list(by_channel.values())
 
 

@@ -1,0 +1,151 @@
+"""The parsed A2L, kept on disk keyed by the file's SHA-256, so only the first start parses.
+
+pya2ldb turns an A2L into an SQLite database (``.a2ldb``), which takes ~2 s for a small
+file and ~90 s for 50,000 measurements (benchmarks/bench_a2l.py), and importing pya2l
+itself costs ~1.7 s (SQLAlchemy's ORM). So pya2l runs only to build the database; every
+start, the first included, then reads it with the standard library's sqlite3 (pya2ldb's
+table layout, pinned by the version in the entry's name; tests/xcp/test_a2l_corpus.py
+reads every kind of object back), which opens in milliseconds.
+
+Where: ``$COLDPHASE_CACHE_DIR``, else ``$XDG_CACHE_HOME/coldphase``, else
+``~/.cache/coldphase``, in ``a2l/<sha256>-v<format>-pya2ldb<version>/``: beside the A2L
+was the other choice, but A2Ls often sit in read-only or shared folders, and the hash
+key survives copies and renames. An entry is built in a temporary folder and renamed
+into place, so two recorders starting at once never see half an entry; the newest
+``KEEP`` entries are kept. With no writable cache folder the A2L is parsed into a
+temporary folder for this run only (one warning).
+
+pya2l's IF_DATA parser (the A2L's own A2ML) needs its ORM session: the module's
+``IF_DATA XCP`` is parsed while building and stored beside the database (``xcp.json``,
+written last: an entry without it is incomplete and rebuilt).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import logging
+import os
+import shutil
+import sqlite3
+import sys
+import tempfile
+import time
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+from coldphase.errors import BadInputError
+
+FORMAT = 1  # bump when what is stored changes
+KEEP = 8  # cache entries kept (a 50,000-measurement A2L takes ~17 MB)
+LOUD_BYTES = 1 << 20  # a first parse of a larger A2L takes long enough to say so on stderr
+log = logging.getLogger("daq.a2l")
+
+
+def cache_root() -> Path:
+    if os.environ.get("COLDPHASE_CACHE_DIR"):
+        return Path(os.environ["COLDPHASE_CACHE_DIR"]) / "a2l"
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "coldphase" / "a2l"
+
+
+def digest_a2l(path: Path) -> str:
+    """SHA-256 of the file; a file without ``/begin PROJECT`` is not an A2L (BadInputError)."""
+    sha, seen, tail = hashlib.sha256(), False, b""
+    try:
+        with path.open("rb") as file:
+            while chunk := file.read(1 << 20):
+                sha.update(chunk)
+                seen = seen or b"/begin PROJECT" in tail + chunk
+                tail = chunk[-16:]
+    except OSError as error:
+        raise BadInputError(f"cannot read A2L {path}: {error.strerror}") from error
+    if not seen:
+        raise BadInputError(f"{path}: not an A2L file (no /begin PROJECT)")
+    return sha.hexdigest()
+
+
+def open_a2l(path: Path) -> tuple[sqlite3.Connection, dict[str, Any], Path]:
+    """(read-only database, the module's IF_DATA XCP, cache entry) for ``path``, parsing it if needed."""
+    entry = cache_root() / f"{digest_a2l(path)}-v{FORMAT}-pya2ldb{version('pya2ldb')}"
+    if not (entry / "xcp.json").exists():
+        try:
+            entry.parent.mkdir(parents=True, exist_ok=True)
+            _build(path, entry)
+            _prune(entry.parent)
+        except OSError as error:
+            if not isinstance(error, PermissionError) and not _unwritable(entry.parent):
+                raise
+            log.warning("no writable cache folder (%s): the A2L is parsed for this run only", error)
+            entry = Path(tempfile.mkdtemp(prefix="coldphase-a2l-")) / "entry"
+            _build(path, entry)
+    with contextlib.suppress(OSError):
+        os.utime(entry)  # most recently used: kept by _prune
+    xcp = json.loads((entry / "xcp.json").read_text())
+    db = sqlite3.connect(f"file:{entry / 'a2l.a2ldb'}?mode=ro", uri=True, check_same_thread=False)
+    return db, xcp, entry
+
+
+def _unwritable(folder: Path) -> bool:
+    return not os.access(folder if folder.exists() else folder.parent, os.W_OK)
+
+
+def _build(path: Path, entry: Path) -> None:
+    """Parse with pya2l into a temporary folder beside ``entry``, then rename it into place."""
+    size = path.stat().st_size
+    say = _say if size > LOUD_BYTES else log.info
+    say(f"reading {path.name} ({size / 1e6:.1f} MB) with pya2ldb; cached for the next start in {entry.parent}")
+    started = time.monotonic()
+    work = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=entry.parent))
+    try:
+        session = _import(path, work)
+        from daq.a2l_ifdata import module_if_data  # pya2l is loaded by now
+
+        xcp = module_if_data(session)
+        session.close()
+        database = next(work.glob("*.a2ldb"))
+        with contextlib.closing(sqlite3.connect(database)) as db:
+            db.execute("PRAGMA journal_mode=DELETE")  # fold the WAL in: the entry is opened read-only
+        database.rename(work / "a2l.a2ldb")
+        (work / "xcp.json").write_text(json.dumps(xcp, default=str))
+        try:
+            work.rename(entry)
+        except OSError:  # another recorder built it meanwhile
+            if not (entry / "xcp.json").exists():
+                raise
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    say(f"{path.name} read in {time.monotonic() - started:.1f} s")
+
+
+def _say(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _import(path: Path, folder: Path) -> Any:
+    # pya2l installs rich's traceback hook on import and logs to stdout through rich:
+    # keep the process's hook and the recorder's stdout ours.
+    hook = sys.excepthook
+    try:
+        import pya2l
+    finally:
+        sys.excepthook = hook
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            session = pya2l.import_a2l(str(path), progress_bar=False, loglevel="ERROR", output_dir=folder)
+    except Exception as error:  # pya2l raises plain Exceptions for syntax errors
+        raise BadInputError(f"{path}: not a readable A2L: {error}") from error
+    for name in list(logging.root.manager.loggerDict):  # its IF_DATA parser logs each tag it cannot read
+        if name == "pya2l" or name.startswith("pya2l."):
+            logging.getLogger(name).disabled = True
+    return session
+
+
+def _prune(root: Path) -> None:
+    entries = sorted((p for p in root.iterdir() if p.is_dir() and not p.name.startswith(".")),
+                     key=lambda p: p.stat().st_mtime, reverse=True)
+    for old in entries[KEEP:]:
+        shutil.rmtree(old, ignore_errors=True)
