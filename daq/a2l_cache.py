@@ -28,6 +28,7 @@ import io
 import json
 import logging
 import os
+import re
 import shutil
 import sqlite3
 import sys
@@ -43,6 +44,7 @@ FORMAT = 1  # bump when what is stored changes
 KEEP = 8  # cache entries kept (a 50,000-measurement A2L takes ~17 MB)
 LOUD_BYTES = 1 << 20  # a first parse of a larger A2L takes long enough to say so on stderr
 log = logging.getLogger("daq.a2l")
+_INCLUDE = re.compile(rb'/include\s+"?([^"\s]+)"?')
 
 
 def cache_root() -> Path:
@@ -53,19 +55,32 @@ def cache_root() -> Path:
 
 
 def digest_a2l(path: Path) -> str:
-    """SHA-256 of the file; a file without ``/begin PROJECT`` is not an A2L (BadInputError)."""
-    sha, seen, tail = hashlib.sha256(), False, b""
+    """SHA-256 of the file and of the files it ``/include``s; without ``/begin PROJECT`` it is not an A2L."""
+    sha = hashlib.sha256()
+    seen, includes = _hash_file(path, sha)
+    if not seen:
+        raise BadInputError(f"{path}: not an A2L file (no /begin PROJECT)")
+    for name in sorted(includes):
+        included = path.parent / name
+        if included.is_file():  # a missing one is pya2l's to report
+            sha.update(name.encode())
+            _hash_file(included, sha)
+    return sha.hexdigest()
+
+
+def _hash_file(path: Path, sha: Any) -> tuple[bool, set[str]]:
+    seen, includes, tail = False, set(), b""
     try:
         with path.open("rb") as file:
             while chunk := file.read(1 << 20):
                 sha.update(chunk)
-                seen = seen or b"/begin PROJECT" in tail + chunk
-                tail = chunk[-16:]
+                window = tail + chunk
+                seen = seen or b"/begin PROJECT" in window
+                includes.update(m.decode("latin-1") for m in _INCLUDE.findall(window))
+                tail = chunk[-300:]
     except OSError as error:
         raise BadInputError(f"cannot read A2L {path}: {error.strerror}") from error
-    if not seen:
-        raise BadInputError(f"{path}: not an A2L file (no /begin PROJECT)")
-    return sha.hexdigest()
+    return seen, includes
 
 
 def open_a2l(path: Path) -> tuple[sqlite3.Connection, dict[str, Any], Path]:
@@ -77,8 +92,6 @@ def open_a2l(path: Path) -> tuple[sqlite3.Connection, dict[str, Any], Path]:
             _build(path, entry)
             _prune(entry.parent)
         except OSError as error:
-            if not isinstance(error, PermissionError) and not _unwritable(entry.parent):
-                raise
             log.warning("no writable cache folder (%s): the A2L is parsed for this run only", error)
             entry = Path(tempfile.mkdtemp(prefix="coldphase-a2l-")) / "entry"
             _build(path, entry)
@@ -87,10 +100,6 @@ def open_a2l(path: Path) -> tuple[sqlite3.Connection, dict[str, Any], Path]:
     xcp = json.loads((entry / "xcp.json").read_text())
     db = sqlite3.connect(f"file:{entry / 'a2l.a2ldb'}?mode=ro", uri=True, check_same_thread=False)
     return db, xcp, entry
-
-
-def _unwritable(folder: Path) -> bool:
-    return not os.access(folder if folder.exists() else folder.parent, os.W_OK)
 
 
 def _build(path: Path, entry: Path) -> None:
