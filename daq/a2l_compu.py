@@ -65,7 +65,8 @@ class Conversion:
     def describe(self) -> str:
         """One line for ``daq a2l info``: the kind and its parameters."""
         if self.kind == "LINEAR":
-            return f"LINEAR {self.coeffs[0]:g}*x + {self.coeffs[1]:g}"
+            a, b = self.coeffs
+            return f"LINEAR {a:g}*x {'-' if b < 0 else '+'} {abs(b):g}"
         if self.kind == "RAT_FUNC":
             return "RAT_FUNC " + " ".join(f"{c:g}" for c in self.coeffs)
         if self.kind in ("TAB_INTP", "TAB_NOINTP"):
