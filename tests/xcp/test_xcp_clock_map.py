@@ -15,7 +15,7 @@ def test_fit_recovers_rate_and_offset_under_one_sided_jitter() -> None:
     true_rate = 0.1 * (1 + 50e-6)  # 10x speed-up, crystal 50 ppm fast
     sent = T0 + (true_rate * ecu).astype(np.int64)
     delay = 80_000 + rng.exponential(300_000, len(ecu)).astype(np.int64)  # >= 80 us, mostly < 1 ms
-    clock = ClockMap()
+    clock = ClockMap(nominal_rate=0.1)  # as the source gives it: 1 / --time-scale
     for start in range(0, len(ecu), 100):  # fed batch by batch as the source does
         clock.add(ecu[start:start + 100], (sent + delay)[start:start + 100])
     assert abs(clock.rate / true_rate - 1) < 2e-6
@@ -35,7 +35,7 @@ def test_a_burst_at_the_start_does_not_flatten_the_clock() -> None:
     ecu = np.arange(100) * 10_000_000
     clock = ClockMap(nominal_rate=0.1)
     clock.add(ecu, np.full(100, T0 + int(0.1002 * ecu[-1]) + 50_000))
-    assert clock.rate == 0.1 * (1 - 0.01) and not clock.trusted  # held at the tolerance, not ~0
+    assert clock.rate == 0.1 and not clock.trusted  # one bin of receive time: the nominal rate is kept, not ~0
     assert np.all(np.diff(clock.map(ecu)) > 0.98e6)  # 10 ms of ECU time ~ 1 ms at 10x
     later = np.arange(100, 2_100) * 10_000_000  # then 2 s of regular arrivals: the fit takes over
     clock.add(later, T0 + (later * 0.1002).astype(np.int64) + 50_000)

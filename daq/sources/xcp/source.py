@@ -162,7 +162,8 @@ class XcpSource:
     def stats(self) -> dict[str, Any]:
         return {
             "endpoint": self.endpoint, "reconnects": self.reconnects, "unknown_packets": self.unknown_packets,
-            "clock_rate": self._clock.rate,
+            "clock_rate": self._clock.rate, "clock_mapping_error_ms": round(self._clock.mapping_error_ns / 1e6, 4),
+            "clock_max_lag_ms": round(self._clock.max_lag_ns / 1e6, 4),
             "rasters": {p.event.name: s.summary() for p, s in zip(self.plan, self._stats)},
         }
 
