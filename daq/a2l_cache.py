@@ -147,10 +147,16 @@ def _import(path: Path, folder: Path) -> Any:
             session = pya2l.import_a2l(str(path), progress_bar=False, loglevel="ERROR", output_dir=folder)
     except Exception as error:  # pya2l raises plain Exceptions for syntax errors
         raise BadInputError(f"{path}: not a readable A2L: {error}") from error
-    for name in list(logging.root.manager.loggerDict):  # its IF_DATA parser logs each tag it cannot read
+    quiet_pya2l()
+    return session
+
+
+def quiet_pya2l() -> None:
+    """pya2l logs (through rich) each IF_DATA tag and formula it cannot read; what the recorder needs
+    is checked here and named in one line instead."""
+    for name in list(logging.root.manager.loggerDict):
         if name == "pya2l" or name.startswith("pya2l."):
             logging.getLogger(name).disabled = True
-    return session
 
 
 def _prune(root: Path) -> None:

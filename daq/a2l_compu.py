@@ -59,8 +59,19 @@ class Conversion:
     def _formula(self, x: np.ndarray) -> np.ndarray:
         from pya2l.functions import Formula  # 1.7 s: only for a FORM actually measured
 
-        result = Formula(self.formula, system_constants=dict(self.constants)).int_to_physical(x)
-        return np.broadcast_to(np.asarray(result, dtype=np.float64), x.shape).copy()
+        from daq.a2l_cache import quiet_pya2l
+
+        quiet_pya2l()  # it logs a formula it cannot evaluate, and returns []
+        try:
+            result = np.asarray(Formula(self.formula, system_constants=dict(self.constants)).int_to_physical(x),
+                                dtype=np.float64)
+        except (ImportError, KeyError, ValueError) as error:  # pya2ldb[compute] missing, unknown sysc(...)
+            raise BadInputError(f"COMPU_METHOD {self.name}: FORM {self.formula!r} cannot be evaluated "
+                                f"({type(error).__name__}: {error})") from None
+        if result.size not in (1, x.size):
+            raise BadInputError(f"COMPU_METHOD {self.name}: FORM {self.formula!r} cannot be evaluated "
+                                f"(pya2l's formula interpreter rejects it)")
+        return np.broadcast_to(result, x.shape).copy()
 
     def describe(self) -> str:
         """One line for ``daq a2l info``: the kind and its parameters."""
@@ -104,7 +115,12 @@ def read_conversion(db: sqlite3.Connection, name: str, origin: str) -> Conversio
         if formula is None:
             raise BadInputError(f"{where} has no FORMULA")
         constants = tuple(db.execute("SELECT name, value FROM system_constant"))
-        return Conversion(name, kind, unit, formula=formula[0], constants=constants)
+        conversion = Conversion(name, kind, unit, formula=formula[0], constants=constants)
+        try:
+            conversion.to_physical(np.ones(1))  # a formula that cannot be evaluated fails here, before DAQ starts
+        except BadInputError as error:
+            raise BadInputError(f"{origin}: {error}") from None
+        return conversion
     if kind in ("TAB_INTP", "TAB_NOINTP", "TAB_VERB"):
         return _table(db, name, kind, unit, rid, where)
     return Conversion(name, kind, unit)
