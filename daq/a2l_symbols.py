@@ -68,10 +68,6 @@ class A2lMeasurement:
     def size(self) -> int:
         return self.dtype.itemsize
 
-    @property
-    def is_integer(self) -> bool:
-        return self.dtype.kind in "iu"
-
     def to_physical(self, raw: np.ndarray) -> np.ndarray:
         """Raw ECU values -> physical, through BIT_MASK (masked, shifted down) and the COMPU_METHOD."""
         raw = np.asarray(raw)

@@ -79,7 +79,7 @@ def test_bit_mask_64_bit_types_and_every_optional_keyword(arrays) -> None:
     assert arrays.measurement("Gear").to_physical(np.array([0x00, 0x35, 0x7F, 0xF0])).tolist() == [0, 3, 7, 7]
     odometer = arrays.measurement("Odometer")
     assert (odometer.address, odometer.extension, odometer.datatype, odometer.unit) == (0x1400, 2, "A_UINT64", "m")
-    assert (odometer.xcp_type, odometer.size, odometer.is_integer, odometer.default_events) == ("U64", 8, True, (5,))
+    assert (odometer.xcp_type, odometer.size, odometer.dtype, odometer.default_events) == ("U64", 8, "<u8", (5,))
     assert arrays.measurement("Offset").xcp_type == "I64"
 
 
