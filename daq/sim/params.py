@@ -74,13 +74,18 @@ class EngineParams:
     retard_deg: tuple[float, ...] = (0, 5, 10, 15, 20, 25, 30, 35)
     retard_eta_loss: tuple[float, ...] = (0.0, 0.01, 0.04, 0.085, 0.15, 0.23, 0.32, 0.41)
     evo_hot_deg: float = -40.0           # exhaust valve opening, deg from BDC (negative = before)
-    # Catalyst heating after a cold start.
+    # Catalyst heating after a cold start (the ECU's calibration, daq/sim/ecu/calibration.py, can override
+    # every cat_heat_* value and the two cold-start amplitudes below).
+    cat_heat_enable: float = 1.0
     cat_heat_max_coolant_degc: float = 45.0
     cat_heat_duration_s_at_25c: float = 80.0
     cat_heat_duration_s_per_k_colder: float = 0.8
     cat_heat_retard_deg: float = 23.0
     cat_heat_evo_advance_deg: float = 12.0
     cat_heat_ramp_s: float = 10.0
+    # Amplitudes of the cold-start effects raised_idle and cold_enrichment (daq/sim/vehicle/effects.py).
+    idle_raise_cold_rpm: float = 380.0
+    cold_enrich_factor: float = 0.10
     # ECU's injector-based fuel estimate: reads low, as real ones do.
     injector_estimate_bias: float = -0.032
     injector_estimate_noise: float = 0.004

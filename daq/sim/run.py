@@ -36,6 +36,9 @@ class SimConfig:
     physics: tuple[str, ...] = ()  # richer physics than the paper's, daq.sim.vehicle.engine.PHYSICS
     head_thermocouple: bool = False  # the lab keeps its dyno head thermocouple (TC_Ch2) on for drives too
     bag_noise_pct: float = 0.3
+    # The ECU's calibration where it differs from the car's own: (EngineParams field, value) pairs,
+    # daq.sim.ecu.calibration.engine_overrides() of what the working page holds at the start.
+    calibration: tuple[tuple[str, float], ...] = ()
     start_epoch_s: float = 1_767_225_600.0  # 2026-01-01T00:00:00Z: runs are reproducible to the byte
     model: VehicleModel = field(default_factory=VehicleModel)
 

@@ -39,6 +39,8 @@ def build_truth(config: SimConfig, columns: dict[str, np.ndarray], segments: lis
     truth = {"phases": phases, "bags": bags, "effects_on": list(config.effects),
              "viscosity_exponent": config.viscosity_exponent, "ambient_degc": config.ambient_degc,
              "seed": config.seed}
+    if config.calibration:
+        truth["calibration"] = dict(config.calibration)
     if config.physics:
         truth["physics_on"] = list(config.physics)
     if "phase1" in phases and "phase3" in phases:

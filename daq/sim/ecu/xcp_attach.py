@@ -14,6 +14,7 @@ from coldphase.errors import BadInputError, DeviceError
 from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT, generate_a2l
 from daq.sim.ecu.memory import EcuMemory
 from daq.sim.ecu.xcp_slave import XcpSlave
+from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 
 
 def parse_spec(spec: str | list[str], default_port: int = ETH_PORT) -> list[tuple[str, int | None]]:
@@ -39,9 +40,9 @@ def parse_spec(spec: str | list[str], default_port: int = ETH_PORT) -> list[tupl
 
 
 def start_slaves(memory: EcuMemory, spec: str | list[str], *, host: str = ETH_ADDRESS, port: int = ETH_PORT,
-                 bus: can.BusABC | None = None) -> list[XcpSlave]:
-    """One slave serving ``memory`` on every transport of ``spec``; call trigger_event on each."""
-    slave = XcpSlave(memory, generate_a2l())
+                 bus: can.BusABC | None = None, calibration: CalibrationPages | None = None) -> list[XcpSlave]:
+    """One slave serving ``memory`` (and ``calibration``) on every transport of ``spec``; call trigger_event on each."""
+    slave = XcpSlave(memory, generate_a2l(), calibration)
     try:
         for name, item_port in parse_spec(spec, port):
             if name == "udp":

@@ -67,11 +67,12 @@ class ChassisDyno:
                             (tc_loss_w, gear_loss_w, flows.rejected_w))
 
     def _key_on(self, t0: float) -> None:
-        """Engine start: a cold one (coolant below the catalyst-heating limit) heats the catalyst."""
+        """Engine start: a cold one (coolant below the catalyst-heating limit) heats the catalyst, unless
+        the calibration switched the strategy off."""
         car, ep = self.car, self.car.engine.p
         self.key_on_coolant_degc = car.state.coolant_degc
         self.key_on_s = t0
-        cold_start = car.state.coolant_degc < ep.cat_heat_max_coolant_degc
+        cold_start = ep.cat_heat_enable >= 0.5 and car.state.coolant_degc < ep.cat_heat_max_coolant_degc
         self.heating_s = car.engine.cat_heating_duration_s(car.config.ambient_degc) if cold_start else 0.0
         self.body.key_on()
         self.driver.key_on()

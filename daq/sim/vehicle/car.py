@@ -20,10 +20,11 @@ class Car:
     def __init__(self, config: SimConfig) -> None:
         model = config.model
         self.config = config
-        self.engine = Engine(replace(model.engine, viscosity_exponent=config.viscosity_exponent), config.physics)
+        params = replace(model.engine, viscosity_exponent=config.viscosity_exponent, **dict(config.calibration))
+        self.engine = Engine(params, config.physics)
         self.transmission = Transmission(model.vehicle)
         self.thermal = ThermalModel(model.thermal)
-        self.effects = make_effects(config.effects)
+        self.effects = make_effects(config.effects, params)
         self.rng = np.random.default_rng(config.seed)
         self.state = ThermalState.at(config.ambient_degc)
         self.sensor = CoolantSensor(config.ambient_degc, model.thermal.coolant_sensor_tau_s)

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from coldphase.errors import BadInputError
+from daq.sim.params import EngineParams
 
 
 @dataclass
@@ -58,8 +59,11 @@ class ColdEnrichment(Effect):
     name = "cold_enrichment"
     description = "lambda below 1 while the coolant is cold (wall film on cold ports and liners)"
 
+    def __init__(self, depth: float = 0.10) -> None:
+        self.depth = depth  # the ECU's ColdEnrichFactor
+
     def lambda_target(self, ctx: EffectContext) -> float:
-        return 1.0 - 0.10 * _ramp(ctx.coolant_degc, 52.0, 25.0)
+        return 1.0 - self.depth * _ramp(ctx.coolant_degc, 52.0, 25.0)
 
 
 class AlternatorRecharge(Effect):
@@ -83,8 +87,11 @@ class RaisedIdle(Effect):
     name = "raised_idle"
     description = "idle speed raised while the coolant is cold (catalyst heating, smooth running)"
 
+    def __init__(self, raise_rpm: float = 380.0) -> None:
+        self.raise_rpm = raise_rpm  # the ECU's IdleRaiseCold
+
     def idle_raise_rpm(self, ctx: EffectContext) -> float:
-        return 380.0 * _ramp(ctx.coolant_degc, 58.0, 30.0)
+        return self.raise_rpm * _ramp(ctx.coolant_degc, 58.0, 30.0)
 
 
 class ExhaustHeater(Effect):
@@ -107,12 +114,16 @@ EFFECTS: dict[str, type[Effect]] = {
 }
 
 
-def make_effects(names: list[str] | tuple[str, ...]) -> list[Effect]:
-    """The effects named, in that order; an unknown name is the user's one-line error."""
+def make_effects(names: list[str] | tuple[str, ...], engine: EngineParams | None = None) -> list[Effect]:
+    """The effects named, in that order, with the amplitudes the ECU's calibration gives (``engine``);
+    an unknown name is the user's one-line error."""
     unknown = [n for n in names if n not in EFFECTS]
     if unknown:
         raise BadInputError(f"unknown effect {unknown[0]!r}; known: {', '.join(sorted(EFFECTS))}")
-    return [EFFECTS[n]() for n in names]
+    engine = engine or EngineParams()
+    calibrated = {RaisedIdle.name: lambda: RaisedIdle(engine.idle_raise_cold_rpm),
+                  ColdEnrichment.name: lambda: ColdEnrichment(engine.cold_enrich_factor)}
+    return [calibrated[n]() if n in calibrated else EFFECTS[n]() for n in names]
 
 
 @dataclass(slots=True)

@@ -87,6 +87,31 @@ def _silence_pyxcp() -> None:
         logger.setLevel(logging.CRITICAL + 1)
 
 
+def pyxcp_application(a2l: A2lDatabase, transport_name: str, host: str | None, port: int | None,
+                      timeout_s: float) -> Any:
+    """pyxcp's configuration for ``transport_name`` ("can", "udp", "tcp"), ids and address from the
+    A2L's IF_DATA XCP unless ``host``/``port`` say otherwise; its own retries and logging off."""
+    transports = a2l.transports
+    general = {"disable_error_handling": True, "max_retries": 0, "connect_retries": 0}
+    if transport_name == "can":
+        if transports.can_id_master is None or transports.can_id_slave is None:
+            raise BadInputError(f"{a2l.path.name} has no XCP_ON_CAN with CAN_ID_MASTER and CAN_ID_SLAVE")
+        transport = {"CAN": {"can_id_master": transports.can_id_master, "can_id_slave": transports.can_id_slave}}
+    else:
+        default = transports.udp if transport_name == "udp" else transports.tcp
+        host = host or (default[0] if default else None)
+        port = port or (default[1] if default else None)
+        if host is None or port is None:
+            raise BadInputError(f"{a2l.path.name} has no XCP_ON_{transport_name.upper()}_IP: "
+                                "give --xcp-host and --xcp-port")
+        transport = {"Eth": {"host": host, "port": int(port), "protocol": transport_name.upper()}}
+    app = create_application_from_config({"Transport": transport, "General": general}, log_level=logging.CRITICAL)
+    _silence_pyxcp()
+    app.transport.layer = "CAN" if transport_name == "can" else "ETH"
+    app.transport.timeout = timeout_s
+    return app
+
+
 class XcpSource:
     def __init__(self, config: XcpSourceConfig) -> None:
         if config.transport not in TRANSPORTS:
@@ -112,27 +137,8 @@ class XcpSource:
 
     # ---- configuration -------------------------------------------------------------
     def _pyxcp_config(self) -> Any:
-        cfg, transports = self.config, self.a2l.transports
-        general = {"disable_error_handling": True, "max_retries": 0, "connect_retries": 0}
-        if cfg.transport == "can":
-            if transports.can_id_master is None or transports.can_id_slave is None:
-                raise BadInputError(f"{self.a2l.path.name} has no XCP_ON_CAN with CAN_ID_MASTER and CAN_ID_SLAVE")
-            transport = {"CAN": {"can_id_master": transports.can_id_master,
-                                 "can_id_slave": transports.can_id_slave}}
-        else:
-            default = transports.udp if cfg.transport == "udp" else transports.tcp
-            host = cfg.host or (default[0] if default else None)
-            port = cfg.port or (default[1] if default else None)
-            if host is None or port is None:
-                raise BadInputError(f"{self.a2l.path.name} has no XCP_ON_{cfg.transport.upper()}_IP: "
-                                    "give --xcp-host and --xcp-port")
-            transport = {"Eth": {"host": host, "port": int(port), "protocol": cfg.transport.upper()}}
-        app = create_application_from_config({"Transport": transport, "General": general},
-                                             log_level=logging.CRITICAL)
-        _silence_pyxcp()
-        app.transport.layer = "CAN" if cfg.transport == "can" else "ETH"
-        app.transport.timeout = cfg.command_timeout_s
-        return app
+        cfg = self.config
+        return pyxcp_application(self.a2l, cfg.transport, cfg.host, cfg.port, cfg.command_timeout_s)
 
     @property
     def endpoint(self) -> str:

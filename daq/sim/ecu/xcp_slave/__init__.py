@@ -1,4 +1,4 @@
-"""The simulated ECU as an XCP slave: its memory image served over UDP, TCP and CAN.
+"""The simulated ECU as an XCP slave: its memory image and calibration pages served over UDP, TCP and CAN.
 
 The simulator writes ``EcuMemory`` every 10 ms tick and then calls
 ``trigger_event(channel, ecu_time_ns)`` (event 0 "10ms" every tick, event 1 "100ms"
@@ -13,6 +13,7 @@ import can
 
 from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT
 from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.xcp_slave.clock import EcuClock
 from daq.sim.ecu.xcp_slave.protocol import ProtocolSession, SessionLimits
 from daq.sim.ecu.xcp_slave.transports import CanTransport, SlaveTransport, TcpTransport, UdpTransport
@@ -23,14 +24,15 @@ __all__ = ["XcpSlave"]
 class XcpSlave:
     """One ECU, any number of transports; each transport holds its own master session."""
 
-    def __init__(self, memory: EcuMemory, a2l_text: str) -> None:
+    def __init__(self, memory: EcuMemory, a2l_text: str, calibration: CalibrationPages | None = None) -> None:
         self.memory = memory
+        self.calibration = calibration if calibration is not None else CalibrationPages()  # one ECU: shared
         self.a2l_text = a2l_text
         self.clock = EcuClock()
         self._transports: list[SlaveTransport] = []
 
     def _session(self, limits: SessionLimits) -> ProtocolSession:
-        return ProtocolSession(self.memory, self.a2l_text, self.clock, limits)
+        return ProtocolSession(self.memory, self.a2l_text, self.clock, limits, calibration=self.calibration)
 
     # ``limits`` (optional) stands in for a smaller ECU: tests and benchmarks use it to
     # check that the master packs within what the slave reports.

@@ -15,8 +15,12 @@ import threading
 from dataclasses import dataclass
 from typing import Callable
 
+import zlib
+
 from daq.sim.ecu.a2l_gen import A2L_NAME, EVENTS, EventSpec
+from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave.cal_commands import MAX_BS, CalCommands
 from daq.sim.ecu.xcp_slave.clock import EcuClock
 from daq.sim.ecu.xcp_slave.daq import TIMESTAMP_SIZE, DaqEngine, DaqLimits
 from daq.sim.ecu.xcp_slave.errors import (
@@ -55,8 +59,10 @@ ALLOC_DAQ = 0xD5
 ALLOC_ODT = 0xD4
 ALLOC_ODT_ENTRY = 0xD3
 
+RESOURCE_CAL_PAG = 0x01
 RESOURCE_DAQ = 0x04
 COMM_MODE_OPTIONAL = 0x80
+COMM_OPTIONAL_MASTER_BLOCK = 0x01
 COMM_MODE_SLAVE_BLOCK = 0x40
 SESSION_DAQ_RUNNING = 0x40
 DAQ_PROPERTIES = 0x01 | 0x02 | 0x10  # dynamic, prescaler, timestamps
@@ -100,8 +106,9 @@ class ProtocolSession:
     """State of one master's session: connection, MTA and DAQ lists."""
 
     def __init__(self, memory: EcuMemory, a2l_text: str, clock: EcuClock, limits: SessionLimits,
-                 events: tuple[EventSpec, ...] = EVENTS) -> None:
+                 events: tuple[EventSpec, ...] = EVENTS, calibration: CalibrationPages | None = None) -> None:
         self.memory = memory
+        self.calibration = calibration if calibration is not None else CalibrationPages()
         self.clock = clock
         self.limits = limits
         self.events = events
@@ -112,7 +119,7 @@ class ProtocolSession:
             memory.contains,
         )
         self._ids = _id_texts(a2l_text)
-        self._mta_address = 0
+        self.mta_address = 0
         self._mta_blob: bytes | None = None  # set by GET_ID / GET_DAQ_EVENT_INFO: UPLOAD reads it
         self._handlers: dict[int, Callable[[bytes], list[bytes]]] = {
             CONNECT: self._connect, DISCONNECT: self._disconnect, GET_STATUS: self._get_status,
@@ -125,6 +132,7 @@ class ProtocolSession:
             GET_DAQ_RESOLUTION_INFO: self._get_daq_resolution_info,
             GET_DAQ_EVENT_INFO: self._get_daq_event_info, FREE_DAQ: self._free_daq,
             ALLOC_DAQ: self._alloc_daq, ALLOC_ODT: self._alloc_odt, ALLOC_ODT_ENTRY: self._alloc_odt_entry,
+            **CalCommands(self, self.calibration).handlers(),
         }
 
     # ---- entry points --------------------------------------------------------------
@@ -164,7 +172,7 @@ class ProtocolSession:
 
     # ---- helpers -------------------------------------------------------------------
     @staticmethod
-    def _args(packet: bytes, fmt: str) -> tuple:
+    def args(packet: bytes, fmt: str) -> tuple:
         """Parameters after the command byte, Intel order; a short packet is ERR_CMD_SYNTAX."""
         try:
             return struct.unpack_from("<" + fmt, packet, 1)
@@ -172,7 +180,7 @@ class ProtocolSession:
             raise XcpCommandError(ERR_CMD_SYNTAX, "packet too short") from None
 
     @staticmethod
-    def _ok(payload: bytes = b"") -> list[bytes]:
+    def ok(payload: bytes = b"") -> list[bytes]:
         return [bytes((PID_RES,)) + payload]
 
     def _read(self, address: int, length: int) -> bytes:
@@ -181,135 +189,145 @@ class ProtocolSession:
             if len(chunk) < length:
                 raise XcpCommandError(ERR_OUT_OF_RANGE, "upload past the end of the identification")
             return chunk
+        if self.calibration.contains(address, length):
+            return self.calibration.read(address, length)
         try:
             return self.memory.read(address, length)
         except IndexError:
-            raise XcpCommandError(ERR_ACCESS_DENIED, f"0x{address:08X}+{length} outside the RAM") from None
+            raise XcpCommandError(ERR_ACCESS_DENIED, f"0x{address:08X}+{length} outside the ECU's memory") from None
+
+    def set_address(self, address: int) -> None:
+        """The MTA on ECU memory (not on a GET_ID text)."""
+        self._mta_blob, self.mta_address = None, address
+
+    def checksum_ram(self, address: int, length: int) -> int:
+        """XCP_CRC_32 over the measurement RAM (BUILD_CHECKSUM outside the calibration segment)."""
+        return zlib.crc32(self._read(address, length)) & 0xFFFF_FFFF
 
     @staticmethod
-    def _check_extension(ext: int) -> None:
+    def check_extension(ext: int) -> None:
         if ext != 0:
             raise XcpCommandError(ERR_OUT_OF_RANGE, f"address extension {ext}")
 
     # ---- standard commands ---------------------------------------------------------
     def _connect(self, packet: bytes) -> list[bytes]:
-        self._args(packet, "B")  # mode: normal or user-defined, both accepted
+        self.args(packet, "B")  # mode: normal or user-defined, both accepted
         self.connected = True
         comm_mode = COMM_MODE_OPTIONAL | COMM_MODE_SLAVE_BLOCK  # Intel, byte granularity
-        return self._ok(struct.pack("<BBBHBB", RESOURCE_DAQ, comm_mode, self.limits.max_cto,
+        return self.ok(struct.pack("<BBBHBB", RESOURCE_CAL_PAG | RESOURCE_DAQ, comm_mode, self.limits.max_cto,
                                     self.limits.max_dto, XCP_VERSION, XCP_VERSION))
 
     def _disconnect(self, packet: bytes) -> list[bytes]:
         self.daq.free()
         self.connected = False
-        return self._ok()
+        return self.ok()
 
     def _get_status(self, packet: bytes) -> list[bytes]:
         status = SESSION_DAQ_RUNNING if self.daq.running else 0
-        return self._ok(struct.pack("<BBBH", status, 0, 0, 0))
+        return self.ok(struct.pack("<BBBH", status, 0, 0, 0))
 
     def _synch(self, packet: bytes) -> list[bytes]:
         return [bytes((PID_ERR, ERR_CMD_SYNCH))]  # the standard's answer to SYNCH
 
     def _get_comm_mode_info(self, packet: bytes) -> list[bytes]:
-        # no master block mode, no interleaving; MAX_BS, MIN_ST, QUEUE_SIZE 0; driver 1.0
-        return self._ok(struct.pack("<BBBBBBB", 0, 0, 0, 0, 0, 0, 0x10))
+        # master block mode (DOWNLOAD_NEXT) with MAX_BS packets, MIN_ST 0, no interleaving; driver 1.0
+        return self.ok(struct.pack("<BBBBBBB", 0, COMM_OPTIONAL_MASTER_BLOCK, 0, MAX_BS, 0, 0, 0x10))
 
     def _get_id(self, packet: bytes) -> list[bytes]:
-        (kind,) = self._args(packet, "B")
+        (kind,) = self.args(packet, "B")
         text = self._ids.get(kind)
         if text is None:
             raise XcpCommandError(ERR_OUT_OF_RANGE, f"GET_ID type {kind}")
-        self._mta_blob, self._mta_address = text, 0
-        return self._ok(struct.pack("<BBBI", 0, 0, 0, len(text)))  # mode 0: UPLOAD it from the MTA
+        self._mta_blob, self.mta_address = text, 0
+        return self.ok(struct.pack("<BBBI", 0, 0, 0, len(text)))  # mode 0: UPLOAD it from the MTA
 
     def _set_mta(self, packet: bytes) -> list[bytes]:
-        _, _, ext, address = self._args(packet, "BBBI")
-        self._check_extension(ext)
-        self._mta_blob, self._mta_address = None, address
-        return self._ok()
+        _, _, ext, address = self.args(packet, "BBBI")
+        self.check_extension(ext)
+        self._mta_blob, self.mta_address = None, address
+        return self.ok()
 
     def _upload(self, packet: bytes) -> list[bytes]:
-        (length,) = self._args(packet, "B")
+        (length,) = self.args(packet, "B")
         if length == 0:
             raise XcpCommandError(ERR_OUT_OF_RANGE, "UPLOAD of 0 bytes")
-        data = self._read(self._mta_address, length)
-        self._mta_address += length
+        data = self._read(self.mta_address, length)
+        self.mta_address += length
         step = self.limits.max_cto - 1  # slave block mode: several RES packets
         return [bytes((PID_RES,)) + data[i:i + step] for i in range(0, length, step)]
 
     def _short_upload(self, packet: bytes) -> list[bytes]:
-        length, _, ext, address = self._args(packet, "BBBI")
+        length, _, ext, address = self.args(packet, "BBBI")
         if not 1 <= length <= self.limits.max_cto - 1:
             raise XcpCommandError(ERR_OUT_OF_RANGE, f"SHORT_UPLOAD of {length} bytes")
-        self._check_extension(ext)
+        self.check_extension(ext)
         self._mta_blob = None
         data = self._read(address, length)
-        self._mta_address = address + length
-        return self._ok(data)
+        self.mta_address = address + length
+        return self.ok(data)
 
     # ---- DAQ -----------------------------------------------------------------------
     def _set_daq_ptr(self, packet: bytes) -> list[bytes]:
-        _, daq, odt, entry = self._args(packet, "BHBB")
+        _, daq, odt, entry = self.args(packet, "BHBB")
         self.daq.set_daq_ptr(daq, odt, entry)
-        return self._ok()
+        return self.ok()
 
     def _write_daq(self, packet: bytes) -> list[bytes]:
-        bit_offset, size, ext, address = self._args(packet, "BBBI")
+        bit_offset, size, ext, address = self.args(packet, "BBBI")
         self.daq.write_daq(bit_offset, size, ext, address)
-        return self._ok()
+        return self.ok()
 
     def _set_daq_list_mode(self, packet: bytes) -> list[bytes]:
-        mode, daq, event, prescaler, priority = self._args(packet, "BHHBB")
+        mode, daq, event, prescaler, priority = self.args(packet, "BHHBB")
         self.daq.set_mode(daq, mode, event, prescaler, priority)
-        return self._ok()
+        return self.ok()
 
     def _start_stop_daq_list(self, packet: bytes) -> list[bytes]:
-        mode, daq = self._args(packet, "BH")
-        return self._ok(bytes((self.daq.start_stop_list(mode, daq),)))
+        mode, daq = self.args(packet, "BH")
+        return self.ok(bytes((self.daq.start_stop_list(mode, daq),)))
 
     def _start_stop_synch(self, packet: bytes) -> list[bytes]:
-        (mode,) = self._args(packet, "B")
+        (mode,) = self.args(packet, "B")
         self.daq.start_stop_synch(mode)
-        return self._ok()
+        return self.ok()
 
     def _get_daq_clock(self, packet: bytes) -> list[bytes]:
         # legacy layout: reserved, trigger info, payload format, 4-byte timestamp
-        return self._ok(struct.pack("<BBBI", 0, 0, 0, self.clock.now_ticks() & 0xFFFF_FFFF))
+        return self.ok(struct.pack("<BBBI", 0, 0, 0, self.clock.now_ticks() & 0xFFFF_FFFF))
 
     def _get_daq_processor_info(self, packet: bytes) -> list[bytes]:
         key_byte = 0x00  # absolute ODT number, free address extension, default optimisation
         max_daq = len(self.daq.lists) if self.limits.max_daq_counts_allocated else self.limits.max_daq
-        return self._ok(struct.pack("<BHHBB", DAQ_PROPERTIES, max_daq, len(self.events), 0, key_byte))
+        return self.ok(struct.pack("<BHHBB", DAQ_PROPERTIES, max_daq, len(self.events), 0, key_byte))
 
     def _get_daq_resolution_info(self, packet: bytes) -> list[bytes]:
-        return self._ok(struct.pack("<BBBBBH", 1, self.limits.max_odt_entry_size, 1, 0, TIMESTAMP_MODE, 1))
+        return self.ok(struct.pack("<BBBBBH", 1, self.limits.max_odt_entry_size, 1, 0, TIMESTAMP_MODE, 1))
 
     def _get_daq_event_info(self, packet: bytes) -> list[bytes]:
-        _, channel = self._args(packet, "BH")
+        _, channel = self.args(packet, "BH")
         if not 0 <= channel < len(self.events):
             raise XcpCommandError(ERR_OUT_OF_RANGE, f"no event channel {channel}")
         event = self.events[channel]
         name = event.name.encode()
-        self._mta_blob, self._mta_address = name, 0
-        return self._ok(struct.pack("<BBBBBB", EVENT_PROPERTIES, 0xFF, len(name), event.cycle,
+        self._mta_blob, self.mta_address = name, 0
+        return self.ok(struct.pack("<BBBBBB", EVENT_PROPERTIES, 0xFF, len(name), event.cycle,
                                     event.unit_code, event.priority))
 
     def _free_daq(self, packet: bytes) -> list[bytes]:
         self.daq.free()
-        return self._ok()
+        return self.ok()
 
     def _alloc_daq(self, packet: bytes) -> list[bytes]:
-        _, count = self._args(packet, "BH")
+        _, count = self.args(packet, "BH")
         self.daq.alloc_daq(count)
-        return self._ok()
+        return self.ok()
 
     def _alloc_odt(self, packet: bytes) -> list[bytes]:
-        _, daq, count = self._args(packet, "BHB")
+        _, daq, count = self.args(packet, "BHB")
         self.daq.alloc_odt(daq, count)
-        return self._ok()
+        return self.ok()
 
     def _alloc_odt_entry(self, packet: bytes) -> list[bytes]:
-        _, daq, odt, count = self._args(packet, "BHBB")
+        _, daq, odt, count = self.args(packet, "BHBB")
         self.daq.alloc_odt_entry(daq, odt, count)
-        return self._ok()
+        return self.ok()
