@@ -16,7 +16,7 @@ import numpy as np
 from coldphase.errors import BadInputError
 from daq.a2l import DATATYPES, A2lDatabase
 
-KINDS = ("VALUE", "VAL_BLK", "CURVE", "MAP")  # the ones stored as function values only or with fixed axes
+KINDS = ("VALUE", "VAL_BLK")  # function values only: a CURVE or MAP also stores its axes
 
 
 @dataclass

@@ -49,6 +49,11 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="with --interface: wait up to S seconds before driving, so a recorder can connect "
                         "first; with --xcp, drive as soon as a recorder has started DAQ")
     p.add_argument("--truth", type=Path, help="where to write the truth JSON when publishing on a bus")
+    p.add_argument("--test-sheet", type=Path, metavar="NAME.test.toml",
+                   help="when publishing on a bus: write the test sheet with the lab's bag results of this drive")
+    p.add_argument("--calibration", type=Path, metavar="PARAMS",
+                   help="the ECU's working page starts with these parameters (.toml or .dcm, as daq calibrate "
+                        "--save writes); with --xcp, daq calibrate may change them before the drive starts")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=run)
 
@@ -76,24 +81,39 @@ def _config(args: argparse.Namespace) -> SimConfig:
 
 
 def run(args: argparse.Namespace) -> int:
+    from daq.sim.ecu.cal_file import pages_from_file
+
     config = _config(args)
     if args.out is None and args.interface is None:
         raise BadInputError("give --out FILE to write a run file, or --interface (and --channel) to publish")
-    sim_run = simulate(config)
+    pages = pages_from_file(args.calibration)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
-    tr = sim_run.truth
-    if "increase_pct" in tr:
-        say(f"simulated {config.cycle} at {config.ambient_degc:g} degC: cold phase +{tr['increase_pct']:.1f} % fuel")
-    if args.out is not None:
-        from daq.sim.output import write_run
-        for path in write_run(sim_run, args.out, command=" ".join(sys.argv)):
-            say(f"wrote {path}")
     if args.interface is not None:
-        _publish(sim_run, args, say)
+        _publish(config, pages, args, say)
+        return 0
+    sim_run = _simulate(config, pages, say)
+    from daq.sim.output import write_run
+    for path in write_run(sim_run, args.out, command=" ".join(sys.argv)):
+        say(f"wrote {path}")
     return 0
 
 
-def _publish(sim_run, args: argparse.Namespace, say) -> None:
+def _simulate(config: SimConfig, pages, say):
+    """The drive with the calibration the ECU holds now (its page the strategy runs on)."""
+    from dataclasses import replace
+
+    from daq.sim.ecu.calibration import engine_overrides
+
+    sim_run = simulate(replace(config, calibration=engine_overrides(pages.values())))
+    tr = sim_run.truth
+    if "increase_pct" in tr:
+        say(f"simulated {config.cycle} at {config.ambient_degc:g} degC: cold phase +{tr['increase_pct']:.1f} % fuel")
+    return sim_run
+
+
+def _publish(config: SimConfig, pages, args: argparse.Namespace, say) -> None:
+    """Serve XCP first, so daq calibrate can change the working page while the car waits for the
+    recorder; the drive is computed once it starts, with the parameters then in force."""
     import can
 
     from daq.sim.ecu.memory import EcuMemory
@@ -112,13 +132,13 @@ def _publish(sim_run, args: argparse.Namespace, say) -> None:
     try:
         if args.xcp:
             from daq.sim.ecu.xcp_attach import start_slaves
-            slaves = start_slaves(memory, args.xcp, host=args.xcp_host, port=args.xcp_port, bus=bus)
-        if args.truth is not None:
-            from daq.sim.output import write_truth
-            write_truth(sim_run, args.truth)
-        publisher = Publisher(broadcast_frames(sim_run), ecu_samples(sim_run), bus, args.speedup, memory, slaves)
+            slaves = start_slaves(memory, args.xcp, host=args.xcp_host, port=args.xcp_port, bus=bus,
+                                  calibration=pages)
         if args.start_delay > 0 and _stopped_before_daq(slaves, args.start_delay, stop):
             return
+        sim_run = _simulate(config, pages, say)
+        _write_sidecars(sim_run, args)
+        publisher = Publisher(broadcast_frames(sim_run), ecu_samples(sim_run), bus, args.speedup, memory, slaves)
         progress = None if args.quiet else _progress_printer()
         try:
             stats = publisher.run(stop=stop, progress=progress)
@@ -130,6 +150,20 @@ def _publish(sim_run, args: argparse.Namespace, say) -> None:
         for slave in slaves:
             slave.close()
         bus.shutdown()
+
+
+def _write_sidecars(sim_run, args: argparse.Namespace) -> None:
+    from coldphase import testsheet
+    from daq.sim.ecu.signals import test_metadata
+    from daq.sim.output import write_truth
+
+    try:
+        if args.truth is not None:
+            write_truth(sim_run, args.truth)
+        if args.test_sheet is not None:
+            args.test_sheet.write_text(testsheet.dumps(test_metadata(sim_run)))
+    except OSError as error:
+        raise BadInputError(f"cannot write the truth or test sheet: {error.strerror}") from None
 
 
 def _stopped_before_daq(slaves: list, delay_s: float, stop: threading.Event) -> bool:

@@ -1,0 +1,115 @@
+"""Parameter files: what ``daq calibrate --save`` writes and ``--file`` loads, as TOML or DCM.
+
+A TOML parameter file has one table per parameter (its physical value, unit and, for a curve
+or a map, its axes), so a test can be repeated with the same data and a person can read it:
+
+    [parameters.CatHeatRetard]
+    value = 23.0
+    unit = "deg"
+
+``NAME = 23.0`` directly under ``[parameters]`` is read too. DCM is ``daq.calibration.dcm``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from coldphase import testsheet
+from coldphase.errors import BadInputError, DiskFullError
+
+KINDS = ("value", "block", "curve", "map")
+
+
+@dataclass
+class Parameter:
+    """One calibration parameter in physical units: a value, a block (array), a curve or a map."""
+
+    name: str
+    kind: str
+    values: np.ndarray
+    x: np.ndarray | None = None
+    y: np.ndarray | None = None
+    unit: str = ""
+    unit_x: str = ""
+    unit_y: str = ""
+    description: str = ""
+    text: str | None = None  # a FESTWERT given as TEXT (a verbal value)
+
+
+def _plain(values: np.ndarray | None) -> object:
+    if values is None:
+        return None
+    array = np.asarray(values, dtype=np.float64)
+    return float(array) if array.ndim == 0 else array.tolist()
+
+
+def toml_dumps(parameters: list[Parameter], comment: str = "") -> str:
+    tables: dict[str, dict] = {}
+    for p in parameters:
+        entry: dict[str, object] = {"value": p.text if p.text is not None else _plain(p.values)}
+        if p.kind == "block":
+            entry["kind"] = "block"
+        for key, axis in (("x", p.x), ("y", p.y)):
+            if axis is not None:
+                entry[key] = _plain(axis)
+        entry.update({k: v for k, v in (("unit", p.unit), ("unit_x", p.unit_x), ("unit_y", p.unit_y),
+                                        ("description", p.description)) if v})
+        tables[f"parameters.{p.name}"] = entry
+    head = "".join(f"# {line}\n" for line in comment.splitlines())
+    return head + testsheet.dumps(tables)
+
+
+def _from_toml(name: str, entry: object, origin: str) -> Parameter:
+    if not isinstance(entry, dict):
+        entry = {"value": entry}
+    value = entry.get("value")
+    if isinstance(value, str):
+        return Parameter(name, "value", np.array(np.nan), unit=str(entry.get("unit", "")), text=value)
+    try:
+        values = np.asarray(value, dtype=np.float64)
+        x = None if "x" not in entry else np.asarray(entry["x"], dtype=np.float64)
+        y = None if "y" not in entry else np.asarray(entry["y"], dtype=np.float64)
+    except (TypeError, ValueError):
+        raise BadInputError(f"{origin}: parameters.{name}: value and axes must be numbers") from None
+    kind = "map" if y is not None else "curve" if x is not None else "value" if values.ndim == 0 else "block"
+    return Parameter(name, kind, values, x, y, str(entry.get("unit", "")), str(entry.get("unit_x", "")),
+                     str(entry.get("unit_y", "")), str(entry.get("description", "")))
+
+
+def toml_loads(text: str, origin: str) -> list[Parameter]:
+    table = testsheet.loads(text, origin).get("parameters")
+    if not isinstance(table, dict) or not table:
+        raise BadInputError(f"{origin}: no [parameters] table")
+    return [_from_toml(name, entry, origin) for name, entry in table.items()]
+
+
+def read_file(path: Path) -> list[Parameter]:
+    """A parameter file by its suffix: .dcm or .toml."""
+    from daq.calibration import dcm
+
+    suffix = path.suffix.lower()
+    if suffix == ".dcm":
+        return dcm.read(path)
+    if suffix != ".toml":
+        raise BadInputError(f"{path}: a parameter file is .toml or .dcm")
+    try:
+        return toml_loads(path.read_text(), str(path))
+    except OSError as error:
+        raise BadInputError(f"cannot read {path}: {error.strerror}") from None
+
+
+def write_file(path: Path, parameters: list[Parameter], comment: str = "") -> None:
+    from daq.calibration import dcm
+
+    suffix = path.suffix.lower()
+    if suffix not in (".dcm", ".toml"):
+        raise BadInputError(f"--save {path}: a parameter file is .toml or .dcm")
+    text = dcm.dumps(parameters, comment) if suffix == ".dcm" else toml_dumps(parameters, comment)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="latin-1" if suffix == ".dcm" else "utf-8")
+    except OSError as error:
+        raise DiskFullError(f"cannot write {path}: {error.strerror}") from None
