@@ -74,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     base = buses[0] if buses else None
     xcp = xcp_options.source_from_args(args, can_interface=base.interface if base else None,
                                        can_channel=base.channel if base else None,
-                                       can_options=base.options if base else None)
+                                       can_options=base.options if base else None,
+                                       test_sheet=parse_test_toml(test_toml, str(args.test)) if test_toml else None)
     if no_bus is not None and (xcp is None or xcp.config.transport == "can"):
         raise no_bus  # XCP on Ethernet is the one thing recorded without a CAN bus
     a2l = _read_text(args.a2l, "A2L") if xcp is not None else None

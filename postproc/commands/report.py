@@ -28,6 +28,9 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     add_model_options(p)
     p.add_argument("--channels", type=Path, metavar="MAP.toml",
                    help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
+    p.add_argument("--validate-against", type=Path, metavar="RUN",
+                   help="the same test recorded with catalyst heating off (daq calibrate --set CatHeatEnable=0): "
+                        "the catalyst rows against the measured difference of the two cold phases")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
     p.set_defaults(func=run)
 
@@ -43,6 +46,10 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(not args.quiet) as report:
         with channels.using(args.channels):  # the file's names -> the contract's
             analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, progress=report)
+        if args.validate_against is not None:
+            from postproc.validate import validate
+            report("validating against the second run", 0.98)
+            analysis.validation = validate(analysis, args.validate_against)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)
@@ -55,5 +62,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"cold phase +{s['measured']:.1f} % (bags), model +{s['model_total']:.1f} %: lubricant "
               f"{s['lubricant']:+.1f}, catalyst ignition {s['catalyst_ignition']:+.1f}, catalyst evvt "
               f"{s['catalyst_evvt']:+.1f}, engine hardware {s['engine_hardware']:+.1f} pt", file=sys.stderr)
+        if analysis.validation is not None:
+            from postproc.validate import line
+            print(line(analysis.validation), file=sys.stderr)
         print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)
     return 0

@@ -16,6 +16,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from coldphase.errors import DataError
+from postproc.pipeline.calibration import calibration_snapshot
 from postproc import names
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
@@ -82,7 +83,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
-                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs)
+                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs,
+                        calibration=calibration_snapshot(cold_file.loaded.events))
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)

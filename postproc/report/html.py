@@ -13,6 +13,7 @@ from pathlib import Path
 
 from postproc.report import plots
 from postproc.report.render import STYLE, img as _img, table as _table
+from postproc.report.validation import validation_section
 from postproc.report.residual import section as residual_section
 from postproc.results.analysis import EFFECT_LABELS, EFFECTS, Analysis
 from postproc.schedule import phase1_distance_km
@@ -99,6 +100,18 @@ def _parameters(a: Analysis) -> str:
     return _table(["parameter", "value"], rows)
 
 
+def _calibration(a: Analysis) -> str:
+    """The ECU parameters the recorder uploaded at the start (daq record --calibration-snapshot)."""
+    if not a.calibration:
+        return ""
+    pages = a.calibration.get("pages") or {}
+    rows = [[escape(name), escape(str(entry.get("value"))), escape(str(entry.get("unit", "")))]
+            for name, entry in a.calibration.get("parameters", {}).items()]
+    where = {0: "reference", 1: "working"}.get(pages.get("ecu"), str(pages.get("ecu", "unknown")))
+    return (f"<h2>ECU calibration at the start</h2>\n{_table(['parameter', 'value', 'unit'], rows)}\n"
+            f'<p class="note">Uploaded over XCP when the recording started; the ECU ran on its {escape(where)} page.</p>')
+
+
 def render(a: Analysis) -> str:
     figures = {name: draw(a) for name, draw in plots.FIGURES.items()}
     notes = "".join(f"<li>{escape(n)}</li>" for n in a.notes) or "<li>nothing to report</li>"
@@ -125,6 +138,7 @@ model total (hot map along the cold phase's points minus along the hot phase's),
 {_per_distance(a)}
 <p class="note">Over the first d km: each effect's extra fuel in % of the hot phase's fuel over the same stretch.</p>
 {residual_section(a)}
+{validation_section(a.validation)}
 <h2>Cold against hot: what drives each effect</h2>
 {_img(figures["cold_vs_hot_inputs"], "oil and coolant temperature, spark retard and EVO, cold and hot")}
 <h2>Phases</h2>
@@ -132,6 +146,7 @@ model total (hot map along the cold phase's points minus along the hot phase's),
 {_img(figures["phases"], "vehicle speed of each phase over the schedule")}
 <h2>Model parameters</h2>
 {_parameters(a)}
+{_calibration(a)}
 <p class="note">Lubricant: nu = 0.15 exp(1018.74 / (125.91 + T_oil)) (eq. 3), FMEP ratio (nu/nu_hot)^i (eq. 2),
 extra torque at the crankshaft, fuel_map(n, tau + dtau) - fuel_map(n, tau). Catalyst: the hot-map fuel divided by
 (1 - d_eta_g)(1 - d_evvt/180) (eq. 9, an efficiency). Hardware: UA (T_coolant,hot - T_coolant,cold) / LHV (eq. 10).

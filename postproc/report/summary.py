@@ -61,6 +61,8 @@ def summary(a: Analysis) -> dict[str, Any]:
                   "ua_w_per_k": a.model.ua_w_per_k, "engine_file": str(a.engine.path),
                   "effects": list(EFFECTS)},
         "measured_source": a.cold_ecu.source if a.cold_ecu is not None else None,
+        "calibration": a.calibration,
+        "validation": a.validation,
         "residual": residual_entry(a),
         "data_quality": {
             "notes": a.notes,

@@ -80,6 +80,8 @@ class Analysis:
     inputs: ModelInputs | None = None  # what the model read of the cold and the hot phase
     residual: ResidualResult | None = None  # the residual loop's result (pipeline.analyse runs it)
     residual_error: str | None = None  # why there is none (no ECU fuel signal, ...)
+    calibration: dict | None = None  # the ECU parameters in force at the start (daq record's snapshot)
+    validation: dict | None = None  # postproc/validate.py: the catalyst rows against a run with heating off
 
     @property
     def time_in_phase_s(self) -> np.ndarray:

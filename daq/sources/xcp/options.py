@@ -28,18 +28,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--measure", action="append", default=[], metavar="NAMES[@RASTER]",
                        help="variables to measure, comma-separated, at an A2L event (10ms, 100ms, ...; default: "
                             "each variable's default event); repeat for other rasters")
+    group.add_argument("--calibration-snapshot", action="append", default=[], metavar="NAMES",
+                       help="CHARACTERISTICs to UPLOAD at the start and store in the run file (comma-separated, "
+                            "repeatable; 'all' for every one); the test sheet's [calibration] snapshot adds to them")
     group.add_argument("--experiment", type=Path, metavar="FILE",
                        help="measurement file (TOML): [[measure]] name = ..., raster = ...; [xcp] transport/host/port")
 
 
+def snapshot_request(args: argparse.Namespace, test_sheet: dict[str, Any] | None) -> list[str]:
+    """The CHARACTERISTICs to snapshot: ``--calibration-snapshot`` and the sheet's ``[calibration] snapshot``."""
+    names = [n.strip() for option in args.calibration_snapshot for n in option.split(",") if n.strip()]
+    listed = ((test_sheet or {}).get("calibration") or {}).get("snapshot") or []
+    if isinstance(listed, str) or not all(isinstance(n, str) for n in listed):
+        raise BadInputError("the test sheet's [calibration] snapshot must be a list of names")
+    names += [n for n in listed if n not in names]
+    return ["all"] if "all" in names else names
+
+
 def source_from_args(args: argparse.Namespace, *, can_interface: str | None = None, can_channel: Any = None,
-                     can_options: dict[str, Any] | None = None) -> XcpSource | None:
+                     can_options: dict[str, Any] | None = None,
+                     test_sheet: dict[str, Any] | None = None) -> XcpSource | None:
     """The XCP source the options ask for (XCP on CAN uses the recorder's bus interface and channel)."""
     experiment = load_experiment(args.experiment) if args.experiment is not None else None
     transport = args.xcp or (experiment.xcp.get("transport") if experiment else None)
+    snapshot = snapshot_request(args, test_sheet)
     if transport is None:
-        if args.measure or args.a2l is not None:
-            raise BadInputError("--measure and --a2l need --xcp can|udp|tcp")
+        if args.measure or args.a2l is not None or args.calibration_snapshot:
+            raise BadInputError("--measure, --calibration-snapshot and --a2l need --xcp can|udp|tcp")
         return None
     if args.a2l is None:
         raise BadInputError("--xcp needs --a2l (the ECU's A2L file)")
@@ -50,9 +65,14 @@ def source_from_args(args: argparse.Namespace, *, can_interface: str | None = No
     if args.xcp_port is not None and not 0 < args.xcp_port < 65536:
         raise BadInputError(f"--xcp-port {args.xcp_port} out of range")
     file_xcp = experiment.xcp if experiment else {}
+    from daq.a2l import load_a2l
+    from daq.calibration.snapshot import snapshot_names
+
+    a2l = load_a2l(args.a2l)
     return XcpSource(XcpSourceConfig(
-        args.a2l, transport, measures,
+        a2l, transport, measures,
         host=args.xcp_host or file_xcp.get("host"), port=args.xcp_port or file_xcp.get("port"),
         can_interface=can_interface or "virtual", can_channel=can_channel, can_options=can_options or {},
         time_scale=getattr(args, "time_scale", 1.0),  # daq record --time-scale: a simulator's speed-up
+        calibration=snapshot_names(a2l, snapshot) if snapshot else [],
     ))
