@@ -41,7 +41,7 @@ class Endpoint:
     def describe(self) -> str:
         if self.transport == "can":
             return f"CAN {self.can_interface}:{self.can_channel}"
-        return f"{self.transport.upper()} {self.host or 'the A2L address'}:{self.port or 'the A2L port'}"
+        return f"{self.transport.upper()} {self.host or '(A2L host)'}:{self.port or '(A2L port)'}"
 
 
 def xcp_error_name(error: BaseException) -> str:

@@ -12,24 +12,23 @@ import numpy as np
 from coldphase.errors import DeviceError
 from coldphase.records import RecorderEvent
 from daq.a2l import A2lDatabase
-from daq.a2l_cal import characteristic, characteristic_names
+from daq.a2l_cal import A2lCharacteristic, characteristic, characteristic_names
 
 CALIBRATION_EVENT = "calibration"
 
 
-def snapshot_names(a2l: A2lDatabase, names: list[str]) -> list[str]:
-    """``["all"]`` is every CHARACTERISTIC; unknown names are refused before recording starts."""
+def snapshot_characteristics(a2l: A2lDatabase, names: list[str]) -> list[A2lCharacteristic]:
+    """``["all"]`` is every CHARACTERISTIC; unknown names are refused before recording starts. Resolved
+    here, in the thread that opened the A2L (pya2l's database belongs to it)."""
     if names == ["all"]:
-        return characteristic_names(a2l)
-    for name in names:
-        characteristic(a2l, name)
-    return names
+        names = characteristic_names(a2l)
+    return [characteristic(a2l, name) for name in names]
 
 
-def snapshot_event(master: Any, a2l: A2lDatabase, names: list[str]) -> RecorderEvent:
+def snapshot_event(master: Any, characteristics: list[A2lCharacteristic]) -> RecorderEvent:
     values: dict[str, Any] = {}
-    for name in names:
-        c = characteristic(a2l, name)
+    for c in characteristics:
+        name = c.name
         try:
             master.setMta(c.address, c.extension)
             physical = c.to_physical(bytes(master.fetch(c.size)))

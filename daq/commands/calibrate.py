@@ -71,5 +71,5 @@ def run(args: argparse.Namespace) -> int:
         names = [n.strip() for option in args.get for n in option.split(",") if n.strip()]
         show(client, names)
         if args.save is not None:
-            save(client, args.save, f"{args.xcp} {endpoint.describe()}, {pages['xcp']} page")
+            save(client, args.save, f"{endpoint.describe()}, {pages['xcp']} page")
     return 0

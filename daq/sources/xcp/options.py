@@ -66,7 +66,7 @@ def source_from_args(args: argparse.Namespace, *, can_interface: str | None = No
         raise BadInputError(f"--xcp-port {args.xcp_port} out of range")
     file_xcp = experiment.xcp if experiment else {}
     from daq.a2l import load_a2l
-    from daq.calibration.snapshot import snapshot_names
+    from daq.calibration.snapshot import snapshot_characteristics
 
     a2l = load_a2l(args.a2l)
     return XcpSource(XcpSourceConfig(
@@ -74,5 +74,5 @@ def source_from_args(args: argparse.Namespace, *, can_interface: str | None = No
         host=args.xcp_host or file_xcp.get("host"), port=args.xcp_port or file_xcp.get("port"),
         can_interface=can_interface or "virtual", can_channel=can_channel, can_options=can_options or {},
         time_scale=getattr(args, "time_scale", 1.0),  # daq record --time-scale: a simulator's speed-up
-        calibration=snapshot_names(a2l, snapshot) if snapshot else [],
+        calibration=snapshot_characteristics(a2l, snapshot) if snapshot else [],
     ))

@@ -70,7 +70,7 @@ class XcpSourceConfig:
     stall_timeout_s: float | None = None  # default: 5 cycles of the slowest raster, at least 0.5 s
     reconnect_interval_s: float = 0.5
     time_scale: float = 1.0  # the ECU runs N times real time (a simulator's --speedup): ECU time / wall time
-    calibration: list[str] = field(default_factory=list)  # CHARACTERISTICs uploaded once, at the first connect
+    calibration: list[Any] = field(default_factory=list)  # A2lCharacteristics uploaded once, at the first connect
 
 
 def _silence_pyxcp() -> None:
@@ -236,7 +236,7 @@ class XcpSource:
         if self.config.calibration and not self._first_result.is_set():
             from daq.calibration.snapshot import snapshot_event
 
-            self._emit(snapshot_event(master, self.a2l, self.config.calibration))
+            self._emit(snapshot_event(master, self.config.calibration))
         if not master.slaveProperties.supportsDaq:
             raise DeviceError(f"the XCP slave on {self.endpoint} does not support DAQ")
         info = master.getDaqInfo(include_event_lists=True)
