@@ -70,6 +70,15 @@ REFERENCED = [
      "exact unwrapped totals",
      "tests/postproc/test_pp_decode.py::test_fuel_counter_unwraps_through_wraps_and_restarts_at_key_on"),
     ("no bag results", "1", "-", "one line, exit 5", "tests/postproc/test_pp_cli.py::test_run_without_bags_is_a_data_error"),
+    ("`daq calibrate` value outside the A2L's limits, or a name the A2L lacks", "per case", "the ECU's page unchanged",
+     "one line, exit 3, nothing written (the valid values of the same call neither)",
+     "tests/xcp/test_xcp_calibrate_cli.py::test_set_refuse_save_and_load"),
+    ("calibration write to the reference page, or a page copy onto it (UDP, TCP, CAN)", "3", "the pages unchanged",
+     "the ECU's ERR_WRITE_PROTECTED named in one line, exit 4",
+     "tests/xcp/test_xcp_calibration.py::test_write_read_back_limits_and_pages"),
+    ("malformed DCM parameter file", "per case", "-",
+     "one line naming file and line, exit 3",
+     "tests/calibration/test_dcm.py::test_malformed_is_one_line"),
 ]
 
 

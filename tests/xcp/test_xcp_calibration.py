@@ -116,3 +116,36 @@ def test_short_download_on_ethernet():
     assert s.handle(struct.pack("<BBBBI", 0xED, 2, 0, 0, p.address) + p.encode(500)) == [b"\xff"]
     assert s.calibration.values()["IdleRaiseCold"] == 500
     assert np.isclose(p.decode(s.calibration.read(p.address, 2)), 500)
+
+
+def test_the_recorder_stores_the_parameters_in_force_at_its_start(a2l_db):
+    """XcpSource with a snapshot: one ``calibration`` event, the working page's values and the pages."""
+    import json
+    import time
+
+    from coldphase.records import RecorderEvent
+    from daq.calibration.snapshot import snapshot_characteristics
+    from daq.experiment import parse_measure_option
+    from daq.sim.ecu.a2l_gen import generate_a2l
+    from daq.sim.ecu.xcp_slave import XcpSlave
+    from daq.sources.xcp.source import XcpSource, XcpSourceConfig
+
+    slave = XcpSlave(EcuMemory(), generate_a2l())
+    port = slave.serve_udp("127.0.0.1", 0)
+    p = CAL_BY_NAME["CatHeatEnable"]
+    slave.calibration.write(p.address, p.encode(0))
+    items: list = []
+    source = XcpSource(XcpSourceConfig(a2l_db, "udp", parse_measure_option("CatHeatActive"), port=port,
+                                       command_timeout_s=0.5,
+                                       calibration=snapshot_characteristics(a2l_db, ["all"])))
+    try:
+        source.start(items.append)
+        time.sleep(0.2)
+        source.stop()
+    finally:
+        slave.close()
+    (event,) = [json.loads(i.detail) for i in items if isinstance(i, RecorderEvent) and i.kind == "calibration"]
+    assert event["pages"] == {"ecu": 1, "xcp": 1}
+    assert list(event["parameters"]) == [q.name for q in CAL_PARAMETERS]
+    assert event["parameters"]["CatHeatEnable"] == {"value": 0.0, "unit": "-"}
+    assert event["parameters"]["CatHeatRetard"]["value"] == 23.0
