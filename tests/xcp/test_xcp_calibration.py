@@ -149,3 +149,19 @@ def test_the_recorder_stores_the_parameters_in_force_at_its_start(a2l_db):
     assert list(event["parameters"]) == [q.name for q in CAL_PARAMETERS]
     assert event["parameters"]["CatHeatEnable"] == {"value": 0.0, "unit": "-"}
     assert event["parameters"]["CatHeatRetard"]["value"] == 23.0
+
+
+def test_snapshot_names_from_the_command_line_and_the_test_sheet():
+    from tests.xcp.test_xcp_options import SHIPPED_A2L, parse
+    from daq.sources.xcp.options import source_from_args
+
+    base = ("--a2l", str(SHIPPED_A2L), "--xcp", "udp", "--measure", "LambdaAct")
+    source = source_from_args(parse(*base, "--calibration-snapshot", "CatHeatEnable"),
+                              test_sheet={"calibration": {"snapshot": ["CatHeatRetard", "CatHeatEnable"]}})
+    assert [c.name for c in source.config.calibration] == ["CatHeatEnable", "CatHeatRetard"]
+    everything = source_from_args(parse(*base, "--calibration-snapshot", "all"))
+    assert [c.name for c in everything.config.calibration] == [p.name for p in CAL_PARAMETERS]
+    with pytest.raises(BadInputError, match="CatHeatEnabled is not a CHARACTERISTIC"):
+        source_from_args(parse(*base, "--calibration-snapshot", "CatHeatEnabled"))
+    with pytest.raises(BadInputError, match="must be a list of names"):
+        source_from_args(parse(*base), test_sheet={"calibration": {"snapshot": "CatHeatEnable"}})
