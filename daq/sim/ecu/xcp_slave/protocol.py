@@ -5,22 +5,22 @@ granularity). One ``ProtocolSession`` serves one transport; it knows nothing of
 sockets or CAN. Unknown commands answer ERR_CMD_UNKNOWN, short packets
 ERR_CMD_SYNTAX, bad parameters ERR_OUT_OF_RANGE, memory outside the RAM image
 ERR_ACCESS_DENIED, allocation out of order ERR_SEQUENCE. While disconnected the
-slave stays silent to everything but CONNECT, as the standard requires.
+slave stays silent to everything but CONNECT, as the standard requires. The calibration
+commands (CAL/PAG) are ``cal_commands``'s, on the ECU's calibration pages (``cal_pages``).
 """
 
 from __future__ import annotations
 
 import struct
 import threading
+import zlib
 from dataclasses import dataclass
 from typing import Callable
 
-import zlib
-
 from daq.sim.ecu.a2l_gen import A2L_NAME, EVENTS, EventSpec
-from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.memory import EcuMemory
 from daq.sim.ecu.xcp_slave.cal_commands import MAX_BS, CalCommands
+from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.xcp_slave.clock import EcuClock
 from daq.sim.ecu.xcp_slave.daq import TIMESTAMP_SIZE, DaqEngine, DaqLimits
 from daq.sim.ecu.xcp_slave.errors import (
