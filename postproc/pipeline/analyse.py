@@ -16,13 +16,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from coldphase.errors import DataError
-from postproc.pipeline.calibration import calibration_snapshot
 from postproc import names
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
 from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
 from postproc.models.options import ModelOptions
 from postproc.pipeline.align import DT_S
+from postproc.pipeline.calibration import calibration_snapshot
 from postproc.pipeline.find import find
 from postproc.pipeline.inputs import checked, phase_inputs, phase_table
 from postproc.pipeline.load import bags_of

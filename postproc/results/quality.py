@@ -12,6 +12,7 @@ import pandas as pd
 from postproc import names
 from postproc.engine_file import EngineData
 from postproc.pipeline.align import DT_S
+from postproc.pipeline.calibration import CALIBRATION_EVENT
 from postproc.pipeline.decode import FrameQuality
 from postproc.pipeline.load import Bags
 from postproc.pipeline.measured import MeasuredFuel
@@ -54,7 +55,9 @@ def frame_notes(label: str, quality: FrameQuality) -> list[str]:
 
 
 def recorder_notes(label: str, events: list[dict], origin_ns: int) -> list[str]:
-    """What the recorder itself logged (gaps, reconnects, lost samples), at most MAX_EVENTS of them."""
+    """What the recorder itself logged (gaps, reconnects, lost samples), at most MAX_EVENTS of them; the
+    calibration snapshot has its own section of the report."""
+    events = [e for e in events if e.get("kind") != CALIBRATION_EVENT]
     notes = [f"{label}: recorder {e.get('kind', '?')} at {(int(e.get('time_ns', origin_ns)) - origin_ns) / 1e9:.1f} s"
              + (f": {e['detail']}" if e.get("detail") else "") for e in events[:MAX_EVENTS]]
     if len(events) > MAX_EVENTS:
