@@ -25,6 +25,7 @@ from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
 from postproc.models.data_map import DataMap, fit_hot_map
 from postproc.models.options import ModelOptions
 from postproc.pipeline.align import DT_S
+from postproc.pipeline.calibration import calibration_snapshot
 from postproc.pipeline.find import find
 from postproc.pipeline.inputs import checked, phase_inputs, phase_table
 from postproc.pipeline.load import LoadedRun, bags_of
@@ -93,7 +94,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
                         cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs,
-                        clock=found.cold_file.clock, data_map=data_map)
+                        clock=found.cold_file.clock, data_map=data_map,
+                        calibration=calibration_snapshot(cold_file.loaded.events))
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)

@@ -63,6 +63,8 @@ def summary(a: Analysis) -> dict[str, Any]:
                   "effects": list(EFFECTS)},
         "measured_source": a.cold_ecu.source if a.cold_ecu is not None else None,
         "clock_alignment": a.clock.as_dict() if a.clock is not None else None,
+        "calibration": a.calibration,
+        "validation": a.validation,
         "residual": residual_entry(a),
         "data_quality": {
             "notes": a.notes,

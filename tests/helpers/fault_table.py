@@ -104,6 +104,15 @@ REFERENCED = [
      "tests/postproc/test_pp_canlogs.py::test_a_damaged_log_is_one_line_or_keeps_what_precedes_the_damage"),
     ("another car's run and no `--engine`", "1", "-", "DataError (exit 5): \"…not a run of `daq simulate`…\"",
      "tests/postproc/test_pp_canlogs.py::test_another_cars_run_without_engine_file_stops_instead_of_borrowing_the_simulated_engine"),
+    ("`daq calibrate` value outside the A2L's limits, or a name the A2L lacks", "per case", "the ECU's page unchanged",
+     "one line, exit 3, nothing written (the valid values of the same call neither)",
+     "tests/xcp/test_xcp_calibrate_cli.py::test_set_refuse_save_and_load"),
+    ("calibration write to the reference page, or a page copy onto it (UDP, TCP, CAN)", "3", "the pages unchanged",
+     "the ECU's ERR_WRITE_PROTECTED named in one line, exit 4",
+     "tests/xcp/test_xcp_calibration.py::test_write_read_back_limits_and_pages"),
+    ("malformed DCM parameter file", "per case", "-",
+     "one line naming file and line, exit 3",
+     "tests/calibration/test_dcm.py::test_malformed_is_one_line"),
 ]
 
 
