@@ -1,0 +1,1 @@
+"""``daq export``: a run as Foxglove-plottable MCAP, CSV, Parquet or decoded MF4 (docs/export.md)."""

@@ -1,0 +1,62 @@
+"""One batch of raw CAN frames -> a block of physical values per DBC message, every frame kept.
+
+An export shows the bus as recorded: one sample per frame of a message, including frames
+the contract's checks find invalid (the run's quality record counts those; the analysis,
+``postproc``, drops them). Decoding is ``coldphase.codec``'s, vectorized over all frames of
+one id. Values are rounded to the decimals of the signal's resolution, so raw * 0.1 - 40
+is written as 23.5, not 23.499999999999996: the same number, shorter in CSV and JSON.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from cantools.database.can import Signal
+
+from coldphase.codec import decode_message
+from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_REMOTE, FrameBatch
+
+if TYPE_CHECKING:
+    from daq.export.run_stream import Block, RunInfo
+
+MAX_DECIMALS = 9
+
+
+def resolution_decimals(signal: Signal) -> int | None:
+    """Decimals that write every value raw * scale + offset exactly, or None (a float signal, an odd scale)."""
+    if signal.is_float:
+        return None
+    for decimals in range(MAX_DECIMALS + 1):
+        factor = 10.0 ** decimals
+        if all(abs(x * factor - round(x * factor)) < 1e-6 for x in (float(signal.scale), float(signal.offset))):
+            return decimals
+    return None
+
+
+def _rounded(values: np.ndarray, signal: Signal) -> np.ndarray:
+    decimals = resolution_decimals(signal)
+    return values if decimals is None else np.round(values, decimals)
+
+
+def decode_frames(frames: FrameBatch, info: "RunInfo", wanted: set[str] | None) -> list["Block"]:
+    """A block per DBC message with frames in ``frames`` (only ``wanted`` signals when given)."""
+    from daq.export.run_stream import Block
+
+    if not len(frames):
+        return []
+    kind = frames.flags & (FLAG_ERROR | FLAG_REMOTE | FLAG_EXTENDED)
+    blocks = []
+    for message in info.dbc.messages:
+        signals = [s for s in message.signals if wanted is None or s.name in wanted]
+        if not signals:
+            continue
+        rows = np.flatnonzero((frames.arbitration_id == message.frame_id)
+                              & (kind == (FLAG_EXTENDED if message.is_extended_frame else 0)))
+        if not rows.size:
+            continue
+        decoded = decode_message(frames.data[rows], message)
+        values = np.column_stack([_rounded(decoded[s.name], s) for s in signals])
+        blocks.append(Block("vehicle", message.name, [s.name for s in signals], [s.unit or "" for s in signals],
+                            info.stretch(frames.timestamp_ns[rows]), values))
+    return blocks

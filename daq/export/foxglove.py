@@ -1,0 +1,129 @@
+"""``--to foxglove``: an MCAP file Foxglove plots, one message per sample.
+
+The run file itself batches up to 10,000 frames or samples into one message (right for
+speed and crash safety), but Foxglove's Plot panel draws one point per message against its
+log time, so nothing in it is plottable there. Here every frame of a CAN message becomes one
+JSON message on ``/vehicle/NAME`` and every sample of an XCP raster one on ``/ecu/RASTER``,
+log time = the sample's time, with a JSON schema per topic that gives each signal a
+``number`` field and its unit in the field's description. The test metadata, DBC and A2L
+travel as attachments, the recorder's info and this export's as metadata.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+from mcap.writer import CompressionType, Writer
+
+from coldphase.runfile.base import LIBRARY, TEST_NAME
+from coldphase.runfile.mcap_format import EVENT_SCHEMA, EVENTS_TOPIC, MEDIA_TYPES, RUN_METADATA, TEST_METADATA
+from daq.export.run_stream import Block, RunInfo, Source
+
+EXPORT_METADATA = "coldphase.export"
+
+
+def topic_schema(topic: str, source: Source) -> dict:
+    """A JSON schema with one number per signal, its unit (and DBC comment) in the description."""
+    what = (f"CAN message {source.source} decoded with the run's DBC, one message per frame"
+            if source.kind == "vehicle" else f"ECU variables of the {source.source} XCP raster, one message per sample")
+    comments = source.comments or [""] * len(source.names)
+    properties = {
+        name: {"type": "number", "description": f"unit: {unit or '-'}" + (f"; {comment}" if comment else "")}
+        for name, unit, comment in zip(source.names, source.units, comments)}
+    return {"title": f"coldphase{topic.replace('/', '.')}", "description": what, "type": "object",
+            "properties": properties}
+
+
+def json_messages(names: list[str], values: np.ndarray) -> list[bytes]:
+    """Rows of ``values`` as JSON objects, formatted column by column in pyarrow (C++): per-row Python
+    formatting costs more than the MCAP writer itself. Non-finite values (JSON has none) are null."""
+    parts: list[object] = []
+    for k, name in enumerate(names):
+        column = values[:, k]
+        text = pc.cast(pa.array(column), pa.string())
+        finite = np.isfinite(column)
+        if not finite.all():
+            text = pc.if_else(pa.array(finite), text, "null")
+        parts += [("{" if k == 0 else ",") + json.dumps(name) + ":", text]
+    parts.append("}")
+    return pc.binary_join_element_wise(*parts, "").cast(pa.binary()).to_pylist()
+
+
+class FoxgloveWriter:
+    """Writes blocks as they come; a topic's channel is registered on its first block."""
+
+    def __init__(self, file, info: RunInfo) -> None:
+        self.info = info
+        self.mcap = Writer(file, compression=CompressionType.ZSTD)
+        self.mcap.start(library=LIBRARY)
+        self.channels: dict[str, int] = {}
+        self.counts: dict[str, int] = {}
+        self.fields: dict[str, list[str]] = {}  # topic -> the fields written
+        self._metadata_and_attachments()
+
+    def _metadata_and_attachments(self) -> None:
+        info = self.info
+        self.mcap.add_metadata(RUN_METADATA, {str(k): str(v) for k, v in info.recorder.items()})
+        if TEST_NAME in info.attachments:
+            self.mcap.add_metadata(TEST_METADATA, {"toml": info.attachments[TEST_NAME].decode(errors="replace")})
+        self.mcap.add_metadata(EXPORT_METADATA, {
+            "source": info.path.name, "writer": LIBRARY, "origin_ns": str(info.origin_ns),
+            "time_scale": f"{info.time_scale:g}",
+            "log_time": "the sample's time on the vehicle's clock (Unix epoch ns); a source run N x real time "
+                        "is stretched back as t0 + (t - t0) * N"})
+        for name, data in info.attachments.items():
+            self.mcap.add_attachment(info.origin_ns, info.origin_ns, name,
+                                     MEDIA_TYPES.get(name, "application/octet-stream"), data)
+
+    def _channel(self, block: Block) -> int:
+        topic = block.topic
+        if topic not in self.channels:
+            source = self.info.sources[topic]
+            shown = Source(source.kind, source.source, block.names, block.units,
+                           [c for n, c in zip(source.names, source.comments or [""] * len(source.names))
+                            if n in block.names])
+            schema = self.mcap.register_schema(f"coldphase{topic.replace('/', '.')}", "jsonschema",
+                                               json.dumps(topic_schema(topic, shown)).encode())
+            self.channels[topic] = self.mcap.register_channel(topic, "json", schema)
+            self.counts[topic] = 0
+            self.fields[topic] = list(block.names)
+        return self.channels[topic]
+
+    def write(self, block: Block) -> None:
+        channel = self._channel(block)
+        stamps = np.maximum(block.time_ns, 0).tolist()  # MCAP times are unsigned
+        for stamp, data in zip(stamps, json_messages(block.names, block.values)):
+            self.mcap.add_message(channel, stamp, data, stamp)
+        self.counts[block.topic] += len(stamps)
+
+    def events(self, start_ns: int | None, end_ns: int | None) -> None:
+        """The recorder's events (bus lost, XCP gaps) as they were, on vehicle time."""
+        if not self.info.events:
+            return
+        schema = self.mcap.register_schema("coldphase.RecorderEvent", "jsonschema", EVENT_SCHEMA)
+        channel = self.mcap.register_channel(EVENTS_TOPIC, "json", schema)
+        for event in self.info.events:
+            stamp = int(self.info.stretch(np.array([int(event.get("time_ns", 0))]))[0])
+            if (start_ns is None or stamp >= start_ns) and (end_ns is None or stamp <= end_ns):
+                self.mcap.add_message(channel, max(stamp, 0), json.dumps(event).encode(), max(stamp, 0))
+
+    def finish(self) -> None:
+        self.mcap.finish()
+
+
+def write_foxglove(blocks: Iterator[Block], info: RunInfo, path: Path, window: tuple[int | None, int | None],
+                   progress: Callable[[int], None]) -> tuple[dict[str, int], dict[str, list[str]]]:
+    """All blocks into ``path``; returns the messages written per topic, and each topic's fields."""
+    with open(path, "wb") as file:
+        writer = FoxgloveWriter(file, info)
+        for block in blocks:
+            writer.write(block)
+            progress(len(block))
+        writer.events(*window)
+        writer.finish()
+    return writer.counts, writer.fields

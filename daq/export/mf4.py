@@ -1,0 +1,105 @@
+"""``--to mf4``: decoded physical channels in an MDF 4.10 file (asammdf), what CANape and INCA/MDA open.
+
+As recorded, each CAN message and each XCP raster is a channel group with its own master
+(seconds from the header's start time), the way a logger stores them, filled batch by batch
+with asammdf's ``extend``; with ``--raster`` all channels share one group on the raster.
+Channels carry their unit and, for CAN signals, the DBC comment. The run's DBC and test
+metadata are attached.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+from asammdf import MDF, Signal
+
+from coldphase.runfile.base import LIBRARY
+from coldphase.runfile.mcap_format import MEDIA_TYPES
+from daq.export.run_stream import Block, RunInfo
+from daq.export.timebase import Table, row_blocks
+
+EXTEND_ROWS = 50_000  # rows gathered per asammdf extend: each call has a fixed cost (coldphase/runfile/mf4_format.py)
+
+
+class Mf4Export:
+    def __init__(self, info: RunInfo) -> None:
+        self.info = info
+        self.mdf = MDF(version="4.10")
+        self.mdf.header.start_time = _dt.datetime.fromtimestamp(info.origin_ns // 1000 / 1e6, _dt.timezone.utc)
+        self.mdf.header.abs_time = info.origin_ns
+        self.groups: dict[str, int] = {}
+        self.pending: dict[str, list[Block]] = {}
+
+    def _seconds(self, stamps: np.ndarray) -> np.ndarray:
+        return (stamps - self.info.origin_ns).astype(np.float64) / 1e9
+
+    def _comment(self, topic: str, name: str) -> str:
+        source = self.info.sources[topic]
+        comments = dict(zip(source.names, source.comments or []))
+        return comments.get(name) or ""
+
+    def add(self, block: Block) -> None:
+        """A block of one source: its group is created on the first, extended every EXTEND_ROWS rows after."""
+        pending = self.pending.setdefault(block.topic, [])
+        pending.append(block)
+        if block.topic not in self.groups or sum(len(b.time_ns) for b in pending) >= EXTEND_ROWS:
+            self._flush(block.topic)
+
+    def _flush(self, topic: str) -> None:
+        blocks = self.pending.pop(topic, [])
+        if not blocks:
+            return
+        times = self._seconds(np.concatenate([b.time_ns for b in blocks]))
+        values = np.concatenate([b.values for b in blocks])
+        first = blocks[0]
+        if topic in self.groups:
+            self.mdf.extend(self.groups[topic], [(times, None)] + [(np.ascontiguousarray(values[:, k]), None)
+                                                                   for k in range(values.shape[1])])
+            return
+        what = f"CAN message {first.source}" if first.kind == "vehicle" else f"ECU raster {first.source}"
+        self.mdf.append([Signal(np.ascontiguousarray(values[:, k]), times, name=name, unit=unit,
+                                comment=self._comment(topic, name))
+                         for k, (name, unit) in enumerate(zip(first.names, first.units))],
+                        acq_name=first.source, comment=f"{what}, decoded physical values", common_timebase=True)
+        self.groups[topic] = len(self.mdf.groups) - 1
+
+    def add_table(self, table: Table, times: np.ndarray) -> None:
+        """All columns on one raster: one group, extended a row block at a time."""
+        for at, values, valid in row_blocks(table, times):
+            seconds = self._seconds(at)
+            columns = [np.where(ok, v, np.nan) for v, ok in zip(values, valid)]
+            if "raster" in self.groups:
+                self.mdf.extend(self.groups["raster"], [(seconds, None)] + [(c, None) for c in columns])
+                continue
+            self.mdf.append([Signal(c, seconds, name=name, unit=unit) for c, name, unit in
+                             zip(columns, table.names, table.units)],
+                            acq_name="raster", comment="decoded signals on one raster (latest sample held)",
+                            common_timebase=True)
+            self.groups["raster"] = len(self.mdf.groups) - 1
+
+    def save(self, path: Path) -> None:
+        for topic in list(self.pending):
+            self._flush(topic)
+        for name, data in self.info.attachments.items():
+            self.mdf.attach(data, file_name=name, mime=MEDIA_TYPES.get(name, "application/octet-stream"),
+                            comment=name, compression=True)
+        self.mdf.header.comment = f"<HDcomment><TX>decoded from {self.info.path.name} by {LIBRARY}</TX></HDcomment>"
+        try:
+            self.mdf.save(str(path), overwrite=True, compression=2)
+        finally:
+            self.mdf.close()
+
+
+def write_mf4(blocks: Iterator[Block], info: RunInfo, path: Path, progress) -> int:
+    """As recorded: every block into its source's group; returns the samples written."""
+    export = Mf4Export(info)
+    samples = 0
+    for block in blocks:
+        export.add(block)
+        samples += len(block.time_ns)
+        progress(len(block.time_ns))
+    export.save(path)
+    return samples

@@ -1,0 +1,230 @@
+"""A run file read as a stream of decoded blocks: one CAN message's or one XCP raster's samples at a time.
+
+Exports must not hold a long run twice (raw frames and every decoded signal beside them), so
+an MCAP run is read chunk by chunk with the run-file reader's own scan and collector
+(``coldphase.runfile.mcap_format``): a first pass finds what a block needs before any block
+is written (the DBC and test metadata, which a closed file indexes at its end, the earliest
+time and which variables each raster holds), the second decodes one recorded batch (at most
+10,000 frames) at a time. An MF4 run is read whole by asammdf (it has no partial read) and
+then handed on in the same blocks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from cantools.database.can import Database
+
+from coldphase import testsheet
+from coldphase.codec import load_dbc
+from coldphase.errors import BadInputError, DataError
+from coldphase.records import FrameBatch, SignalBatch
+from coldphase.runfile import read_run
+from coldphase.runfile.base import DBC_NAME, TEST_NAME
+from daq.export.can_decode import decode_frames
+
+SLICE_ROWS = 10_000  # rows per block when a whole run (MF4) is handed on
+
+
+@dataclass
+class Block:
+    """Samples of one source: a CAN message (``/vehicle/NAME``) or an ECU raster (``/ecu/10ms``)."""
+
+    kind: str  # "vehicle" (a DBC message) or "ecu" (an XCP raster)
+    source: str  # "EMS_1", "10ms"
+    names: list[str]
+    units: list[str]
+    time_ns: np.ndarray  # int64, vehicle time (Unix epoch ns)
+    values: np.ndarray  # float64 (samples, names)
+
+    def __len__(self) -> int:
+        return int(self.time_ns.shape[0])
+
+    @property
+    def topic(self) -> str:
+        return f"/{self.kind}/{self.source}"
+
+
+@dataclass
+class Source:
+    """What the first pass found about one source: its signal names and units, and its sample count."""
+
+    kind: str
+    source: str
+    names: list[str]
+    units: list[str]
+    comments: list[str] = field(default_factory=list)
+    samples: int = 0
+
+
+@dataclass
+class RunInfo:
+    """Everything but the samples: found by the first pass, needed before the first block is written."""
+
+    path: Path
+    origin_ns: int  # earliest frame or sample: time zero of --start/--end
+    time_scale: float
+    dbc: Database
+    sources: dict[str, Source]  # topic -> source, in the DBC's and the file's order
+    attachments: dict[str, bytes]
+    recorder: dict[str, Any]
+    events: list[dict[str, Any]]
+    notes: list[str]
+
+    def stretch(self, stamps: np.ndarray) -> np.ndarray:
+        """Recorder time -> vehicle time (t0 + (t - t0) * N), as postproc does for a source run N x real time."""
+        if self.time_scale == 1.0:
+            return stamps.astype(np.int64)
+        shifted = (stamps - self.origin_ns).astype(np.float64) * self.time_scale
+        return self.origin_ns + np.rint(shifted).astype(np.int64)
+
+    def unstretch(self, seconds: float) -> int:
+        return self.origin_ns + int(round(seconds * 1e9))
+
+
+def _time_scale(recorder: dict[str, Any], path: Path) -> float:
+    raw = recorder.get("time_scale", 1)
+    try:
+        scale = float(raw)
+    except (TypeError, ValueError):
+        raise BadInputError(f"{path}: recorder time_scale {raw!r} is not a number") from None
+    if not np.isfinite(scale) or scale <= 0:
+        raise BadInputError(f"{path}: recorder time_scale {raw!r} must be a positive number")
+    return scale
+
+
+def _dbc(attachments: dict[str, bytes], notes: list[str]) -> Database:
+    if DBC_NAME in attachments:
+        try:
+            return load_dbc(text=attachments[DBC_NAME].decode())
+        except (UnicodeDecodeError, BadInputError) as error:
+            notes.append(f"the embedded DBC is unusable ({error}); used the project's dbc/vehicle.dbc")
+    else:
+        notes.append("no DBC embedded in the run file; used the project's dbc/vehicle.dbc")
+    return load_dbc()
+
+
+def _can_sources(dbc: Database, frame_counts: dict[tuple[int, bool], int]) -> dict[str, Source]:
+    """A source per DBC message that has frames in the run, in the DBC's order."""
+    out = {}
+    for message in dbc.messages:
+        count = frame_counts.get((message.frame_id, bool(message.is_extended_frame)), 0)
+        if count:
+            out[f"/vehicle/{message.name}"] = Source(
+                "vehicle", message.name, [s.name for s in message.signals], [s.unit or "" for s in message.signals],
+                [s.comment or "" for s in message.signals], count)
+    return out
+
+
+class _FirstPass:
+    """Counts frames per id and samples per raster, and finds the earliest time, without keeping any."""
+
+    def __init__(self) -> None:
+        self.origin: int | None = None
+        self.frame_counts: dict[tuple[int, bool], int] = {}
+        self.rasters: dict[str, Source] = {}
+
+    def _earliest(self, stamps: np.ndarray) -> None:
+        if stamps.size:
+            first = int(stamps.min())
+            self.origin = first if self.origin is None else min(self.origin, first)
+
+    def frames(self, batch: FrameBatch) -> None:
+        self._earliest(batch.timestamp_ns)
+        data = (batch.flags & 0x06) == 0  # neither error nor remote frames
+        keys = batch.arbitration_id[data].astype(np.int64) * 2 + (batch.flags[data] & 1)
+        for key, count in zip(*np.unique(keys, return_counts=True)):
+            pair = (int(key) >> 1, bool(key & 1))
+            self.frame_counts[pair] = self.frame_counts.get(pair, 0) + int(count)
+
+    def signals(self, batch: SignalBatch) -> None:
+        self._earliest(batch.timestamp_ns)
+        units = list(batch.units) + [""] * (len(batch.names) - len(batch.units))
+        source = self.rasters.setdefault(f"/ecu/{batch.raster}", Source("ecu", batch.raster, list(batch.names), units))
+        source.samples += len(batch)
+
+
+class RunStream:
+    """``RunStream(path).info`` after the first pass; ``blocks()`` decodes the run one batch at a time."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._mcap = self.path.suffix.lower() == ".mcap"
+        self.info = self._first_pass()
+
+    def _first_pass(self) -> RunInfo:
+        first = _FirstPass()
+        if self._mcap:
+            from coldphase.runfile import mcap_format
+            scan = mcap_format.McapScan(self.path)
+            collector = mcap_format.Collector(scan, on_frames=first.frames, on_signals=first.signals,
+                                              on_xcp=lambda batch: None)
+            for record in scan.records():
+                collector.add(record)
+            run = collector.run_data()
+        else:
+            run = read_run(self.path)
+            self._whole = run
+            first.frames(run.frames)
+            for batch in run.signals.values():
+                first.signals(batch)
+        if first.origin is None:
+            raise DataError(f"{self.path}: the run holds no CAN frames and no ECU samples")
+        return self._info(run.attachments, run.metadata.get("recorder") or {}, run.events, run.notes, first)
+
+    def _info(self, attachments: dict[str, bytes], recorder: dict[str, Any], events: list[dict[str, Any]],
+              notes: list[str], first: _FirstPass) -> RunInfo:
+        notes = list(notes)
+        attachments = dict(attachments)
+        sidecar = testsheet.sidecar_path(self.path)
+        if sidecar.is_file():  # the lab's bag results are added there after the run (read_run's rule)
+            attachments[TEST_NAME] = sidecar.read_bytes()
+        dbc = _dbc(attachments, notes)
+        sources = {**_can_sources(dbc, first.frame_counts), **first.rasters}
+        assert first.origin is not None
+        return RunInfo(self.path, first.origin, _time_scale(recorder, self.path), dbc, sources, attachments,
+                       recorder, list(events), notes)
+
+    def blocks(self, wanted: set[str] | None = None) -> Iterator[Block]:
+        """Every source's samples in file order; only the ``wanted`` signals when given."""
+        if self._mcap:
+            yield from self._mcap_blocks(wanted)
+            return
+        run = self._whole
+        for start in range(0, len(run.frames), SLICE_ROWS):
+            yield from decode_frames(run.frames.take(slice(start, start + SLICE_ROWS)), self.info, wanted)
+        for batch in run.signals.values():
+            for start in range(0, len(batch), SLICE_ROWS):
+                part = SignalBatch(batch.raster, batch.names, batch.timestamp_ns[start:start + SLICE_ROWS],
+                                   batch.values[start:start + SLICE_ROWS], batch.units)
+                yield from _ecu_block(part, self.info, wanted)
+
+    def _mcap_blocks(self, wanted: set[str] | None) -> Iterator[Block]:
+        from coldphase.runfile import mcap_format
+        pending: list[Block] = []
+        scan = mcap_format.McapScan(self.path)
+        collector = mcap_format.Collector(
+            scan, on_frames=lambda batch: pending.extend(decode_frames(batch, self.info, wanted)),
+            on_signals=lambda batch: pending.extend(_ecu_block(batch, self.info, wanted)),
+            on_xcp=lambda batch: None)
+        for record in scan.records():
+            collector.add(record)
+            if pending:
+                yield from pending
+                pending.clear()
+
+
+def _ecu_block(batch: SignalBatch, info: RunInfo, wanted: set[str] | None) -> list[Block]:
+    source = info.sources.get(f"/ecu/{batch.raster}")
+    if source is None or not len(batch):
+        return []
+    columns = [k for k, name in enumerate(batch.names) if wanted is None or name in wanted]
+    if not columns:
+        return []
+    values = np.asarray(batch.values, dtype=np.float64)[:, columns]
+    return [Block("ecu", batch.raster, [batch.names[k] for k in columns], [source.units[k] for k in columns],
+                  info.stretch(batch.timestamp_ns), values)]

@@ -1,0 +1,105 @@
+"""Decoded signals on one time base, handed on in row blocks: what CSV, Parquet and a rastered MF4 take.
+
+The blocks are gathered per source as decoded columns (8 bytes a value, the raw frames are
+not kept), then the table is built and written a block of rows at a time: the whole table of
+an hour on the union of every source's times would be ~1 GB of floats, never in memory here.
+
+The time base is a raster (``--raster 100ms``) or, as recorded, the union of every source's
+sample times. At each time a signal takes its latest sample at or before it (a zero-order
+hold, what a logger shows; no value is invented between samples), empty before its first
+sample and across a silence longer than ``HOLD_LIMIT_S`` (key-off, a recorder gap), so a
+stale value is never carried over a soak.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from daq.export.run_stream import Block
+
+HOLD_LIMIT_S = 2.0  # as postproc's decode GAP_S: a longer silence is a gap, not a slow signal
+ROWS_PER_BLOCK = 200_000
+
+
+@dataclass
+class Gathered:
+    """One source's samples, concatenated once at the end."""
+
+    names: list[str]
+    units: list[str]
+    times: list[np.ndarray] = field(default_factory=list)
+    values: list[np.ndarray] = field(default_factory=list)
+
+    def close(self) -> tuple[np.ndarray, np.ndarray]:
+        time_ns = np.concatenate(self.times)
+        values = np.concatenate(self.values)
+        self.times, self.values = [], []
+        if time_ns.size > 1 and np.any(np.diff(time_ns) < 0):
+            order = np.argsort(time_ns, kind="stable")
+            time_ns, values = time_ns[order], values[order]
+        return time_ns, values
+
+
+@dataclass
+class Table:
+    """Sources in the order the run holds them; columns are (source, column) pairs."""
+
+    sources: dict[str, tuple[np.ndarray, np.ndarray]]  # topic -> (time_ns, values)
+    names: list[str]  # column names in table order
+    units: list[str]
+    columns: list[tuple[str, int]]  # column -> (topic, column in its source)
+
+
+def gather(blocks: Iterator[Block], order: list[str]) -> Table:
+    """Every block's samples by source; columns follow ``order`` (the run's sources), a name once."""
+    gathered: dict[str, Gathered] = {}
+    for block in blocks:
+        entry = gathered.setdefault(block.topic, Gathered(block.names, block.units))
+        entry.times.append(block.time_ns)
+        entry.values.append(block.values)
+    sources, names, units, columns = {}, [], [], []
+    for topic in [t for t in order if t in gathered]:
+        entry = gathered.pop(topic)
+        sources[topic] = entry.close()
+        for k, (name, unit) in enumerate(zip(entry.names, entry.units)):
+            if name not in names:  # a CAN signal wins over a physical channel of the same name (as postproc)
+                names.append(name)
+                units.append(unit)
+                columns.append((topic, k))
+    return Table(sources, names, units, columns)
+
+
+def time_base(table: Table, raster_s: float | None, window: tuple[int | None, int | None], origin_ns: int) -> np.ndarray:
+    """The table's times (int64 ns): the raster over the window, or the union of the sample times."""
+    if raster_s is None:
+        return np.unique(np.concatenate([t for t, _ in table.sources.values()]))
+    first = min(int(t[0]) for t, _ in table.sources.values())
+    last = max(int(t[-1]) for t, _ in table.sources.values())
+    start = window[0] if window[0] is not None else origin_ns
+    end = window[1] if window[1] is not None else last
+    step = int(round(raster_s * 1e9))
+    if first > start:  # begin on the first tick with data
+        start += (first - start) // step * step
+    return start + step * np.arange((end - start) // step + 1, dtype=np.int64)
+
+
+def held(time_ns: np.ndarray, values: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of ``values`` in force at each ``at`` (latest sample at or before it), and which are valid."""
+    index = np.searchsorted(time_ns, at, side="right") - 1
+    valid = index >= 0
+    index = np.maximum(index, 0)
+    valid &= (at - time_ns[index]) <= int(HOLD_LIMIT_S * 1e9)
+    return values[index], valid
+
+
+def row_blocks(table: Table, times: np.ndarray) -> Iterator[tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]]:
+    """(times, column values, column validity) a block of rows at a time."""
+    for start in range(0, times.size, ROWS_PER_BLOCK):
+        at = times[start:start + ROWS_PER_BLOCK]
+        per_source = {topic: held(t, v, at) for topic, (t, v) in table.sources.items()}
+        values = [per_source[topic][0][:, k] for topic, k in table.columns]
+        valid = [per_source[topic][1] for topic, _ in table.columns]
+        yield at, values, valid
