@@ -26,6 +26,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                                                  "default: the samples as recorded")
     p.add_argument("--start", type=float, metavar="S", help="from S seconds after the run's start")
     p.add_argument("--end", type=float, metavar="S", help="up to S seconds after the run's start")
+    p.add_argument("--force", action="store_true", help="replace OUT if it exists (never the run itself)")
     p.add_argument("--quiet", action="store_true", help="no progress and no summary")
     p.set_defaults(func=run)
 
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from daq.export.writers import export
 
     fmt = args.to.lower()
-    check_out(args.run, args.out, fmt)
+    check_out(args.run, args.out, fmt, args.force)
     raster_s = parse_raster(args.raster)
     if raster_s is not None and fmt == "foxglove":
         from daq.export.selection import usage_error
@@ -58,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     with replaced_atomically(args.out) as tmp:
         summary = export(args.run, tmp, args.out, fmt, selection, raster_s, lambda total: _progress(total, args.quiet))
     if not args.quiet:
-        print("\r", end="", file=sys.stderr)
+        print("\r" + " " * 20 + "\r", end="", file=sys.stderr)
         for note in summary.notes:
             print(f"note: {note}", file=sys.stderr)
         print(f"wrote {args.out}: {summary.text} in {time.monotonic() - started:.1f} s")

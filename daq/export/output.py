@@ -13,8 +13,8 @@ from daq.export.selection import usage_error
 SUFFIXES = {"foxglove": (".mcap",), "csv": (".csv",), "parquet": (".parquet", ".pq"), "mf4": (".mf4",)}
 
 
-def check_out(run: Path, out: Path, fmt: str) -> None:
-    """The format is known, the suffix says it, and the output is not the recorded run."""
+def check_out(run: Path, out: Path, fmt: str, force: bool = False) -> None:
+    """The format is known, the suffix says it, and the output is not a recorded run (or anything) to lose."""
     if fmt not in SUFFIXES:
         raise usage_error(f"--to {fmt!r}: unknown format; choose one of {', '.join(SUFFIXES)}")
     if out.suffix.lower() not in SUFFIXES[fmt]:
@@ -23,6 +23,8 @@ def check_out(run: Path, out: Path, fmt: str) -> None:
         raise usage_error(f"{out} is the run being exported: refusing to overwrite recorded data")
     if out.is_dir():
         raise usage_error(f"{out} is a directory")
+    if out.exists() and not force:
+        raise usage_error(f"{out} exists: give --force to replace it")
 
 
 @contextlib.contextmanager
