@@ -70,6 +70,16 @@ REFERENCED = [
      "exact unwrapped totals",
      "tests/postproc/test_pp_decode.py::test_fuel_counter_unwraps_through_wraps_and_restarts_at_key_on"),
     ("no bag results", "1", "-", "one line, exit 5", "tests/postproc/test_pp_cli.py::test_run_without_bags_is_a_data_error"),
+    ("`daq export` bad options: unknown format, suffix of another format, malformed `--raster`, `--raster` on "
+     "foxglove, `--start` after `--end`", "per case", "the run unchanged, byte for byte",
+     "one line, exit 2, no output or partial file",
+     "tests/export/test_export_errors.py::test_bad_options_are_one_line_with_their_exit_code_and_leave_no_file"),
+    ("`daq export` of a signal the run does not hold, or of a window past its end", "per case",
+     "the run unchanged", "one line naming the signal or window, exit 5, no file",
+     "tests/export/test_export_errors.py::test_bad_options_are_one_line_with_their_exit_code_and_leave_no_file"),
+    ("`daq export` onto the run itself (even with `--force`), or onto an existing file without `--force`", "2",
+     "the run and the existing file unchanged", "one line, exit 2",
+     "tests/export/test_export_errors.py::test_the_run_itself_or_an_existing_file_is_never_overwritten"),
 ]
 
 
