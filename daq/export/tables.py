@@ -29,7 +29,7 @@ def _header(name: str, unit: str) -> str:
 def _arrays(info: RunInfo, at: np.ndarray, values: list[np.ndarray], valid: list[np.ndarray],
             with_timestamp: bool) -> list[pa.Array]:
     time_s = pa.array((at - info.origin_ns).astype(np.float64) / 1e9)
-    arrays = [time_s] + [pa.array(v, mask=~ok) for v, ok in zip(values, valid)]
+    arrays = [time_s] + [pa.array(v) if ok.all() else pa.array(v, mask=~ok) for v, ok in zip(values, valid)]
     if with_timestamp:
         arrays.insert(1, pa.array(at, type=pa.timestamp("ns", tz="UTC")))
     return arrays
@@ -59,7 +59,7 @@ def parquet_schema(table: Table, info: RunInfo) -> pa.Schema:
 def write_parquet(table: Table, times: np.ndarray, info: RunInfo, path: Path) -> int:
     schema = parquet_schema(table, info)
     rows = 0
-    with pq.ParquetWriter(str(path), schema, compression="zstd") as writer:
+    with pq.ParquetWriter(str(path), schema, compression="zstd", use_dictionary=False) as writer:
         for at, values, valid in row_blocks(table, times):
             writer.write_table(pa.Table.from_arrays(_arrays(info, at, values, valid, True), schema=schema))
             rows += at.size

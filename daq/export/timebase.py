@@ -75,7 +75,8 @@ def gather(blocks: Iterator[Block], order: list[str]) -> Table:
 def time_base(table: Table, raster_s: float | None, window: tuple[int | None, int | None], origin_ns: int) -> np.ndarray:
     """The table's times (int64 ns): the raster over the window, or the union of the sample times."""
     if raster_s is None:
-        return np.unique(np.concatenate([t for t, _ in table.sources.values()]))
+        times = np.sort(np.concatenate([t for t, _ in table.sources.values()]))  # np.unique hashes: 30x slower
+        return times[np.concatenate([[True], times[1:] != times[:-1]])] if times.size else times
     first = min(int(t[0]) for t, _ in table.sources.values())
     last = max(int(t[-1]) for t, _ in table.sources.values())
     start = window[0] if window[0] is not None else origin_ns
