@@ -113,6 +113,16 @@ REFERENCED = [
     ("malformed DCM parameter file", "per case", "-",
      "one line naming file and line, exit 3",
      "tests/calibration/test_dcm.py::test_malformed_is_one_line"),
+    ("`daq export` bad options: unknown format, suffix of another format, malformed `--raster`, `--raster` on "
+     "foxglove, `--start` after `--end`", "per case", "the run unchanged, byte for byte",
+     "one line, exit 2, no output or partial file",
+     "tests/export/test_export_errors.py::test_bad_options_are_one_line_with_their_exit_code_and_leave_no_file"),
+    ("`daq export` of a signal the run does not hold, or of a window past its end", "per case",
+     "the run unchanged", "one line naming the signal or window, exit 5, no file",
+     "tests/export/test_export_errors.py::test_bad_options_are_one_line_with_their_exit_code_and_leave_no_file"),
+    ("`daq export` onto the run itself (even with `--force`), or onto an existing file without `--force`", "2",
+     "the run and the existing file unchanged", "one line, exit 2",
+     "tests/export/test_export_errors.py::test_the_run_itself_or_an_existing_file_is_never_overwritten"),
 ]
 
 
