@@ -1,34 +1,39 @@
-"""The FTP-75's speed schedule: phase 1 (= phase 3) is the first 505 s of the EPA's UDDS.
+"""Which cycle a run drove: the one named on the command line, else its test sheet's ``[test] cycle``.
 
-``schedules/udds.csv`` is the EPA's published second-by-second trace (the same file
-the project copied from ../shared/data/cycles); it is a standard, not the simulator's.
+The definitions (trace and named phases) are ``coldphase.cycles``, shared with the simulator; a
+cycle of the user's own comes as a CSV (``--cycle-file``). A sheet without a cycle is an FTP-75, as
+every run was before there were others.
 """
 
 from __future__ import annotations
 
-from importlib import resources
+from pathlib import Path
+from typing import Any
 
-import numpy as np
+from coldphase.cycles import FTP75, KMH_PER_MPS, Cycle, from_csv, named, shipped
+from coldphase.errors import BadInputError
 
-PHASE_S = 505.0
-KMH_PER_MPS = 3.6
-
-
-def udds_kmh() -> tuple[np.ndarray, np.ndarray]:
-    """(time_s, speed_kmh) of the UDDS at 1 Hz."""
-    text = resources.files("postproc").joinpath("schedules", "udds.csv").read_text()
-    table = np.loadtxt(text.splitlines()[1:], delimiter=",")
-    return table[:, 0], table[:, 1] * KMH_PER_MPS
+__all__ = ["KMH_PER_MPS", "Cycle", "chosen_cycle", "cycle_of_sheet"]
 
 
-def phase1_kmh(dt_s: float) -> np.ndarray:
-    """The phase 1 trace on the bins [k dt, (k+1) dt) of 0..505 s, at each bin's centre."""
-    t, v = udds_kmh()
-    centres = (np.arange(int(round(PHASE_S / dt_s))) + 0.5) * dt_s
-    return np.interp(centres, t, v)
+def chosen_cycle(name: str | None, cycle_file: str | Path | None) -> Cycle | None:
+    """The cycle the command line names (``--cycle`` / ``--cycle-file``), or None to read it from the run."""
+    if cycle_file is not None:
+        return from_csv(cycle_file)
+    return shipped(name) if name else None
 
 
-def phase1_distance_km() -> float:
-    t, v = udds_kmh()
-    keep = t <= PHASE_S
-    return float(np.trapezoid(v[keep], t[keep]) / KMH_PER_MPS / 1000.0)
+def cycle_of_sheet(test: dict[str, Any], where: str) -> Cycle:
+    """The cycle a run's test sheet names; a user's cycle needs its file (named in the sheet or given)."""
+    sheet = test.get("test") or {}
+    text = sheet.get("cycle")
+    if not text:
+        return shipped(FTP75)
+    cycle = named(str(text))
+    if cycle is not None:
+        return cycle
+    cycle_file = sheet.get("cycle_file")
+    if cycle_file and Path(str(cycle_file)).is_file():
+        return from_csv(str(cycle_file))
+    raise BadInputError(f"{where}: the test sheet's cycle {text!r} is not a shipped one: give its trace with "
+                        "--cycle-file CSV")

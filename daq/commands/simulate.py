@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import signal
 import sys
 import threading
@@ -13,7 +14,12 @@ from coldphase.errors import BadInputError, DeviceError
 from daq.sim.cycles import TRACES
 from daq.sim.vehicle.effects import EFFECTS
 from daq.sim.vehicle.engine import PHYSICS
+from daq.sim.params import EngineParams, VehicleModel
 from daq.sim.simulator import DYNO_CYCLE, MOTORING_CYCLE, SimConfig, simulate
+
+# What a calibration engineer changes between two tests of the catalyst-heating strategy (EngineParams' fields).
+CALIBRATIONS = ("cat_heat_retard_deg", "cat_heat_evo_advance_deg", "cat_heat_duration_s_at_25c",
+                "cat_heat_max_coolant_degc")
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -25,8 +31,17 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="ftp75 (phase 1 cold, 2, soak, phase 3 hot), a single trace, the dyno warm-up "
                         "at 2000 rpm / 60 Nm, or a motoring test (fuel cut, oil and coolant held at 40 then "
                         "90 degC, 1000-3000 rpm steps) (default: ftp75)")
+    p.add_argument("--cycle-file", type=Path, metavar="CSV",
+                   help="drive a cycle of your own: time_s, speed_kmh (or speed_mps, speed_mph) and optionally "
+                        "phase columns (docs/cycles.md); overrides --cycle")
+    p.add_argument("--hot-repeat", action="store_true",
+                   help="after the cold test, the soak (--soak) and the cycle again from a hot start, so the "
+                        "cold penalty has its hot reference in the same file (FTP-75 has it always: phase 3)")
+    p.add_argument("--calibration", action="append", default=[], metavar="NAME=VALUE",
+                   help=f"an ECU calibration changed for this test (repeatable): {', '.join(CALIBRATIONS)}")
     p.add_argument("--ambient", type=float, default=25.0, metavar="DEGC", help="ambient and soak temperature")
-    p.add_argument("--soak", type=float, default=600.0, metavar="S", help="engine-off soak before phase 3")
+    p.add_argument("--soak", type=float, default=600.0, metavar="S",
+                   help="engine-off soak before phase 3 or the hot repeat")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--effects", default="", metavar="A,B",
                    help=f"optional effects the paper's model lacks: {', '.join(sorted(EFFECTS))}")
@@ -70,9 +85,31 @@ def _config(args: argparse.Namespace) -> SimConfig:
         raise BadInputError("--start-delay must not be negative")
     if not -40.0 <= args.ambient <= 50.0:
         raise BadInputError("--ambient must be between -40 and 50 degC")
-    return SimConfig(cycle=args.cycle, ambient_degc=args.ambient, soak_s=args.soak, seed=args.seed,
-                     effects=effects, viscosity_exponent=args.viscosity_exponent, physics=physics,
-                     head_thermocouple=args.head_thermocouple)
+    if args.soak < 0:
+        raise BadInputError("--soak must not be negative")
+    cycle, cycle_file = args.cycle, None
+    if args.cycle_file is not None:
+        from coldphase.cycles import from_csv
+        cycle, cycle_file = from_csv(args.cycle_file).name, str(args.cycle_file.resolve())
+    return SimConfig(cycle=cycle, cycle_file=cycle_file, hot_repeat=args.hot_repeat, ambient_degc=args.ambient,
+                     soak_s=args.soak, seed=args.seed, effects=effects, viscosity_exponent=args.viscosity_exponent,
+                     physics=physics, head_thermocouple=args.head_thermocouple, model=_calibrated(args.calibration))
+
+
+def _calibrated(settings: list[str]) -> VehicleModel:
+    """The vehicle with the named calibrations set (``NAME=VALUE``), one-line errors for the rest."""
+    changes = {}
+    for setting in settings:
+        name, _, value = setting.partition("=")
+        if name.strip() not in CALIBRATIONS:
+            raise BadInputError(f"unknown calibration {name.strip()!r}; known: {', '.join(CALIBRATIONS)}")
+        try:
+            changes[name.strip()] = float(value)
+        except ValueError:
+            raise BadInputError(f"--calibration {setting!r}: the value is not a number") from None
+        if changes[name.strip()] < 0:
+            raise BadInputError(f"--calibration {setting!r}: the value must not be negative")
+    return VehicleModel(engine=replace(EngineParams(), **changes))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -83,7 +120,8 @@ def run(args: argparse.Namespace) -> int:
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     tr = sim_run.truth
     if "increase_pct" in tr:
-        say(f"simulated {config.cycle} at {config.ambient_degc:g} degC: cold phase +{tr['increase_pct']:.1f} % fuel")
+        say(f"simulated {config.cycle} at {config.ambient_degc:g} degC: cold test +{tr['increase_pct']:.1f} % fuel "
+            "against its hot repeat")
     if args.out is not None:
         from daq.sim.output import write_run
         for path in write_run(sim_run, args.out, command=" ".join(sys.argv)):

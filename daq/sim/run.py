@@ -27,9 +27,11 @@ TRUTH_STAGES = ("hot_map", "lubricant", "catalyst_ignition", "catalyst_evvt", "e
 
 @dataclass(frozen=True)
 class SimConfig:
-    cycle: str = "ftp75"
+    cycle: str = "ftp75"  # a shipped cycle (coldphase.cycles) or a procedure; with cycle_file, the user's cycle's name
+    cycle_file: str | None = None  # a user's cycle CSV (coldphase.cycles.from_csv)
+    hot_repeat: bool = False  # after the cold test, a soak and its analysed phases again from a hot start
     ambient_degc: float = 25.0
-    soak_s: float = 600.0
+    soak_s: float = 600.0  # engine off before the hot repeat (FTP-75: before phase 3)
     seed: int = 1
     effects: tuple[str, ...] = ()
     viscosity_exponent: float = 0.25

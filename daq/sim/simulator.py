@@ -3,7 +3,7 @@ keep the ground truth beside the 10 Hz rows (``daq.sim.run``)."""
 
 from __future__ import annotations
 
-from daq.sim.cycles import schedule
+from daq.sim.cycles import cycle_of, schedule
 from daq.sim.procedures.drive import ChassisDyno
 from daq.sim.procedures.dyno import dyno_warmup
 from daq.sim.procedures.motoring import motoring_test
@@ -30,10 +30,11 @@ def _cycle_test(car: Car) -> SimulatedRun:
     rows = Rows()
     rolls = ChassisDyno(car, rows)
     t0, segments = 0.0, []
-    for index, segment in enumerate(schedule(car.config.cycle, car.config.soak_s)):
+    cycle = cycle_of(car.config.cycle, car.config.cycle_file)
+    for index, segment in enumerate(schedule(cycle, car.config.soak_s, car.config.hot_repeat)):
         (rolls.drive if segment.driven else rolls.soak)(segment, t0, index)
         segments.append(segment_entry(segment.name, t0, t0 + segment.duration_s, segment.driven, segment.key_on,
                                       segment.distance_km()))
         t0 += segment.duration_s
     columns = rows.columns()
-    return SimulatedRun(car.config, columns, segments, build_truth(car.config, columns, segments, car.rng))
+    return SimulatedRun(car.config, columns, segments, build_truth(car.config, columns, segments, car.rng, cycle))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from coldphase.cycles import Cycle
 from daq.sim.params import FUEL_DENSITY_KG_PER_L, LHV_E22_J_PER_KG
 from daq.sim.run import DT_S, TRUTH_STAGES, SimConfig
 
@@ -20,7 +21,10 @@ def _grams(power_w: np.ndarray) -> np.ndarray:
     return power_w * DT_S / LHV_E22_J_PER_KG * 1e3
 
 
-def build_truth(config: SimConfig, columns: dict[str, np.ndarray], segments: list[dict], rng: np.random.Generator) -> dict:
+def build_truth(config: SimConfig, columns: dict[str, np.ndarray], segments: list[dict], rng: np.random.Generator,
+                cycle: Cycle | None = None) -> dict:
+    """The known answer of a run; with a ``cycle`` whose cold test has its hot repeat, each effect's share
+    over the analysed phases together and in each of them."""
     seg = columns["segment"]
     phases = {}
     bags = {}
@@ -41,17 +45,23 @@ def build_truth(config: SimConfig, columns: dict[str, np.ndarray], segments: lis
              "seed": config.seed}
     if config.physics:
         truth["physics_on"] = list(config.physics)
-    if "phase1" in phases and "phase3" in phases:
-        truth.update(_shares(columns, segments, phases))
+    if cycle is not None and all(p.repeat_name in phases for p in cycle.analysed):
+        index = {s["name"]: i for i, s in enumerate(segments)}
+        pairs = [(index[p.name], index[p.repeat_name]) for p in cycle.analysed]
+        truth.update(_shares(columns, pairs, phases, [p.name for p in cycle.analysed],
+                             [p.repeat_name for p in cycle.analysed]))
+        truth["phase_share_pct"] = {p.name: _shares(columns, [pair], phases, [p.name], [p.repeat_name])["share_pct"]
+                                    for p, pair in zip(cycle.analysed, pairs)}
     return truth
 
 
-def _shares(columns: dict[str, np.ndarray], segments: list[dict], phases: dict) -> dict:
-    index = {s["name"]: i for i, s in enumerate(segments)}
-    cold = columns["segment"] == index["phase1"]
-    hot = columns["segment"] == index["phase3"]
+def _shares(columns: dict[str, np.ndarray], pairs: list[tuple[int, int]], phases: dict, cold_names: list[str],
+            hot_names: list[str]) -> dict:
+    """Shares of the cold segments against their hot repeats (``pairs`` of segment indices), % of the hot fuel."""
+    cold = np.isin(columns["segment"], [c for c, _ in pairs])
+    hot = np.isin(columns["segment"], [h for _, h in pairs])
     n = min(int(cold.sum()), int(hot.sum()))
-    hot_total_g = phases["phase3"]["fuel_g"]
+    hot_total_g = sum(phases[name]["fuel_g"] for name in hot_names)
 
     def increments(rows: np.ndarray) -> dict[str, np.ndarray]:
         stage = {k: _grams(columns[f"stage_{k}"][rows][:n]) for k in TRUTH_STAGES}
@@ -65,7 +75,7 @@ def _shares(columns: dict[str, np.ndarray], segments: list[dict], phases: dict) 
     share_pct = {names[k]: float((c[k].sum() - h[k].sum()) / hot_total_g * 100.0) for k in c}
     cumulative = {names[k]: (np.cumsum(c[k] - h[k]) / hot_total_g * 100.0) for k in c}
     every_second = slice(int(1.0 / DT_S) - 1, None, int(1.0 / DT_S))
-    increase_pct = (phases["phase1"]["fuel_g"] / hot_total_g - 1.0) * 100.0
+    increase_pct = (sum(phases[name]["fuel_g"] for name in cold_names) / hot_total_g - 1.0) * 100.0
     return {
         "increase_pct": increase_pct,
         "share_pct": share_pct,

@@ -11,18 +11,21 @@ import sys
 from pathlib import Path
 
 from coldphase.errors import DiskFullError
+from postproc.cycle_options import add_cycle_options, cycle_of
 from postproc.model_options import add_model_options, model_options
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "report", help="explain the cold-phase fuel penalty of an FTP-75 run",
-        description="Find phase 1 (cold) and phase 3 (hot) in a run, split the cold phase's extra fuel into "
+        "report", help="explain the cold-phase fuel penalty of an FTP-75, WLTC or other cycle's run",
+        description="Find the cold test and its hot repeat in a run (FTP-75: phase 1 and phase 3; a WLTC and "
+                    "the next one), split the cold test's extra fuel, in all and phase by phase, into "
                     "lubricant, catalyst ignition, catalyst EVVT and engine hardware (Rovai & Mady 2024), and "
                     "write DIR/report.html, DIR/summary.json and CSVs of the aligned time series.")
     p.add_argument("run", type=Path, help="the run (.mcap or .mf4); its NAME.test.toml beside it holds the bags")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the report")
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
+    add_cycle_options(p)
     p.add_argument("--engine", type=Path, metavar="TOML",
                    help="engine characterization (docs/engine-file.md); default: the simulated vehicle's")
     add_model_options(p)
@@ -40,9 +43,11 @@ def run(args: argparse.Namespace) -> int:
     from postproc.report.summary import write_csvs, write_summary
 
     options = model_options(args)
+    cycle = cycle_of(args)
     with progress_bar(not args.quiet) as report:
         with channels.using(args.channels):  # the file's names -> the contract's
-            analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, progress=report)
+            analysis = analyse(args.run, args.engine, hot_path=args.hot, options=options, progress=report,
+                               cycle=cycle)
         report("writing the report", 1.0)
         try:
             args.out.mkdir(parents=True, exist_ok=True)
@@ -52,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
             raise DiskFullError(f"cannot write the report into {args.out}: {error.strerror}") from None
     if not args.quiet:
         s = analysis.shares_pct()
-        print(f"cold phase +{s['measured']:.1f} % (bags), model +{s['model_total']:.1f} %: lubricant "
+        print(f"{'cold phase' if analysis.driven_cycle.name == 'ftp75' else 'cold test'} +{s['measured']:.1f} % (bags), model +{s['model_total']:.1f} %: lubricant "
               f"{s['lubricant']:+.1f}, catalyst ignition {s['catalyst_ignition']:+.1f}, catalyst evvt "
               f"{s['catalyst_evvt']:+.1f}, engine hardware {s['engine_hardware']:+.1f} pt", file=sys.stderr)
         print(f"wrote {', '.join(str(p) for p in written)}", file=sys.stderr)

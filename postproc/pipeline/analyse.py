@@ -33,6 +33,7 @@ from postproc.residual.loop import close_loop
 from postproc.residual.thresholds import LoopOptions
 from postproc.results.analysis import Analysis
 from postproc.results.intervals import sampling_halfwidth_g, scenario_curves
+from postproc.schedule import Cycle
 
 
 @contextmanager
@@ -45,8 +46,9 @@ def _naming_file(path: Path) -> Iterator[None]:
 
 def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_path: str | Path | None = None,
             options: ModelOptions = ModelOptions(), loop: LoopOptions = LoopOptions(),
-            progress: Progress | None = None) -> Analysis:
-    """The paper's cold-phase analysis of one FTP-75 recording, or of a cold and a separate hot file.
+            progress: Progress | None = None, cycle: Cycle | None = None) -> Analysis:
+    """The paper's cold-phase analysis of one recording with its hot repeat (FTP-75: phase 1 against
+    phase 3), or of a cold and a separate hot file; ``cycle`` None takes the one the test sheet names.
 
     ``engine_path`` None takes the simulated vehicle's engine file; ``options`` choose beyond
     the paper and override the engine file's i and UA (models/options.py); ``loop`` holds the
@@ -55,17 +57,19 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     report = progress or silent
     cold_path = Path(run_path)
     engine = load_engine(engine_path)
-    found = find(cold_path, None if hot_path is None else Path(hot_path), report)
+    found = find(cold_path, None if hot_path is None else Path(hot_path), report, cycle)
     cold_file, hot_file = found.cold_file, found.hot_file
     hot_path = found.hot_phase.source
-    bags = bags_of(cold_file.loaded.test, str(cold_path), hot_file.loaded.test if hot_file is not cold_file else None)
+    bags = bags_of(cold_file.loaded.test, str(cold_path), hot_file.loaded.test if hot_file is not cold_file else None,
+                   found.cycle)
     density = bags.density_kg_per_l or engine.density_kg_per_l
 
     cold, hot = phase_table(cold_file, found.cold_phase), phase_table(hot_file, found.hot_phase)
     # On its own time base a phase follows the schedule a little differently than on the run's grid.
     found = replace(found,
-                    cold_phase=replace(found.cold_phase, **following(cold[names.VEHICLE_SPEED].to_numpy(), DT_S)),
-                    hot_phase=replace(found.hot_phase, **following(hot[names.VEHICLE_SPEED].to_numpy(), DT_S)))
+                    cold_phase=replace(found.cold_phase,
+                                       **following(cold[names.VEHICLE_SPEED].to_numpy(), DT_S, found.cycle)),
+                    hot_phase=replace(found.hot_phase, **following(hot[names.VEHICLE_SPEED].to_numpy(), DT_S, found.cycle)))
     filled = checked(cold, "cold", cold_path), checked(hot, "hot", hot_path)
 
     report("running the model", 0.9)
@@ -82,7 +86,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
-                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs)
+                        cold_ecu, hot_ecu, qualities, notes, alternatives, scenarios, sampling_g, inputs,
+                        cycle=found.cycle)
     report("closing the loop", 0.95)
     analysis = with_residual(analysis, loop)
     report("done", 1.0)

@@ -12,6 +12,7 @@ from postproc import names
 from postproc.pipeline.align import DT_S
 from postproc.pipeline.phases import Phase, find_phase, find_phases
 from postproc.pipeline.prepare import Prepared, Progress, prepare
+from postproc.schedule import Cycle, cycle_of_sheet
 
 PHASE_FINDING = (names.VEHICLE_SPEED, names.ENGINE_RUNNING)  # what the whole-run table needs
 
@@ -24,6 +25,7 @@ class Found:
     hot_file: Prepared
     cold_phase: Phase
     hot_phase: Phase
+    cycle: Cycle
 
     @property
     def files(self) -> list[Prepared]:
@@ -43,19 +45,22 @@ def _naming_damage(prepared: Prepared) -> Iterator[None]:
         raise DataError(f"{error} (the file is damaged and may have lost it: {lost})") from None
 
 
-def find(cold_path: Path, hot_path: Path | None, report: Progress) -> Found:
-    """Prepare the file(s) (0..80 % of the progress) and find phase 1 and phase 3 in them."""
+def find(cold_path: Path, hot_path: Path | None, report: Progress, cycle: Cycle | None = None) -> Found:
+    """Prepare the file(s) (0..80 % of the progress) and find the cold test and its hot repeat in them
+    (FTP-75: phase 1 and phase 3); ``cycle`` None reads it from the cold file's test sheet."""
     if hot_path is None:
         cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING)
+        cycle = cycle or cycle_of_sheet(cold_file.loaded.test, str(cold_path))
         report("finding the phases", 0.8)
         with _naming_damage(cold_file):
-            cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s())
-        return Found(cold_file, hot_file, cold_phase, hot_phase)
+            cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), cycle)
+        return Found(cold_file, hot_file, cold_phase, hot_phase, cycle)
     cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING)
+    cycle = cycle or cycle_of_sheet(cold_file.loaded.test, str(cold_path))
     hot_file = prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING)
     report("finding the phases", 0.8)
     with _naming_damage(cold_file):
-        cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold")
+        cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold", cycle)
     with _naming_damage(hot_file):
-        hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot")
-    return Found(cold_file, hot_file, cold_phase, hot_phase)
+        hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot", cycle)
+    return Found(cold_file, hot_file, cold_phase, hot_phase, cycle)

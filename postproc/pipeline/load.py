@@ -17,6 +17,7 @@ import numpy as np
 from cantools.database.can import Database
 
 from coldphase.codec import load_dbc
+from coldphase.cycles import FTP75, Cycle, shipped
 from coldphase.errors import BadInputError, DataError
 from coldphase.runfile import read_run
 from coldphase.runfile.base import DBC_NAME
@@ -133,12 +134,15 @@ def _in_time_order(loaded: LoadedRun) -> None:
 
 @dataclass(frozen=True)
 class Bags:
-    """The emissions lab's fuel per phase (carbon balance), and the fuel's properties."""
+    """The emissions lab's fuel per phase (carbon balance), and the fuel's properties: the cold test's and
+    its hot repeat's totals over the cycle's analysed phases, and each phase's bag by its name."""
 
     cold_g: float
     hot_g: float
     lhv_j_per_kg: float | None
     density_kg_per_l: float | None
+    cold_phases_g: dict[str, float] = field(default_factory=dict)
+    hot_phases_g: dict[str, float] = field(default_factory=dict)
 
 
 def _positive(bags: dict[str, Any], key: str, where: str) -> float:
@@ -148,20 +152,29 @@ def _positive(bags: dict[str, Any], key: str, where: str) -> float:
     return float(value)
 
 
-def bags_of(test: dict[str, Any], where: str, hot_test: dict[str, Any] | None = None) -> Bags:
-    """Phase 1 (cold) and phase 3 (hot) bags; with two files, phase 3 may come from the hot file's metadata."""
+def bags_of(test: dict[str, Any], where: str, hot_test: dict[str, Any] | None = None,
+            cycle: Cycle | None = None) -> Bags:
+    """Each analysed phase's cold bag (``<phase>_fuel_g``) and hot one (``<hot repeat>_fuel_g``; FTP-75:
+    phase1 and phase3); with two files, a hot bag may come from the hot file's metadata."""
+    cycle = cycle or shipped(FTP75)
     bags = dict(test.get("bags") or {})
-    if hot_test is not None and "phase3_fuel_g" not in bags:
-        bags["phase3_fuel_g"] = (hot_test.get("bags") or {}).get("phase3_fuel_g")
+    hot_keys = [f"{p.repeat_name}_fuel_g" for p in cycle.analysed]
+    for key in hot_keys:
+        if hot_test is not None and key not in bags:
+            bags[key] = (hot_test.get("bags") or {}).get(key)
     if not bags:
         raise DataError(f"{where}: no [bags] in the test metadata (NAME.test.toml or embedded)")
     fuel = test.get("fuel") or {}
     lhv = fuel.get("lhv_mj_per_kg")
     density = fuel.get("density_kg_per_l")
-    cold_g, hot_g = _positive(bags, "phase1_fuel_g", where), _positive(bags, "phase3_fuel_g", where)
+    cold = {p.name: _positive(bags, f"{p.name}_fuel_g", where) for p in cycle.analysed}
+    hot = {p.name: _positive(bags, key, where) for p, key in zip(cycle.analysed, hot_keys)}
+    cold_g, hot_g = sum(cold.values()), sum(hot.values())
     if hot_g > 2 * cold_g:  # the same trace, warm: it cannot burn twice the cold phase's fuel
-        raise DataError(f"{where}: [bags] phase3_fuel_g = {hot_g:g} g is more than twice phase1_fuel_g = "
-                        f"{cold_g:g} g: impossible for the hot phase (swapped or mistyped bags?)")
+        what = (f"[bags] {hot_keys[0]} = {hot_g:g} g is more than twice {cycle.analysed[0].name}_fuel_g = {cold_g:g} g"
+                if len(cold) == 1 else f"the hot repeat's bags ({hot_g:g} g) are more than twice the cold test's "
+                f"({cold_g:g} g)")
+        raise DataError(f"{where}: {what}: impossible for the hot phase (swapped or mistyped bags?)")
     return Bags(cold_g, hot_g,
                 float(lhv) * 1e6 if isinstance(lhv, (int, float)) else None,
-                float(density) if isinstance(density, (int, float)) else None)
+                float(density) if isinstance(density, (int, float)) else None, cold, hot)

@@ -44,8 +44,10 @@ def data_notes(found: Found, cold: pd.DataFrame, hot: pd.DataFrame, engine: Engi
     test = found.cold_file.loaded.test.get("test") or {}
     ambient = test.get("ambient_degC")
     soak = test.get("soak_s")
-    notes += quality.phase_notes(found.cold_phase, cold, ambient if isinstance(ambient, (int, float)) else None, None)
-    notes += quality.phase_notes(found.hot_phase, hot, None, soak if isinstance(soak, (int, float)) else None)
+    notes += quality.phase_notes(found.cold_phase, cold, ambient if isinstance(ambient, (int, float)) else None, None,
+                                 found.cycle)
+    notes += quality.phase_notes(found.hot_phase, hot, None, soak if isinstance(soak, (int, float)) else None,
+                                 found.cycle)
     notes += quality.hot_phase_notes(hot, engine.evo_hot_deg)
     notes += quality.filled_notes("cold", filled[0], DT_S) + quality.filled_notes("hot", filled[1], DT_S)
     notes += quality.fuel_notes(*ecu, bags)

@@ -1,10 +1,10 @@
-"""Find the cold phase (FTP-75 phase 1) and the hot phase (phase 3) in a recording.
+"""Find the cold test and its hot repeat in a recording: FTP-75 phase 1 and phase 3, a WLTC and the next one.
 
-Both drive the same 505 s trace, so each is where the measured vehicle speed
-matches the schedule best (normalised cross-correlation over every lag, by FFT);
-the first match is the cold start, the last, after the engine-off soak, the hot
-start. How closely the driver followed the trace is reported with the FTP's own
-tolerance (2 mph and 1 s either side of the schedule).
+Both drive the same trace (the cycle's analysed phases, ``coldphase.cycles``), so each is where
+the measured vehicle speed matches it best (normalised cross-correlation over every lag, by
+FFT); the first match is the cold start, the last, after the engine-off soak, the hot start.
+The cycle's phases follow from that start by their offsets in the definition. How closely the
+driver followed the trace is reported with the FTP's own tolerance (2 mph and 1 s either side).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import pandas as pd
 from coldphase.errors import DataError
 from postproc import names
 from postproc.pipeline.decode import GAP_S, Series
-from postproc.schedule import KMH_PER_MPS, phase1_kmh
+from postproc.schedule import KMH_PER_MPS, Cycle
 
 MIN_CORRELATION = 0.9
 TOLERANCE_KMH = 3.2187  # 2 mph
@@ -31,7 +31,7 @@ KEY_ON_SNAP_S = 3.0
 class Phase:
     """One driven phase: rows [start_row, start_row + rows) of its file's aligned table."""
 
-    role: str  # "cold" or "hot"
+    role: str  # "cold" or "hot" (the cold test's analysed phases and their hot repeat)
     source: Path
     start_s: float  # in the file's seconds: the engine start when there is one, else the schedule match
     rows: int
@@ -121,7 +121,7 @@ def _start_s(lag: int, starts_s: np.ndarray, dt_s: float) -> float:
 
 
 def _phase(role: str, source: Path, table: pd.DataFrame, lag: int, rho: float, template: np.ndarray,
-           running: np.ndarray, starts_s: np.ndarray, dt_s: float) -> Phase:
+           running: np.ndarray, starts_s: np.ndarray, dt_s: float, cycle: Cycle) -> Phase:
     rows = template.size
     start_s = _start_s(lag, starts_s, dt_s)
     first = int(round(start_s / dt_s))
@@ -129,46 +129,55 @@ def _phase(role: str, source: Path, table: pd.DataFrame, lag: int, rho: float, t
     key_on, off_for = _key_on(running, first, dt_s)
     if key_on is not None and starts_s.size:
         key_on = float(starts_s[np.argmin(np.abs(starts_s - key_on))])
-    return Phase(role, source, start_s, rows, dt_s, **following(speed, dt_s), correlation=float(rho),
+    return Phase(role, source, start_s, rows, dt_s, **following(speed, dt_s, cycle), correlation=float(rho),
                  key_on_s=key_on, engine_off_before_s=off_for)
 
 
-def following(speed_kmh: np.ndarray, dt_s: float) -> dict[str, float]:
-    """How closely a phase's speed (on bins of ``dt_s`` from its start) follows the schedule."""
-    template = phase1_kmh(dt_s)
+def following(speed_kmh: np.ndarray, dt_s: float, cycle: Cycle) -> dict[str, float]:
+    """How closely a phase's speed (on bins of ``dt_s`` from its start) follows the cycle's trace."""
+    template = cycle.speed_kmh(dt_s)
     speed = np.nan_to_num(np.pad(speed_kmh[:template.size], (0, max(template.size - speed_kmh.size, 0))))
     return {"distance_km": float(speed.sum() * dt_s / KMH_PER_MPS / 1000.0),
             "rms_error_kmh": float(np.sqrt(np.mean((speed - template) ** 2))),
             "outside_tolerance_s": _outside_tolerance_s(speed, template, dt_s)}
 
 
-def _search(table: pd.DataFrame, dt_s: float) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
+def _search(table: pd.DataFrame, dt_s: float, cycle: Cycle) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
     """Lags of the trace drives, the correlation at every lag, the 10 Hz schedule, engine-on rows."""
     if names.VEHICLE_SPEED not in table:
         raise DataError(f"no vehicle speed ({names.VEHICLE_SPEED}) in the run: cannot find the phases")
-    template = phase1_kmh(dt_s)
+    template = cycle.speed_kmh(dt_s)
     speed = np.nan_to_num(table[names.VEHICLE_SPEED].to_numpy())
     rho = normalised_xcorr(speed, template)
     running = np.nan_to_num(table.get(names.ENGINE_RUNNING, pd.Series(np.ones(len(table)))).to_numpy())
     return _matches(rho, template.size), rho, template, running > RUNNING_FRACTION
 
 
-def find_phases(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.ndarray) -> tuple[Phase, Phase]:
-    """Cold and hot phase in one FTP-75 recording (``starts_s``: its exact engine starts)."""
-    lags, rho, template, running = _search(table, dt_s)
+def trace_name(cycle: Cycle) -> str:
+    """How errors name the trace searched for: FTP-75's phase 1/3, or the cycle's analysed phases."""
+    if cycle.name == "ftp75":
+        return "the FTP-75 phase 1/3 trace"
+    return f"the {cycle.label} trace ({', '.join(p.label for p in cycle.analysed)}; {cycle.analysed_s:g} s)"
+
+
+def find_phases(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.ndarray,
+                cycle: Cycle) -> tuple[Phase, Phase]:
+    """The cold test and its hot repeat in one recording (``starts_s``: its exact engine starts)."""
+    lags, rho, template, running = _search(table, dt_s, cycle)
     if len(lags) < 2:
-        raise DataError(f"{source}: found {len(lags)} drive(s) of the FTP-75 phase 1/3 trace (correlation >= "
-                        f"{MIN_CORRELATION}), need the cold and the hot one; give the hot phase's file with --hot")
+        raise DataError(f"{source}: found {len(lags)} drive(s) of {trace_name(cycle)} (correlation >= "
+                        f"{MIN_CORRELATION}), need the cold and the hot one; give the hot test's file with --hot")
     cold, hot = lags[0], lags[-1]
-    return (_phase("cold", source, table, cold, rho[cold], template, running, starts_s, dt_s),
-            _phase("hot", source, table, hot, rho[hot], template, running, starts_s, dt_s))
+    return (_phase("cold", source, table, cold, rho[cold], template, running, starts_s, dt_s, cycle),
+            _phase("hot", source, table, hot, rho[hot], template, running, starts_s, dt_s, cycle))
 
 
-def find_phase(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.ndarray, role: str) -> Phase:
-    """One phase in a file of its own: the first trace drive for the cold, the last for the hot."""
-    lags, rho, template, running = _search(table, dt_s)
+def find_phase(table: pd.DataFrame, source: Path, dt_s: float, starts_s: np.ndarray, role: str,
+               cycle: Cycle) -> Phase:
+    """One test in a file of its own: the first trace drive for the cold, the last for the hot."""
+    lags, rho, template, running = _search(table, dt_s, cycle)
     if not lags:
-        raise DataError(f"{source}: no drive of the FTP-75 phase 1/3 trace found (best correlation "
+        raise DataError(f"{source}: no drive of {trace_name(cycle)} found (best correlation "
                         f"{float(rho.max(initial=0.0)):.2f} < {MIN_CORRELATION})")
     lag = lags[0] if role == "cold" else lags[-1]
-    return _phase(role, source, table, lag, rho[lag], template, running, starts_s, dt_s)
+    return _phase(role, source, table, lag, rho[lag], template, running, starts_s, dt_s, cycle)

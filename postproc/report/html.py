@@ -15,7 +15,6 @@ from postproc.report import plots
 from postproc.report.render import STYLE, img as _img, table as _table
 from postproc.report.residual import section as residual_section
 from postproc.results.analysis import EFFECT_LABELS, EFFECTS, Analysis
-from postproc.schedule import phase1_distance_km
 
 REPORT_NAME = "report.html"
 
@@ -53,8 +52,10 @@ def _key_numbers(a: Analysis) -> str:
 
 def _per_distance(a: Analysis) -> str:
     rows = []
-    for r in a.per_distance:
-        cells = [f"{r['distance_km']:.2f}", f"{r['time_in_phase_s']:.0f}"]
+    labels = [label for _, label in a.distance_ends()]
+    for r, label in zip(a.per_distance, labels):
+        cells = [f"{r['distance_km']:.2f}" + (f" ({escape(label)})" if label and len(labels) > 6 else ""),
+                 f"{r['time_in_phase_s']:.0f}"]
         cells += [f"{r[f'{e}_pct']:.2f}" for e in EFFECTS] + [f"{r['total_pct']:.2f}"]
         cells.append(f"{r['measured_pct']:.2f}" if "measured_pct" in r else "-")
         rows.append(cells)
@@ -70,9 +71,36 @@ def _phases(a: Analysis) -> str:
                      "-" if p.engine_off_before_s is None else f"{p.engine_off_before_s:.0f}"])
     head = ["phase", "file", "start [s]", "end [s]", "distance [km]", "correlation", "rms speed error [km/h]",
             "outside 2 mph / 1 s [s]", "engine off before [s]"]
-    return _table(head, rows) + (f'<p class="note">Schedule: FTP-75 phase 1 = phase 3, the first 505 s of the UDDS, '
-                                 f'{phase1_distance_km():.3f} km. Each phase is where the measured speed correlates '
-                                 "best with it, starting at the engine start.</p>")
+    cycle = a.driven_cycle
+    if cycle.name == "ftp75":
+        what = f"FTP-75 phase 1 = phase 3, the first 505 s of the UDDS, {cycle.distance_km():.3f} km"
+    else:
+        what = (f"{escape(cycle.label)}, {cycle.analysed_s:g} s, {cycle.distance_km():.3f} km ("
+                + ", ".join(f"{escape(p.label)} {p.start_s:g}-{p.end_s:g} s" for p in cycle.analysed)
+                + "), driven cold and again as the hot repeat")
+    return _table(head, rows) + (f'<p class="note">Schedule: {what}. Each is where the measured speed correlates '
+                                 "best with it, starting at the engine start; the phases follow by their offsets "
+                                 "in the cycle's definition.</p>")
+
+
+def _per_phase(a: Analysis) -> str:
+    """Table 1 per phase (analysis.per_phase): where in the cycle the cold penalty sits."""
+    if len(a.per_phase) < 2:
+        return ""
+    rows = []
+    for r in a.per_phase:
+        cells = [escape(str(r["phase"])), f"{r['start_s']:.0f}-{r['end_s']:.0f}", f"{r['distance_km']:.2f}",
+                 f"{r['cold_bag_g']:.1f}", f"{r['hot_bag_g']:.1f}", f"{r['measured_pct']:+.2f}"]
+        cells += [f"{r[f'{e}_pct']:+.2f}" + (f" [{r[f'{e}_lo_pct']:.2f}, {r[f'{e}_hi_pct']:.2f}]"
+                                              if f"{e}_lo_pct" in r else "") for e in EFFECTS]
+        rows.append(cells + [f"{r['total_pct']:+.2f}"])
+    head = ["phase", "time [s]", "km", "cold bag [g]", "hot bag [g]", "measured [%]"]
+    head += [EFFECT_LABELS[e] + " [%]" for e in EFFECTS] + ["model [%]"]
+    return ("<h2>Table 1 per phase</h2>" + _table(head, rows)
+            + _img(plots.per_phase(a), "each phase's cold penalty by effect")
+            + '<p class="note">Each phase of the cold test against the same phase of the hot repeat, in % of that '
+              "phase's hot bag, with each share's interval: the cold penalty sits in the first phase, the last "
+              "shows what is left.</p>")
 
 
 def _frames(a: Analysis) -> str:
@@ -103,12 +131,15 @@ def render(a: Analysis) -> str:
     figures = {name: draw(a) for name, draw in plots.FIGURES.items()}
     notes = "".join(f"<li>{escape(n)}</li>" for n in a.notes) or "<li>nothing to report</li>"
     files = escape(a.cold_path.name if a.cold_path == a.hot_path else f"{a.cold_path.name} + {a.hot_path.name}")
+    cycle = a.driven_cycle
+    against = ("FTP-75 phase 1 (cold start) against phase 3 (hot start)" if cycle.name == "ftp75"
+               else f"{escape(cycle.label)} from a cold start against its hot repeat")
     created = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Cold-phase fuel: {files}</title>
 <style>{STYLE}</style></head><body>
 <h1>Why the cold phase burns more fuel</h1>
-<p class="sub">{files} &middot; FTP-75 phase 1 (cold start) against phase 3 (hot start) &middot;
+<p class="sub">{files} &middot; {against} &middot;
 model of Rovai &amp; Mady, Energies 2024, 17, 4093 &middot; coldphase {escape(version("coldphase"))}, {created}</p>
 {_key_numbers(a)}
 <h2>Table 1: fuel of the cold phase, effect by effect</h2>
@@ -118,9 +149,10 @@ above, in the paper's order, on the hot phase's measured operating
 points at the same time in phase; the increase is against the hot bag. The part of the measured excess that comes
 from the cold phase running at other operating points is not in the paper's model: it is its own row below the
 model total (hot map along the cold phase's points minus along the hot phase's), not added to it.</p>
+{_per_phase(a)}
 <h2>Increase over the cold phase (the paper's Fig. 7)</h2>
 {_img(figures["increase_over_time"], "cumulative increase per effect over time")}
-<h2>Contributions at six driven distances (the paper's Fig. 8)</h2>
+<h2>Contributions at {len(a.per_distance)} driven distances (the paper's Fig. 8)</h2>
 {_img(figures["contributions_by_distance"], "stacked contributions at six distances and the share pie")}
 {_per_distance(a)}
 <p class="note">Over the first d km: each effect's extra fuel in % of the hot phase's fuel over the same stretch.</p>

@@ -11,7 +11,6 @@ import numpy as np
 from postproc import names
 from postproc.report.render import COLOURS, plt, png
 from postproc.results.analysis import EFFECT_LABELS, EFFECTS, Analysis
-from postproc.schedule import phase1_kmh
 
 COLD, HOT = "#2d6cb5", "#c8462f"
 
@@ -96,12 +95,16 @@ def cold_vs_hot_inputs(a: Analysis) -> bytes:
 
 
 def phases_against_schedule(a: Analysis) -> bytes:
-    """Vehicle speed of each phase over the FTP-75 phase 1 schedule."""
+    """Vehicle speed of the cold test and its hot repeat over the cycle's trace, the phases marked."""
     t = a.time_in_phase_s
-    schedule = phase1_kmh(a.dt_s)
+    cycle = a.driven_cycle
+    schedule = cycle.speed_kmh(a.dt_s)
+    label = "UDDS 0-505 s" if cycle.name == "ftp75" else cycle.label
     figure, axes = plt.subplots(2, 1, figsize=(10, 4.8), sharex=True)
     for axis, phase, table, colour in ((axes[0], a.cold_phase, a.cold, COLD), (axes[1], a.hot_phase, a.hot, HOT)):
-        axis.plot(t, schedule, color="grey", linewidth=2.5, alpha=0.5, label="schedule (UDDS 0-505 s)")
+        for _, first, _ in a.phase_ends()[1:]:
+            axis.axvline(first * a.dt_s, color="#888", linewidth=0.8, linestyle=":")
+        axis.plot(t, schedule, color="grey", linewidth=2.5, alpha=0.5, label=f"schedule ({label})")
         axis.plot(t, table[names.VEHICLE_SPEED], color=colour, linewidth=0.9, label=f"{phase.role} phase")
         axis.set_ylabel("speed [km/h]")
         axis.grid(alpha=0.3)
@@ -113,9 +116,29 @@ def phases_against_schedule(a: Analysis) -> bytes:
     return png(figure)
 
 
+def per_phase(a: Analysis) -> bytes:
+    """Each phase's cold penalty, stacked by effect, against its bags (% of that phase's hot bag)."""
+    rows = a.per_phase
+    figure, axis = plt.subplots(figsize=(9, 4.2))
+    x = np.arange(len(rows))
+    bottom = np.zeros(len(rows))
+    for e in EFFECTS:
+        values = np.array([r[f"{e}_pct"] for r in rows])
+        axis.bar(x, values, bottom=bottom, color=COLOURS[e], label=EFFECT_LABELS[e], width=0.6)
+        bottom += values
+    axis.scatter(x, [r["measured_pct"] for r in rows], color="#1a9850", marker="_", s=900, linewidths=2.5,
+                 label="measured (bags)", zorder=3)
+    axis.set_xticks(x, [str(r["phase"]) for r in rows])
+    axis.axhline(0.0, color="black", linewidth=0.6)
+    axis.set_ylabel("cold over hot [% of the phase's hot bag]")
+    axis.grid(alpha=0.3, axis="y")
+    axis.legend(fontsize=8)
+    return png(figure)
+
+
 FIGURES = {
     "increase_over_time": increase_over_time,
     "contributions_by_distance": contributions_by_distance,
     "cold_vs_hot_inputs": cold_vs_hot_inputs,
     "phases": phases_against_schedule,
-}
+}  # per_phase only for a cycle of several phases (html.py)

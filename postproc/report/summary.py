@@ -11,20 +11,21 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import pandas as pd
+
 from postproc.report.residual import summary_entry as residual_entry
 from postproc.results.analysis import EFFECTS, Analysis
-from postproc.schedule import phase1_distance_km
 
 if TYPE_CHECKING:
     from postproc.pipeline.phases import Phase
 
 SUMMARY_NAME = "summary.json"
-CSV_NAMES = {"cold": "cold_phase.csv", "hot": "hot_phase.csv", "effects": "effects.csv"}
+CSV_NAMES = {"cold": "cold_phase.csv", "hot": "hot_phase.csv", "effects": "effects.csv", "phases": "phases.csv"}
 
 
-def _phase(phase: Phase) -> dict[str, Any]:
+def _phase(phase: Phase, schedule_km: float) -> dict[str, Any]:
     return {"file": str(phase.source), "start_s": round(phase.start_s, 3), "end_s": round(phase.end_s, 3),
-            "distance_km": round(phase.distance_km, 4), "schedule_distance_km": round(phase1_distance_km(), 4),
+            "distance_km": round(phase.distance_km, 4), "schedule_distance_km": round(schedule_km, 4),
             "schedule_correlation": round(phase.correlation, 5), "rms_speed_error_kmh": round(phase.rms_error_kmh, 3),
             "outside_tolerance_s": phase.outside_tolerance_s,
             "engine_start_s": phase.key_on_s, "engine_off_before_s": phase.engine_off_before_s}
@@ -43,8 +44,13 @@ def _finite(value: Any) -> Any:
 
 def summary(a: Analysis) -> dict[str, Any]:
     shares = a.shares_pct()
+    cycle = a.driven_cycle
     return _finite({
-        "phases": {"cold": _phase(a.cold_phase), "hot": _phase(a.hot_phase)},
+        "cycle": {"name": cycle.name, "label": cycle.label,
+                  "phases": [{"name": p.name, "label": p.label, "start_s": p.start_s, "end_s": p.end_s}
+                             for p in cycle.analysed]},
+        "phases": {"cold": _phase(a.cold_phase, cycle.distance_km()), "hot": _phase(a.hot_phase, cycle.distance_km())},
+        "per_phase": [{k: v if isinstance(v, str) else round(v, 4) for k, v in row.items()} for row in a.per_phase],
         "increase_pct": {k: round(v, 4) for k, v in shares.items()},
         "per_distance": [{k: round(v, 4) for k, v in row.items()} for row in a.per_distance],
         "table1": [{"row": r.label, "fuel_g": round(r.fuel_g, 3), "increase_pct": round(r.increase_pct, 4),
@@ -81,10 +87,10 @@ def write_summary(a: Analysis, out: Path) -> Path:
 
 
 def write_csvs(a: Analysis, out: Path) -> list[Path]:
-    """The two phases' aligned signals (10 Hz, same time in phase) and the per-row model curves."""
+    """The two phases' aligned signals (10 Hz, same time in phase), the per-row model curves, the per-phase table."""
     effects = a.curves().drop(columns="time_in_phase_s")
     effects.columns = [f"{c}_cum_pct" if c != "cold_distance_km" else c for c in effects.columns]
-    tables = {"cold": a.cold, "hot": a.hot, "effects": a.flows().join(effects)}
+    tables = {"cold": a.cold, "hot": a.hot, "effects": a.flows().join(effects), "phases": pd.DataFrame(a.per_phase)}
     paths = []
     for key, table in tables.items():
         path = out / CSV_NAMES[key]

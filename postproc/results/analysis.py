@@ -31,13 +31,17 @@ from postproc.results.closure import Closure, bag_closing_ua
 from postproc.results import structural
 from postproc.results.intervals import share_intervals, shares_at
 from postproc.results.quality import COLD_START_MAX_EXCESS_K
+from postproc.schedule import Cycle
+from coldphase.cycles import FTP75, shipped
 
 if TYPE_CHECKING:  # the residual loop reads an Analysis; its result only travels in one
     from postproc.residual.result import ResidualResult
 
 __all__ = ["DISTANCES_KM", "EFFECTS", "EFFECT_LABELS", "Analysis", "TableRow"]  # what renderers take from here
 
-DISTANCES_KM = (1.0, 2.0, 3.0, 4.0, 5.0)  # plus the end of the phase: six in all
+DISTANCES_KM = (1.0, 2.0, 3.0, 4.0, 5.0)  # plus each phase's end (FTP-75: six in all) and every 5 km beyond
+FURTHER_EVERY_KM = 5.0
+NEAR_KM = 0.1  # a round kilometre this close to a phase's end is that end
 EFFECT_LABELS = {"lubricant": "lubricant", "catalyst_ignition": "catalyst ignition",
                  "catalyst_evvt": "catalyst evvt", "engine_hardware": "engine hardware"}
 
@@ -80,6 +84,11 @@ class Analysis:
     inputs: ModelInputs | None = None  # what the model read of the cold and the hot phase
     residual: ResidualResult | None = None  # the residual loop's result (pipeline.analyse runs it)
     residual_error: str | None = None  # why there is none (no ECU fuel signal, ...)
+    cycle: Cycle | None = None  # the cycle driven (None: FTP-75); its analysed phases split the cold test
+
+    @property
+    def driven_cycle(self) -> Cycle:
+        return self.cycle or shipped(FTP75)
 
     @property
     def time_in_phase_s(self) -> np.ndarray:
@@ -168,13 +177,29 @@ class Analysis:
             table["measured"] = measured
         return pd.DataFrame(table)
 
+    def phase_ends(self) -> list[tuple[str, int, int]]:
+        """Each analysed phase of the cycle: its label and its rows [first, end) in the cold test's table."""
+        n = len(self.cold)
+        return [(p.label, min(a, n), min(b, n)) for p, a, b in self.driven_cycle.phase_rows(self.dt_s)]
+
+    def distance_ends(self) -> list[tuple[float, str]]:
+        """Where per_distance stops: 1..5 km, every 5 km beyond, each phase's end (km, label; "" for a round km)."""
+        distance = self.cold_distance_km
+        end_km = float(distance[-1])
+        ends = {float(round(distance[max(b - 1, 0)], 3)): f"end of {label}" for label, _, b in self.phase_ends()}
+        ends[end_km] = ends.pop(float(round(end_km, 3)), "end")
+        further = np.arange(2 * FURTHER_EVERY_KM, end_km, FURTHER_EVERY_KM)
+        rounds = [float(d) for d in (*DISTANCES_KM, *further)
+                  if d < end_km and all(abs(d - e) > NEAR_KM for e in ends)]
+        return sorted([(d, "") for d in rounds] + list(ends.items()))
+
     @cached_property
     def per_distance(self) -> list[dict[str, float]]:
-        """Each effect's excess over the first d km of the cold phase, % of the hot phase's fuel
-        over the same stretch (the adjusted hot simulation), at 1..5 km and the phase's end."""
+        """Each effect's excess over the first d km of the cold test, % of the hot test's fuel over the
+        same stretch (the adjusted hot simulation), at the distances ``distance_ends`` names."""
         distance = self.cold_distance_km
         hot_cum_g = np.cumsum(self.model.hot_g_s) * self.dt_s
-        ends = [float(d) for d in DISTANCES_KM if d < distance[-1]] + [float(distance[-1])]
+        ends = [d for d, _ in self.distance_ends()]
         measured = self.measured_curve_pct()
         op = self.model.operating_points_g_s
         closes = self.closure.bound != "upper"  # as intervals_pct: a closure on its upper bound is no estimate
@@ -200,15 +225,46 @@ class Analysis:
             out.append(entry)
         return out
 
+    @cached_property
+    def per_phase(self) -> list[dict[str, float | str]]:
+        """Table 1 per phase of the cycle: each analysed phase's bags, its measured increase and each
+        effect's share of it with its interval, % of that phase's hot bag (where the cold penalty sits)."""
+        out = []
+        single = len(self.phase_ends()) == 1
+        for (label, a, b), phase in zip(self.phase_ends(), self.driven_cycle.analysed):
+            cold_g = self.bags.cold_g if single else self.bags.cold_phases_g[phase.name]
+            hot_g = self.bags.hot_g if single else self.bags.hot_phases_g[phase.name]
+            entry: dict[str, float | str] = {
+                "phase": label, "start_s": a * self.dt_s, "end_s": b * self.dt_s,
+                "distance_km": float(self.cold_distance_km[b - 1] - (self.cold_distance_km[a - 1] if a else 0.0)),
+                "cold_bag_g": cold_g, "hot_bag_g": hot_g, "measured_pct": (cold_g / hot_g - 1.0) * 100.0}
+            for e in EFFECTS:
+                entry[f"{e}_pct"] = float(self.model.effect_g_s[e][a:b].sum() * self.dt_s / hot_g * 100.0)
+            entry["total_pct"] = sum(float(entry[f"{e}_pct"]) for e in EFFECTS)
+            for e, (lo, hi) in self._intervals_between(a, b, hot_g, float(entry["measured_pct"])).items():
+                if e in EFFECTS:
+                    entry[f"{e}_lo_pct"], entry[f"{e}_hi_pct"] = lo, hi
+            out.append(entry)
+        return out
+
+    def _intervals_between(self, a: int, b: int, hot_g: float, measured_pct: float) -> dict[str, tuple[float, float]]:
+        """The intervals over rows [a, b) of the cold test, % of ``hot_g`` (every scenario over that stretch)."""
+        if not self.scenarios:
+            return {}
+        stretch = {name: {k: float((v[b - 1] - (v[a - 1] if a else 0.0)) / hot_g * 100.0) for k, v in curves.items()}
+                   for name, curves in self.scenarios.items()}
+        sampling = {} if self.sampling_g is None else {"operating_points": float(self.sampling_g[b - 1] / hot_g * 100.0)}
+        return share_intervals(stretch, measured_pct, None, sampling)
+
     def table(self) -> list[TableRow]:
         """The paper's Table 1: bags, hot simulation, adjusted, then each effect added in turn."""
         bags, model = self.bags, self.model
         hot_sim_g = float(model.hot_raw_g_s.sum() * self.dt_s)
         paper = PAPER_SHARES_PCT
+        cold_label, hot_label = self._bag_labels()
         rows = [
-            TableRow("Measurement bag, cold phase (phase 1)", bags.cold_g, (bags.cold_g / bags.hot_g - 1) * 100,
-                     paper=f"+{paper['measured']:.1f}"),
-            TableRow("Measurement bag, hot phase (phase 3)", bags.hot_g, 0.0, paper="0.0"),
+            TableRow(cold_label, bags.cold_g, (bags.cold_g / bags.hot_g - 1) * 100, paper=f"+{paper['measured']:.1f}"),
+            TableRow(hot_label, bags.hot_g, 0.0, paper="0.0"),
             TableRow("Hot simulation", hot_sim_g, (hot_sim_g / bags.hot_g - 1) * 100,
                      f"hot map along the hot phase's operating points; {abs(hot_sim_g / bags.hot_g - 1) * 100:.2f} % "
                      f"{'below' if hot_sim_g < bags.hot_g else 'above'} the hot bag",
@@ -226,6 +282,14 @@ class Analysis:
         rows[-1] = replace(rows[-1], note=f"model cold phase, {abs(gap):.2f} % {'below' if gap < 0 else 'above'} "
                                           "the cold bag" + structural.table_note(self.joint_pct))
         return rows
+
+    def _bag_labels(self) -> tuple[str, str]:
+        cycle = self.driven_cycle
+        if cycle.name == FTP75:
+            return "Measurement bag, cold phase (phase 1)", "Measurement bag, hot phase (phase 3)"
+        phases = ", ".join(p.label for p in cycle.analysed)
+        return (f"Measurement bags, cold test ({cycle.label}: {phases})",
+                f"Measurement bags, hot repeat ({cycle.label})")
 
     def beyond_rows(self) -> list[TableRow]:
         """Rows the paper's Table 1 has no term for, each its own share of the hot bag (not cumulative)."""

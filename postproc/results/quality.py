@@ -16,7 +16,7 @@ from postproc.pipeline.decode import FrameQuality
 from postproc.pipeline.load import Bags
 from postproc.pipeline.measured import MeasuredFuel
 from postproc.pipeline.phases import Phase
-from postproc.schedule import phase1_distance_km
+from postproc.schedule import Cycle
 
 COLD_START_MAX_EXCESS_K = 10.0  # coolant this far above ambient at the cold start: not a cold start
 SOAK_TOLERANCE_S = 60.0
@@ -62,9 +62,10 @@ def recorder_notes(label: str, events: list[dict], origin_ns: int) -> list[str]:
     return notes
 
 
-def phase_notes(phase: Phase, table: pd.DataFrame, ambient_degc: float | None, soak_s: float | None) -> list[str]:
+def phase_notes(phase: Phase, table: pd.DataFrame, ambient_degc: float | None, soak_s: float | None,
+                cycle: Cycle) -> list[str]:
     notes = []
-    scheduled = phase1_distance_km()
+    scheduled = cycle.distance_km()
     if abs(phase.distance_km / scheduled - 1) > 0.02:
         notes.append(f"{phase.role} phase drove {phase.distance_km:.3f} km, the schedule {scheduled:.3f} km")
     if phase.outside_tolerance_s > 0:

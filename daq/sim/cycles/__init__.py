@@ -1,33 +1,22 @@
-"""Standard speed traces (shipped as package data) and the FTP-75 schedule built from UDDS."""
+"""A test's segments from a cycle definition (``coldphase.cycles``): each phase driven in turn, and
+with a hot repeat a soak and the analysed phases again (FTP-75 always: phase 1 cold, 2, soak, phase 3 hot)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 
-from coldphase.errors import BadInputError
+from coldphase.cycles import FTP75, TRACES, Cycle, from_csv, shipped
 
-TRACES = ("udds", "hwfet", "us06", "wltc_3b")
-FTP75_PHASE1_END_S = 505.0
-FTP75_SOAK_S = 600.0
-
-
-def load_trace(name: str) -> tuple[np.ndarray, np.ndarray]:
-    """(time_s, speed_mps) of a shipped trace, second by second."""
-    if name not in TRACES:
-        raise BadInputError(f"unknown cycle {name!r}; known: {', '.join(TRACES + ('ftp75',))}")
-    text = resources.files("daq.sim.cycles").joinpath(f"{name}.csv").read_text()
-    table = np.loadtxt(text.splitlines()[1:], delimiter=",")
-    return table[:, 0], table[:, 1]
+__all__ = ["FTP75", "TRACES", "Segment", "cycle_of", "schedule"]
 
 
 @dataclass(frozen=True)
 class Segment:
     """One piece of a test: a driven trace from key-on to key-off, or a soak with the engine off."""
 
-    name: str            # "phase1", "phase2", "soak", "phase3", or the trace name
+    name: str            # the cycle phase's name ("phase1", "low", ...), its hot repeat's, or "soak"
     duration_s: float
     time_s: np.ndarray | None = None   # trace time from the segment start; None for a soak
     speed_mps: np.ndarray | None = None
@@ -43,18 +32,24 @@ class Segment:
         return float(np.trapezoid(self.speed_mps, self.time_s) / 1000.0)
 
 
-def schedule(cycle: str, soak_s: float = FTP75_SOAK_S) -> list[Segment]:
-    """The segments of a test: FTP-75 is phase 1 (cold), phase 2, a soak, phase 3 (hot)."""
-    if cycle != "ftp75":
-        t, v = load_trace(cycle)
-        return [Segment(cycle, float(t[-1]), t, v)]
-    t, v = load_trace("udds")
-    first = t <= FTP75_PHASE1_END_S
-    second = t >= FTP75_PHASE1_END_S
-    return [
-        Segment("phase1", FTP75_PHASE1_END_S, t[first], v[first]),
-        Segment("phase2", float(t[-1] - FTP75_PHASE1_END_S), t[second] - FTP75_PHASE1_END_S, v[second],
-                key_on=False),
-        Segment("soak", soak_s),
-        Segment("phase3", FTP75_PHASE1_END_S, t[first], v[first]),
-    ]
+def cycle_of(name: str, cycle_file: str | None = None) -> Cycle:
+    """The shipped cycle ``name``, or the user's CSV when one is given."""
+    return from_csv(cycle_file) if cycle_file else shipped(name)
+
+
+def _drives(cycle: Cycle, phases, hot: bool) -> list[Segment]:
+    """The phases one after the other, the engine started once, before the first."""
+    out = []
+    for k, phase in enumerate(phases):
+        t, v = cycle.piece(phase)
+        out.append(Segment(phase.repeat_name if hot else phase.name, phase.duration_s, t, v, key_on=k == 0))
+    return out
+
+
+def schedule(cycle: Cycle, soak_s: float, hot_repeat: bool = False) -> list[Segment]:
+    """The segments of a test: the cycle's phases from a cold start, then (with a hot repeat) the
+    engine-off soak and the analysed phases from a hot start."""
+    segments = _drives(cycle, cycle.phases, hot=False)
+    if hot_repeat or cycle.always_hot_repeat:
+        segments += [Segment("soak", soak_s), *_drives(cycle, cycle.analysed, hot=True)]
+    return segments

@@ -169,8 +169,10 @@ def test_metadata(run: SimulatedRun) -> dict:
     cfg = run.config
     return {
         "test": {"cycle": "FTP-75" if cfg.cycle == "ftp75" else cfg.cycle.upper(), "ambient_degC": cfg.ambient_degc,
-                 "soak_s": cfg.soak_s if cfg.cycle == "ftp75" else 0.0, "vehicle": "coldphase simulated vehicle",
-                 "seed": cfg.seed, "effects": list(cfg.effects)},
+                 "soak_s": cfg.soak_s if cfg.cycle == "ftp75" or cfg.hot_repeat else 0.0,
+                 "vehicle": "coldphase simulated vehicle", "seed": cfg.seed, "effects": list(cfg.effects),
+                 **({"hot_repeat": True} if cfg.hot_repeat else {}),
+                 **({"cycle_file": cfg.cycle_file} if cfg.cycle_file else {})},
         "fuel": {"name": "E22", "lhv_mj_per_kg": 38.92, "density_kg_per_l": FUEL_DENSITY_KG_PER_L},
         "bags": dict(run.truth["bags"]),
     }
