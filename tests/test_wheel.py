@@ -16,15 +16,14 @@ from pathlib import Path
 
 import pytest
 
-from daq.sim.cycles import TRACES
+from coldphase.cycles import TRACES
 from tests.helpers.paths import REPO
 
 SHIPPED = {
     "coldphase/data/vehicle.dbc": REPO / "dbc" / "vehicle.dbc",
     "coldphase/data/ecu.a2l": REPO / "dbc" / "ecu.a2l",
     "coldphase/data/sim-engine.toml": REPO / "runs" / "sim-vehicle" / "engine.toml",
-    "postproc/schedules/udds.csv": REPO / "postproc" / "schedules" / "udds.csv",
-    **{f"daq/sim/cycles/{name}.csv": REPO / "daq" / "sim" / "cycles" / f"{name}.csv" for name in TRACES},
+    **{f"coldphase/cycles/{name}.csv": REPO / "coldphase" / "cycles" / f"{name}.csv" for name in TRACES},
 }
 
 

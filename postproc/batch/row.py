@@ -13,7 +13,7 @@ from typing import Any
 from coldphase.errors import UserError
 from coldphase.runfile import read_run, sidecar_path
 from coldphase.runfile.base import parse_test_toml
-from postproc.batch.schema import DISTANCE_SHARES, RESIDUAL_METRICS, SHARES, distance_column
+from postproc.batch.schema import DISTANCE_SHARES, INTERVAL_SHARES, RESIDUAL_METRICS, SHARES, distance_column
 from postproc.report.summary import summary
 from postproc.results.analysis import DISTANCES_KM, Analysis
 
@@ -92,6 +92,8 @@ def analysis_row(a: Analysis, meta: dict[str, Any]) -> dict[str, Any]:
     row |= _phase("cold", s["phases"]["cold"]) | _phase("hot", s["phases"]["hot"])
     row["hot_engine_off_before_s"] = s["phases"]["hot"]["engine_off_before_s"]
     row |= {f"{k}_pct": increase.get(k) for k in SHARES}
+    for k in INTERVAL_SHARES:
+        row[f"{k}_lo_pct"], row[f"{k}_hi_pct"] = s["interval_pct"].get(k, (None, None))
     by_km = {entry["distance_km"]: entry for entry in s["per_distance"]}
     for km in DISTANCES_KM:
         entry = by_km.get(round(km, 3)) if km < s["phases"]["cold"]["distance_km"] else None

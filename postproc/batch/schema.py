@@ -14,6 +14,7 @@ from postproc.results.analysis import DISTANCES_KM, EFFECTS
 
 # Analysis.shares_pct()'s keys; operating_points is beyond the paper, not in model_total
 SHARES = (*EFFECTS, "model_total", "measured", "operating_points")
+INTERVAL_SHARES = (*EFFECTS, "operating_points")  # the shares with an interval (results/intervals.py)
 DISTANCE_SHARES = (*EFFECTS, "total", "measured")  # Analysis.per_distance's keys, without "_pct"
 CANDIDATES = tuple(c.name for c in LIBRARY)  # the residual loop's effects beyond the paper
 RESIDUAL_METRICS = ("rms_before_pct", "rms_after_pct", "final_error_before_pct", "final_error_after_pct",
@@ -41,6 +42,7 @@ COLUMNS: list[tuple[str, pa.DataType]] = [
     *_phase_columns("cold"), *_phase_columns("hot"), ("hot_engine_off_before_s", pa.float64()),
     # each effect's share of the cold phase's excess, % of the hot bag (summary.json's increase_pct)
     *[(f"{s}_pct", pa.float64()) for s in SHARES],
+    *[(f"{s}_{end}_pct", pa.float64()) for s in INTERVAL_SHARES for end in ("lo", "hi")],  # summary's interval_pct
     *[(distance_column(s, km), pa.float64()) for km in DISTANCES_KM for s in DISTANCE_SHARES],
     ("hot_scale", pa.float64()), ("viscosity_exponent", pa.float64()), ("ua_w_per_k", pa.float64()),
     ("measured_source", pa.string()),
