@@ -70,6 +70,10 @@ REFERENCED = [
      "exact unwrapped totals",
      "tests/postproc/test_pp_decode.py::test_fuel_counter_unwraps_through_wraps_and_restarts_at_key_on"),
     ("no bag results", "1", "-", "one line, exit 5", "tests/postproc/test_pp_cli.py::test_run_without_bags_is_a_data_error"),
+    ("malformed cycle CSV, unknown cycle, unknown or non-numeric calibration", "per case", "-", "one line, exit 3",
+     "tests/postproc/test_pp_cycles.py::test_bad_cycle_files_and_options_are_one_line_and_exit_3"),
+    ("`postproc compare` given a single run", "1", "-", "one line, exit 3",
+     "tests/postproc/test_pp_compare.py::test_the_command_writes_its_page_and_verdicts"),
 ]
 
 

@@ -1,0 +1,143 @@
+"""Cycles beyond FTP-75, from their definitions: the WLTC class 3b against its hot repeat, FTP-75 at -7 degC
+and a user's cycle CSV, driven by the real ``daq simulate`` and analysed against the simulator's truth."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coldphase.cycles import from_csv, shipped
+from coldphase.errors import EXIT_BAD_INPUT, BadInputError
+from postproc.models.cold_phase import EFFECTS
+
+
+def _simulate(out: Path, *options: str) -> Path:
+    done = subprocess.run([sys.executable, "-m", "daq.cli", "simulate", *options, "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def wltc(runs_dir: Path) -> Path:
+    return _simulate(runs_dir / "wltc_23c.mcap", "--cycle", "wltc_3b", "--hot-repeat", "--ambient", "23")
+
+
+def test_the_definitions_hold_the_standards_phases():
+    wltc, ftp = shipped("wltc_3b"), shipped("ftp75")
+    assert [(p.name, p.start_s, p.end_s) for p in wltc.analysed] == [
+        ("low", 0, 589), ("medium", 589, 1022), ("high", 1022, 1477), ("extra_high", 1477, 1800)]
+    assert wltc.distance_km() == pytest.approx(23.27, abs=0.01)
+    assert [p.name for p in ftp.analysed] == ["phase1"] and ftp.analysed[0].repeat_name == "phase3"
+    assert ftp.distance_km() == pytest.approx(5.78, abs=0.01)  # the UDDS's first 505 s
+
+
+def test_wltc_phases_are_found_within_a_second_and_each_effect_within_half_a_point(wltc, analysis_of, truth_of):
+    a, truth = analysis_of(wltc), truth_of(wltc)
+    starts = {name: p["start_s"] for name, p in truth["phases"].items()}
+    assert a.cold_phase.start_s == pytest.approx(starts["low"], abs=1.0)
+    assert a.hot_phase.start_s == pytest.approx(starts["hot_low"], abs=1.0)
+    for (label, first, _), phase in zip(a.phase_ends(), a.driven_cycle.analysed):
+        assert a.cold_phase.start_s + first * a.dt_s == pytest.approx(starts[phase.name], abs=1.0), label
+        assert a.hot_phase.start_s + first * a.dt_s == pytest.approx(starts[phase.repeat_name], abs=1.0), label
+    shares = a.shares_pct()
+    for effect in EFFECTS:
+        assert shares[effect] == pytest.approx(truth["share_pct"][effect], abs=0.5), effect
+        assert a.intervals_pct[effect][0] <= truth["share_pct"][effect] <= a.intervals_pct[effect][1], effect
+
+
+def test_the_per_phase_table_puts_the_penalty_in_the_low_phase(wltc, analysis_of, truth_of):
+    a, truth = analysis_of(wltc), truth_of(wltc)
+    rows = {r["phase"]: r for r in a.per_phase}
+    assert list(rows) == ["low", "medium", "high", "extra high"]
+    assert rows["low"]["measured_pct"] > 15.0 and abs(rows["extra high"]["measured_pct"]) < 1.0
+    bags = truth["bags"]
+    assert rows["low"]["cold_bag_g"] == bags["low_fuel_g"] and rows["low"]["hot_bag_g"] == bags["hot_low_fuel_g"]
+    for row, phase in zip(a.per_phase, a.driven_cycle.analysed):
+        true = truth["phase_share_pct"][phase.name]
+        for effect in ("lubricant", "catalyst_ignition", "catalyst_evvt"):
+            assert row[f"{effect}_pct"] == pytest.approx(true[effect], abs=0.5), (phase.name, effect)
+        for effect in EFFECTS:  # the hardware share of one phase: within its interval
+            assert row[f"{effect}_lo_pct"] - 0.05 <= true[effect] <= row[f"{effect}_hi_pct"] + 0.05, (phase.name, effect)
+    # the phases' fuel adds up to the whole test's
+    whole = a.effect_g()
+    for effect in EFFECTS:
+        parts = sum(r[f"{effect}_pct"] * r["hot_bag_g"] / 100.0 for r in a.per_phase)
+        assert parts == pytest.approx(whole[effect], abs=1e-6)
+
+
+def test_the_report_follows_the_cycle(wltc, analysis_of, tmp_path):
+    from postproc.report.html import render
+    from postproc.report.summary import summary
+
+    a = analysis_of(wltc)
+    s = summary(a)
+    assert s["cycle"]["name"] == "wltc_3b" and len(s["per_phase"]) == 4
+    ends = [r["distance_km"] for r in s["per_distance"]]
+    assert ends[:3] == [1.0, 2.0, 3.0] and ends[-1] == pytest.approx(23.27, abs=0.2) and ends == sorted(ends)
+    assert sum(1 for _, label in a.distance_ends() if label) == 4  # the four phase ends
+    page = render(a)
+    assert "Table 1 per phase" in page and "WLTC class 3b from a cold start against its hot repeat" in page
+
+
+def test_ftp75_at_minus_7_degc_each_effect_within_half_a_point(runs_dir, analysis_of, truth_of):
+    path = _simulate(runs_dir / "ftp_m7c.mcap", "--ambient", "-7")
+    a, truth = analysis_of(path), truth_of(path)
+    assert a.driven_cycle.name == "ftp75"
+    for effect in EFFECTS:
+        assert a.shares_pct()[effect] == pytest.approx(truth["share_pct"][effect], abs=0.5), effect
+    assert truth["increase_pct"] > 25.0  # far colder than the 25 degC start
+
+
+def _user_cycle(path: Path) -> Path:
+    """The WLTC's low phase in km/h as a lab would type it, in two phases of its own."""
+    wltc = shipped("wltc_3b")
+    t = np.arange(0, 590)
+    v = np.interp(t, wltc.time_s, wltc.speed_mps) * 3.6
+    rows = [f"{k},{s:.1f},{'town' if k < 300 else 'suburb'}" for k, s in zip(t, v)]
+    path.write_text("time_s,speed_kmh,phase\n" + "\n".join(rows) + "\n")
+    return path
+
+
+def test_a_users_cycle_csv_is_driven_and_analysed_by_its_phases(runs_dir, analysis_of, truth_of):
+    csv_path = _user_cycle(runs_dir / "lab_cycle.csv")
+    cycle = from_csv(csv_path)
+    assert [(p.name, p.start_s, p.end_s) for p in cycle.analysed] == [("town", 0, 300), ("suburb", 300, 589)]
+    path = _simulate(runs_dir / "lab_cycle.mcap", "--cycle-file", str(csv_path), "--hot-repeat", "--soak", "300")
+    a, truth = analysis_of(path), truth_of(path)  # the test sheet names the cycle's file
+    assert [r["phase"] for r in a.per_phase] == ["town", "suburb"]
+    assert a.hot_phase.start_s == pytest.approx(truth["phases"]["hot_town"]["start_s"], abs=1.0)
+    for effect in EFFECTS:
+        assert a.shares_pct()[effect] == pytest.approx(truth["share_pct"][effect], abs=0.5), effect
+
+
+@pytest.mark.parametrize("text, message", [
+    ("t,v\n0,1\n", "needs a header with time_s"),
+    ("time_s,speed_kmh\n" + "".join(f"{k},{k % 7}\n" for k in range(5)), "at least 10 rows"),
+    ("time_s,speed_kmh\n" + "".join(f"{10 - k},1\n" for k in range(12)), "must start at 0"),
+    ("time_s,speed_kmh\n" + "".join(f"{k},x\n" for k in range(12)), "not a number"),
+    ("time_s,speed_kmh,phase\n" + "".join(f"{k},1,{'ab'[k % 2]}\n" for k in range(12)), "each come once"),
+])
+def test_bad_cycle_files_are_one_line(tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(BadInputError, match=message):
+        from_csv(path)
+
+
+def test_bad_cycle_files_and_options_are_one_line_and_exit_3(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,v\n0,1\n")
+    for options in (["--cycle-file", str(bad)], ["--calibration", "cat_heat_retard=12"],
+                    ["--calibration", "cat_heat_retard_deg=fast"]):
+        done = subprocess.run([sys.executable, "-m", "daq.cli", "simulate", *options, "--out", str(tmp_path / "x.mcap")],
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == EXIT_BAD_INPUT, done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(tmp_path / "x.mcap"), "--cycle",
+                           "nedc", "--out", str(tmp_path / "r")], capture_output=True, text=True, timeout=60)
+    assert done.returncode == EXIT_BAD_INPUT and "unknown cycle 'nedc'" in done.stderr
