@@ -50,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
         say(f"analysing {path}")
         return analyse(path, args.engine, options=options, cycle=cycle)
 
-    groups = [Group(spec, load_group(spec, analyse_one)) for spec in args.runs]
+    groups = [Group(spec if any(c in spec for c in "*?[") else Path(spec).name, load_group(spec, analyse_one))
+              for spec in args.runs]
     driven = same_cycle(groups)
     base = groups[0]
     comparisons = [(g, differences(base, g), distance_differences(base, g)) for g in groups[1:]]

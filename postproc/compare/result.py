@@ -14,7 +14,7 @@ from postproc.results.analysis import EFFECTS
 
 @dataclass
 class Group:
-    label: str  # the argument as given
+    label: str  # the argument as given (a file by its name)
     samples: list[Sample]
 
 
