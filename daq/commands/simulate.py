@@ -25,8 +25,15 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="ftp75 (phase 1 cold, 2, soak, phase 3 hot), a single trace, the dyno warm-up "
                         "at 2000 rpm / 60 Nm, or a motoring test (fuel cut, oil and coolant held at 40 then "
                         "90 degC, 1000-3000 rpm steps) (default: ftp75)")
+    p.add_argument("--cycle-file", type=Path, metavar="CSV",
+                   help="drive a cycle of your own: time_s, speed_kmh (or speed_mps, speed_mph) and optionally "
+                        "phase columns (docs/cycles.md); overrides --cycle")
+    p.add_argument("--hot-repeat", action="store_true",
+                   help="after the cold test, the soak (--soak) and the cycle again from a hot start, so the "
+                        "cold penalty has its hot reference in the same file (FTP-75 has it always: phase 3)")
     p.add_argument("--ambient", type=float, default=25.0, metavar="DEGC", help="ambient and soak temperature")
-    p.add_argument("--soak", type=float, default=600.0, metavar="S", help="engine-off soak before phase 3")
+    p.add_argument("--soak", type=float, default=600.0, metavar="S",
+                   help="engine-off soak before phase 3 or the hot repeat")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--effects", default="", metavar="A,B",
                    help=f"optional effects the paper's model lacks: {', '.join(sorted(EFFECTS))}")
@@ -51,9 +58,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--truth", type=Path, help="where to write the truth JSON when publishing on a bus")
     p.add_argument("--test-sheet", type=Path, metavar="NAME.test.toml",
                    help="when publishing on a bus: write the test sheet with the lab's bag results of this drive")
-    p.add_argument("--calibration", type=Path, metavar="PARAMS",
-                   help="the ECU's working page starts with these parameters (.toml or .dcm, as daq calibrate "
-                        "--save writes); with --xcp, daq calibrate may change them before the drive starts")
+    p.add_argument("--calibration", action="append", default=[], metavar="PARAMS|NAME=VALUE",
+                   help="the ECU's working page starts with these parameters (repeatable): a .toml or .dcm file, "
+                        "as daq calibrate --save writes, or one CHARACTERISTIC of dbc/ecu.a2l by name "
+                        "(CatHeatRetard=12); with --xcp, daq calibrate may change them before the drive starts")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=run)
 
@@ -75,18 +83,25 @@ def _config(args: argparse.Namespace) -> SimConfig:
         raise BadInputError("--start-delay must not be negative")
     if not -40.0 <= args.ambient <= 50.0:
         raise BadInputError("--ambient must be between -40 and 50 degC")
-    return SimConfig(cycle=args.cycle, ambient_degc=args.ambient, soak_s=args.soak, seed=args.seed,
-                     effects=effects, viscosity_exponent=args.viscosity_exponent, physics=physics,
-                     head_thermocouple=args.head_thermocouple)
+    if args.soak < 0:
+        raise BadInputError("--soak must not be negative")
+    cycle, cycle_file = args.cycle, None
+    if args.cycle_file is not None:
+        from coldphase.cycles import from_csv
+        cycle, cycle_file = from_csv(args.cycle_file).name, str(args.cycle_file.resolve())
+    return SimConfig(cycle=cycle, cycle_file=cycle_file, hot_repeat=args.hot_repeat, ambient_degc=args.ambient,
+                     soak_s=args.soak, seed=args.seed, effects=effects, viscosity_exponent=args.viscosity_exponent,
+                     physics=physics, head_thermocouple=args.head_thermocouple)
+
 
 
 def run(args: argparse.Namespace) -> int:
-    from daq.sim.ecu.cal_file import pages_from_file
+    from daq.sim.ecu.cal_file import pages_from
 
     config = _config(args)
     if args.out is None and args.interface is None:
         raise BadInputError("give --out FILE to write a run file, or --interface (and --channel) to publish")
-    pages = pages_from_file(args.calibration)
+    pages = pages_from(args.calibration)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     if args.interface is not None:
         _publish(config, pages, args, say)
@@ -107,7 +122,8 @@ def _simulate(config: SimConfig, pages, say):
     sim_run = simulate(replace(config, calibration=engine_overrides(pages.values())))
     tr = sim_run.truth
     if "increase_pct" in tr:
-        say(f"simulated {config.cycle} at {config.ambient_degc:g} degC: cold phase +{tr['increase_pct']:.1f} % fuel")
+        say(f"simulated {config.cycle} at {config.ambient_degc:g} degC: cold test +{tr['increase_pct']:.1f} % fuel "
+            "against its hot repeat")
     return sim_run
 
 

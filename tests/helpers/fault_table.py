@@ -123,6 +123,10 @@ REFERENCED = [
     ("`daq export` onto the run itself (even with `--force`), or onto an existing file without `--force`", "2",
      "the run and the existing file unchanged", "one line, exit 2",
      "tests/export/test_export_errors.py::test_the_run_itself_or_an_existing_file_is_never_overwritten"),
+    ("malformed cycle CSV, unknown cycle, unknown, non-numeric or out-of-limits calibration", "per case", "-", "one line, exit 3",
+     "tests/postproc/test_pp_cycles.py::test_bad_cycle_files_and_options_are_one_line_and_exit_3"),
+    ("`postproc compare` given a single run", "1", "-", "one line, exit 3",
+     "tests/postproc/test_pp_compare.py::test_the_command_writes_its_page_and_verdicts"),
 ]
 
 

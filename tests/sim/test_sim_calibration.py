@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from daq.sim.ecu.cal_file import pages_from_file
+from daq.sim.ecu.cal_file import pages_from
 from daq.sim.ecu.calibration import engine_overrides
 from daq.sim.params import EngineParams
 from daq.sim.simulator import SimConfig, simulate
@@ -25,7 +25,7 @@ def original():
 def test_heating_off_means_no_retard_and_no_early_evo(tmp_path, original):
     path = tmp_path / "off.toml"
     path.write_text("[parameters]\nCatHeatEnable = 0\n")
-    off = simulate(SimConfig(cycle="udds", calibration=engine_overrides(pages_from_file(path).values())))
+    off = simulate(SimConfig(cycle="udds", calibration=engine_overrides(pages_from([str(path)]).values())))
     on_rows, on = _cold_rows(original)
     off_rows, c = _cold_rows(off)
     assert on["cat_heat"][on_rows].sum() * 0.1 == pytest.approx(80.0, abs=0.2)  # 80 s at 25 degC
@@ -42,7 +42,7 @@ def test_retard_evo_duration_and_idle_raise_follow_the_parameters(tmp_path):
     path.write_text("[parameters]\nCatHeatRetard = 10\nCatHeatEvoAdvance = 4\nCatHeatDuration = 40\n"
                     "IdleRaiseCold = 600\n")
     run = simulate(SimConfig(cycle="udds", effects=("raised_idle",),
-                             calibration=engine_overrides(pages_from_file(path).values())))
+                             calibration=engine_overrides(pages_from([str(path)]).values())))
     rows, c = _cold_rows(run)
     assert (c["ign_mbt_deg"] - c["ign_act_deg"])[rows].max() == pytest.approx(10.0)
     assert (EngineParams().evo_hot_deg - c["evo_deg"])[rows].max() == pytest.approx(4.0)
@@ -57,4 +57,4 @@ def test_a_value_outside_the_limits_is_refused(tmp_path):
     path = tmp_path / "p.toml"
     path.write_text("[parameters]\nCatHeatRetard = 41\n")
     with pytest.raises(BadInputError, match=r"CatHeatRetard = 41 is outside its limits \[0, 40\]"):
-        pages_from_file(path)
+        pages_from([str(path)])

@@ -12,22 +12,37 @@ from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.xcp_slave.errors import XcpCommandError
 
 
-def pages_from_file(path: Path | None) -> CalibrationPages:
+def pages_from(items: list[str]) -> CalibrationPages:
+    """The pages with each item on the working page, in order: a parameter file, or ``NAME=VALUE``."""
     pages = CalibrationPages()
-    if path is None:
-        return pages
+    for item in items:
+        if "=" in item and not Path(item).exists():
+            name, _, value = item.partition("=")
+            try:
+                number = float(value)
+            except ValueError:
+                raise BadInputError(f"--calibration {item!r}: the value is not a number") from None
+            _write(pages, "--calibration", name.strip(), number)
+        else:
+            _write_file(pages, Path(item))
+    return pages
+
+
+def _write_file(pages: CalibrationPages, path: Path) -> None:
     from daq.calibration.params import read_file
 
     for p in read_file(path):
-        known = CAL_BY_NAME.get(p.name)
-        if known is None:
-            raise BadInputError(f"{path}: {p.name} is not a parameter of the simulated ECU "
-                                f"(it has: {', '.join(CAL_BY_NAME)})")
         if p.kind != "value" or p.text is not None:
             raise BadInputError(f"{path}: {p.name} is a scalar: give one number")
-        try:
-            pages.write(known.address, known.encode(float(p.values)))
-        except (XcpCommandError, OverflowError, ValueError, struct.error):
-            raise BadInputError(f"{path}: {p.name} = {float(p.values):g} is outside its limits "
-                                f"[{known.lower:g}, {known.upper:g}]") from None
-    return pages
+        _write(pages, str(path), p.name, float(p.values))
+
+
+def _write(pages: CalibrationPages, where: str, name: str, value: float) -> None:
+    known = CAL_BY_NAME.get(name)
+    if known is None:
+        raise BadInputError(f"{where}: {name} is not a parameter of the simulated ECU (it has: {', '.join(CAL_BY_NAME)})")
+    try:
+        pages.write(known.address, known.encode(value))
+    except (XcpCommandError, OverflowError, ValueError, struct.error):
+        raise BadInputError(f"{where}: {name} = {value:g} is outside its limits "
+                            f"[{known.lower:g}, {known.upper:g}]") from None
