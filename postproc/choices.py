@@ -9,4 +9,6 @@ from __future__ import annotations
 FRICTION_TEMPERATURES = ("sump", "film")  # which oil temperature eq. 2 takes (engine_file.film_degc)
 WALL_TEMPERATURES = ("coolant", "head", "estimate")  # eq. 10's: the paper's, a head thermocouple, the wall node
 EVO_LOSSES = ("linear", "polytropic")  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
+# eq. 10's UA: moved to the cycle's heat flow by Woschni's h ~ (p w)^0.8, in proportion to the fuel, or as fitted
+UA_HEAT_FLOWS = ("cycle", "fuel", "dyno")
 EVO_REFERENCES = ("engine", "hot")  # the hot EVO: the engine file's evo_hot_deg, or the hot phase's measured

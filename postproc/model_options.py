@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import fields
 
-from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, UA_HEAT_FLOWS, WALL_TEMPERATURES
 from postproc.models.options import ModelOptions
 
 
@@ -30,6 +30,13 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                    help="wall temperature of eq. 10: the coolant (the paper), a cylinder-head thermocouple on "
                         "TC_Ch2, or the engine file's wall node driven by coolant, oil and fuel ([heat.wall], "
                         "fitted by fit-friction); the walls lead the coolant while the engine warms")
+    p.add_argument("--ua-heat-flow", choices=UA_HEAT_FLOWS, default="cycle",
+                   help="eq. 10's UA on the coolant: moved from the dyno's fuel flow where it was fitted (the engine "
+                        "file's ua_fuel_g_per_s) to the cycle's by Woschni's h ~ (p w)^0.8, in proportion to the "
+                        "fuel flow, or as fitted")
+    p.add_argument("--torque-friction-share", type=float, metavar="PHI",
+                   help="the share of the cold engine's extra friction EMS_EngTorqueAct shows (default: measured "
+                        "where both phases share a locked operating point)")
 
 
 def model_options(args: argparse.Namespace) -> ModelOptions:

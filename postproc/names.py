@@ -17,6 +17,9 @@ SPARK_ACT = "IgnAngleAct"                # deg BTDC
 SPARK_MBT = "IgnAngleMbt"                # deg BTDC
 EVO = "ExhValveOpen"                     # deg from BDC
 INJ_FUEL = "InjFuelMassFlow"             # g/s, the ECU's injector estimate
+GEAR = "TCU_GearActual"
+TCC_STATE = "TCU_TccState"               # vehicle.dbc: 0 open, 1 slipping, 2 locked, 3 invalid
+TCC_LOCKED = 2
 
 # Derived columns of the aligned time series.
 FUEL_COUNTER_UL = "fuel_counter_ul"      # the counter unwrapped: uL since the start of the recording

@@ -22,6 +22,7 @@ from postproc.choices import WALL_TEMPERATURES
 from postproc.engine_file import EngineData
 from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operating_points
 from postproc.models.options import ModelOptions
+from postproc.models.torque_friction import TorqueFriction, measure
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
 
@@ -39,6 +40,8 @@ class PhaseInputs:
     evo_deg: np.ndarray
     head_degc: np.ndarray | None = None  # a cylinder-head thermocouple, where one reads the whole phase
     wall_estimate_degc: np.ndarray | None = None  # models/wall_estimate.py, where the engine file has the node
+    gear: np.ndarray | None = None  # TCU_GearActual, where the TCU is on the bus
+    converter_locked: np.ndarray | None = None  # TCU_TccState locked
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,7 @@ class ModelResult:
     viscosity_exponent: float
     operating_points_g_s: np.ndarray | None  # beyond the paper: map(cold points) - map(hot points)
     options: ModelOptions  # what it was run with
+    torque_friction: TorqueFriction = TorqueFriction(0.0, 0.0, 0)  # the share of dtau the ECU torque shows
 
 
 def wall_temperatures(cold: PhaseInputs, hot: PhaseInputs) -> tuple[str, ...]:
@@ -118,13 +122,18 @@ def run_model(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
     instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
     ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
     (the walls warm ahead of the coolant, and run hotter than it in the hot phase), "estimate"
-    the wall node of models/wall_estimate.py; ``viscous_fraction`` overrides the engine file's.
+    the wall node of models/wall_estimate.py; ``viscous_fraction`` overrides the engine file's;
+    ``ua_heat_flow`` "cycle" moves UA from the dyno's fuel flow to the cycle's (models/hardware.py).
+    The operating-points row takes the cold torque less the share of the lubricant's extra torque
+    the ECU's torque shows (models/torque_friction.py; ``torque_friction_share`` fixes it).
     The engine file's oil datasheet and cold MBT shift are always used (absent, they are the paper's).
     """
     cold, hot, dt_s = inputs.cold, inputs.hot, inputs.dt_s
     _check_walls(cold, hot, options.wall_temperature)
     i = engine.viscosity_exponent if options.viscosity_exponent is None else options.viscosity_exponent
     ua = engine.ua_w_per_k if options.ua_w_per_k is None else options.ua_w_per_k
+    if hardware.moves_ua(engine, options):  # fitted at the dyno's operating point, used at the cycle's
+        ua *= hardware.heat_flow_factor(cold, hot, engine, options.ua_heat_flow)
     fmap, n, tau, fuelled = engine.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction
 
     hot_raw = hot_map.hot_fuel_g_s(fmap, n, tau, fuelled)
@@ -152,6 +161,9 @@ def run_model(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
         "catalyst_evvt": with_evvt - with_ignition,
         "engine_hardware": walls,
     }
-    op_g_s = operating_points.operating_points_fuel_g_s(fmap, scale, cold.speed_rpm, cold.torque_nm,
+    held = measure(cold, hot, dtau) if options.torque_friction_share is None \
+        else TorqueFriction(options.torque_friction_share, 0.0, 0)
+    op_g_s = operating_points.operating_points_fuel_g_s(fmap, scale, cold.speed_rpm,
+                                                        cold.torque_nm - held.share * np.nan_to_num(dtau),
                                                         cold.fuelled_fraction, n, tau, fuelled)
-    return ModelResult(hot_raw, scale, hot_g_s, effects, dtau, evo_ref, ua, i, op_g_s, options)
+    return ModelResult(hot_raw, scale, hot_g_s, effects, dtau, evo_ref, ua, i, op_g_s, options, held)

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from coldphase.errors import BadInputError
-from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, WALL_TEMPERATURES
+from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, UA_HEAT_FLOWS, WALL_TEMPERATURES
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,8 @@ class ModelOptions:
     evo_loss: str = "linear"  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
     wall_temperature: str = "coolant"  # eq. 10's: the coolant, a head thermocouple, the wall node's estimate
     viscous_fraction: float | None = None  # share of hot friction that scales with viscosity (fit-motoring's)
+    ua_heat_flow: str = "cycle"  # eq. 10's UA at the cycle's heat flow (needs the engine file's ua_fuel_g_per_s)
+    torque_friction_share: float | None = None  # share of the extra friction EMS_EngTorqueAct shows (None: measured)
 
     def __post_init__(self) -> None:
         if self.viscosity_exponent is not None and not 0 < self.viscosity_exponent < 1:
@@ -35,10 +37,13 @@ class ModelOptions:
             raise BadInputError("--ua must not be negative")
         if self.viscous_fraction is not None and not 0 <= self.viscous_fraction <= 1:
             raise BadInputError("--viscous-fraction must be between 0 and 1 (a share of hot friction)")
+        if self.torque_friction_share is not None and not 0 <= self.torque_friction_share <= 1:
+            raise BadInputError("the torque's friction share must be between 0 and 1")
         for what, value, allowed in (("EVO reference", self.evo_reference, EVO_REFERENCES),
                                      ("friction temperature", self.friction_temperature, FRICTION_TEMPERATURES),
                                      ("EVO loss", self.evo_loss, EVO_LOSSES),
-                                     ("wall temperature", self.wall_temperature, WALL_TEMPERATURES)):
+                                     ("wall temperature", self.wall_temperature, WALL_TEMPERATURES),
+                                     ("UA heat flow", self.ua_heat_flow, UA_HEAT_FLOWS)):
             if value not in allowed:
                 raise BadInputError(f"{what} {value!r}: use {' or '.join(allowed)}")
 

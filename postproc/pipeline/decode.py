@@ -285,8 +285,11 @@ def _ecu_kind(values: np.ndarray) -> str:
 
 
 def _ecu_series(signals: dict[str, SignalBatch], origin_ns: int, series: dict[str, Series],
-                notes: list[str]) -> None:
-    """Physical channels (XCP, or INCA/CANape measurement channels) by their contract names."""
+                notes: list[str], dbc: Database | None = None) -> None:
+    """Physical channels (XCP, or INCA/CANape measurement channels) by their contract names. A channel
+    named as a DBC signal (a logger's decoded CAN) keeps that signal's range: an open thermocouple's
+    3276.7 degC is no reading there either."""
+    by_name = {s.name: s for m in dbc.messages for s in m.signals} if dbc is not None else {}
     for raster, batch in signals.items():
         if not len(batch):
             continue
@@ -297,6 +300,14 @@ def _ecu_series(signals: dict[str, SignalBatch], origin_ns: int, series: dict[st
                              "used the CAN signal")
                 continue
             values = np.asarray(batch.values[:, k], dtype=np.float64)
+            if name in by_name:
+                low, high = by_name[name].minimum, by_name[name].maximum
+                outside = ((values < low) if low is not None else False) | ((values > high) if high is not None
+                                                                          else False)
+                if np.any(outside):
+                    notes.append(f"{name} ({raster}): {int(np.count_nonzero(outside))} samples outside the DBC's "
+                                 f"range [{low}|{high}]: no reading there")
+                    values = np.where(outside, np.nan, values)
             unit = batch.units[k] if k < len(batch.units) else ""
             series[name] = Series(time_s, values, unit, f"ECU {raster}", _ecu_kind(values))
 
@@ -333,7 +344,7 @@ def decode(frames: FrameBatch, signals: dict[str, SignalBatch], dbc: Database, o
         unknown, counts = np.unique(ids[~known & ~error & ~remote], return_counts=True)
     quality = FrameQuality(messages, {int(i): int(c) for i, c in zip(unknown, counts)},
                            int(np.count_nonzero(error)), int(np.count_nonzero(remote)))
-    _ecu_series(signals, origin_ns, series, notes)
+    _ecu_series(signals, origin_ns, series, notes, dbc)
     counter = series.get(names.FUEL_COUNTER)
     if counter is not None:
         bits = next((s.length for m in dbc.messages for s in m.signals if s.name == names.FUEL_COUNTER), 16)

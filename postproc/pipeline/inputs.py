@@ -59,7 +59,16 @@ def phase_inputs(rows: pd.DataFrame, engine: EngineData, fuel: MeasuredFuel | No
         fuel_power_w = fuel.ecu_g_s * (bag_g / fuel.ecu_total_g) / G_PER_KG * engine.lhv_j_per_kg
         estimate = wall_degc(engine.wall_node, fuel_power_w, coolant, oil, DT_S)
     return PhaseInputs(speed, rows[names.ENGINE_TORQUE].to_numpy(), running * (1.0 - cut), oil, coolant,
-                       rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy(), _head_degc(rows), estimate)
+                       rows[names.SPARK_RETARD].to_numpy(), rows[names.EVO].to_numpy(), _head_degc(rows), estimate,
+                       *_drivetrain(rows))
+
+
+def _drivetrain(rows: pd.DataFrame) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Gear and converter lock-up where the TCU is on the bus (models/torque_friction.py reads them)."""
+    if names.GEAR not in rows or names.TCC_STATE not in rows or rows[names.TCC_STATE].notna().sum() == 0:
+        return None, None
+    gear = np.rint(rows[names.GEAR].interpolate(limit_direction="both").to_numpy())
+    return gear, np.rint(rows[names.TCC_STATE].interpolate(limit_direction="both").to_numpy()) == names.TCC_LOCKED
 
 
 def _head_degc(rows: pd.DataFrame) -> np.ndarray | None:
