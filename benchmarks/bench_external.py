@@ -73,6 +73,18 @@ def oil_datasheet(data: Path, lab: dict) -> tuple[float, float] | None:
     return (float(m.group(1)), float(m.group(2))) if m else None
 
 
+def lockup_calibration(data: Path, lab: dict) -> float | None:
+    """The TCU's declared lock-up rule (gearbox oil it waits for, degC): engine.json's ``transmission``, else
+    the data's README sentence. A calibration the lab knows, not an undeclared effect."""
+    declared = (lab.get("transmission") or {}).get("lockup_min_oil_degC")
+    if declared is not None:
+        return float(declared)
+    readme = data / "README.md"
+    text = readme.read_text() if readme.exists() else ""
+    m = re.search(r"lock-up\s+that\s+waits\s+for\s+gearbox\s+oil\s+above\s+(-?[\d.]+)\s*degC", text)
+    return float(m.group(1)) if m else None
+
+
 @dataclass
 class Setup:
     engine: Path
@@ -91,6 +103,9 @@ def make_engine(data: Path, work: Path) -> Setup:
     lab = json.loads((data / "engine.json").read_text())
     oil = oil_datasheet(data, lab)
     kw = {"oil_nu40": oil[0], "oil_nu100": oil[1]} if oil else {}
+    lockup = lockup_calibration(data, lab)
+    if lockup is not None:
+        kw["lockup_min_oil_degc"] = lockup
     first = convert_file(data / "engine.json", work / "engine_placeholders.toml", **kw)
     fit_json = work / "fit.json"
     fit = _cli("fit-friction", data / "dyno_warmup.mf4", "--engine", first, "--channels", BENCH_MAP,
@@ -104,6 +119,7 @@ def make_engine(data: Path, work: Path) -> Setup:
                           ua_w_per_k=result["ua_w_per_k"], alternatives=result.get("alternatives"),
                           ua_fuel_g_per_s=result.get("hot_fuel_g_s"))
     notes = [] if oil else ["no oil datasheet found: the paper's SAE 5W40"]
+    notes += [] if lockup is not None else ["no lock-up calibration found: a cold lock-up rule reads as tcc_inhibit"]
     return Setup(engine, result, fit.returncode, oil, notes)
 
 
@@ -173,6 +189,22 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
     return row
 
 
+def paper_rows_met(row: dict, tolerance_pt: float = 1.0) -> tuple[int, int]:
+    """Issue 22's first bar: a paper effect's share within ``tolerance_pt`` of its truth, or in a pair the
+    report calls not separable whose joint interval holds the pair's truth. (met, cases)."""
+    met = 0
+    for name in PAPER_ROWS:
+        r = row["rows"][name]
+        ok = abs(r["error"]) <= tolerance_pt
+        for pair, j in (row.get("joint") or {}).items():
+            parts = pair.split("+")
+            if name in parts and not j.get("separable", True):
+                truth = sum(row["rows"][p]["truth"] for p in parts)
+                ok = ok or j["interval"][0] <= truth <= j["interval"][1]
+        met += ok
+    return met, len(PAPER_ROWS)
+
+
 def _fmt_row(name: str, r: dict) -> str:
     lo, hi = r["interval"]
     return (f"  {name:18s} {r['share']:+6.2f}  truth {r['truth']:+6.2f}  err {r['error']:+6.2f}  "
@@ -185,8 +217,11 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
           f"i = {f['viscosity_exponent']:.3f} +- {f['viscosity_exponent_sigma']:.3f}, UA = {f['ua_w_per_k']:.0f} +- "
           f"{f['ua_sigma_w_per_k']:.0f} W/K (walls: {f['wall_channel']})")
     print(f"options: {' '.join(options) or '(defaults)'}")
+    for note in setup.notes:
+        print(f"note: {note}")
     errors, covered, cases, op_errors = [], 0, 0, []
     present_n = found_n = false_n = absent_n = j_found = j_false = 0
+    rows_met = rows_cases = 0
     j_errors: list[float] = []
     for row in results:
         print(f"{row['run']} ({row['ambient_degC']} degC; effects: {', '.join(row['effects_on']) or 'none'})")
@@ -200,7 +235,12 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
             covered += r["covered"]
             cases += 1
         for name, j in (row.get("joint") or {}).items():
-            print(f"  joint {name}: {j}")
+            truth = sum(row["rows"][p]["truth"] for p in name.split("+"))
+            lo, hi = j["interval"]
+            print(f"  joint {name}: {j['share']:+.2f} truth {truth:+.2f} [{lo:+.2f}, {hi:+.2f}] "
+                  f"{'holds' if lo <= truth <= hi else 'MISSES'}; {j['note']}")
+        met, n = paper_rows_met(row)
+        rows_met, rows_cases = rows_met + met, rows_cases + n
         res = row.get("residual")
         if res is None:
             print(f"  residual failed: {row.get('residual_error')}")
@@ -227,12 +267,14 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
     summary = {"worst_abs_error_pt": max(errors, default=float("nan")),
                "mean_abs_error_pt": sum(errors) / len(errors) if errors else float("nan"),
                "worst_operating_points_error_pt": max(op_errors, default=float("nan")),
+               "paper_rows_met": f"{rows_met}/{rows_cases}",
                "coverage": f"{covered}/{cases}", "coverage_fraction": covered / cases if cases else float("nan"),
                "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}",
                "joint_found": f"{j_found}/{present_n}", "joint_false_adds": f"{j_false}/{absent_n}",
                "joint_worst_abs_error_pt": max(j_errors, default=float("nan"))}
     print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
           f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
+          f"within 1 pt or not separable with the joint interval holding the truth {rows_met}/{rows_cases}; "
           f"intervals hold the truth {covered}/{cases}; effects found {found_n}/{present_n}; "
           f"false adds {false_n}/{absent_n} (joint fit: found {j_found}/{present_n}, false adds {j_false}/{absent_n}, "
           f"worst |share - truth| under its reading {summary['joint_worst_abs_error_pt']:.2f} pt)")

@@ -97,6 +97,7 @@ class EngineData:
     ua_fuel_g_per_s: float | None = None
     mbt_cold_shift_measured: bool = True
     expansion_measured: bool = True  # [valves] compression_ratio and expansion_polytropic given
+    lockup_min_oil_degc: float | None = None  # [transmission]: the TCU's own calibration holds lock-up below this
 
     def mbt_cold_shift_deg(self, coolant_degc: np.ndarray) -> np.ndarray:
         """How much earlier the true MBT is than the ECU's IgnAngleMbt in a cold engine (dyno MBT sweeps)."""
@@ -199,7 +200,16 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         wall_node=_wall_node(heat),
         **_left_open(friction, spark, heat),
         expansion_measured="compression_ratio" in valves and "expansion_polytropic" in valves,
+        lockup_min_oil_degc=_lockup_min(data),
     )
+
+
+def _lockup_min(data: dict[str, Any]) -> float | None:
+    """[transmission] lockup_min_oil_degc: a calibration rule of the TCU, declared, so not an undeclared effect."""
+    transmission = data.get("transmission")
+    if not isinstance(transmission, dict) or "lockup_min_oil_degc" not in transmission:
+        return None
+    return _number(transmission, "lockup_min_oil_degc", "transmission", -40.0, 150.0)
 
 
 def _left_open(friction: dict[str, Any], spark: dict[str, Any], heat: dict[str, Any]) -> dict[str, Any]:

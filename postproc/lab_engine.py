@@ -68,7 +68,7 @@ def engine_toml(lab: dict[str, Any], *, oil_nu40: float | None = None, oil_nu100
                 evo_hot_deg: float | None = None, viscosity_exponent: float | None = None,
                 viscosity_exponent_sigma: float | None = None, ua_w_per_k: float | None = None,
                 name: str = "lab engine", alternatives: list[dict] | None = None,
-                ua_fuel_g_per_s: float | None = None) -> str:
+                ua_fuel_g_per_s: float | None = None, lockup_min_oil_degc: float | None = None) -> str:
     """The engine file's text for the lab's characterization ``lab``."""
     fmap = _get(lab, "fuel_map")
     speed = np.asarray(_get(fmap, "speed_rpm"), float)
@@ -113,6 +113,8 @@ def engine_toml(lab: dict[str, Any], *, oil_nu40: float | None = None, oil_nu100
     for alt in alternatives or []:  # fit-friction's fits the warm-up does not rule out (postproc/fits/dyno_ridge.py)
         lines += ["", "[[friction.dyno_alternatives]]",
                   *[f"{k} = {float(alt[k]):.6g}" for k in ("film_coolant_weight", "viscosity_exponent", "ua_w_per_k")]]
+    if lockup_min_oil_degc is not None:  # the TCU's calibration: lock-up waits for warmer gearbox oil
+        lines += ["", "[transmission]", f"lockup_min_oil_degc = {lockup_min_oil_degc:.6g}"]
     return "\n".join(lines) + "\n"
 
 

@@ -11,7 +11,9 @@ drivetrain: same gear, converter locked in both, the same engine speed, fuelled 
 There the same wheel work needs the same brake torque, so the cold-minus-hot torque the ECU
 reports is load it sees, and phi is its regression on the lubricant model's own extra torque
 (through the origin; its sigma by a 20-block jackknife). phi is clipped to 0..1: an ECU torque
-cannot hold more friction than there is, nor less than none. Whatever else loads the cold engine
+cannot hold more friction than there is, nor less than none; and it is taken only where the data
+show it, above two sigma: on the project's simulator (whose torque signal is the brake torque)
+phi reads 0.05-0.10 +- 0.11-0.16, and taking that noise would move the row by up to 0.4 pt. Whatever else loads the cold engine
 at the same operating point (a gearbox's cold oil, the alternator) shows there too, and is
 carved out of the operating-points row with it: that row is the fuel of running at other
 speeds (raised idle, converter slip, another gear, the drivers' differences), not of loads.
@@ -26,15 +28,18 @@ import numpy as np
 SAME_SPEED_FRACTION = 0.02  # within 2 % of the hot phase's engine speed: the same operating point
 MIN_ROWS = 100  # fewer shared rows than this (10 s) tell nothing
 BLOCKS = 20
+SHOWN_SIGMAS = 2.0  # phi is taken where it stands this many sigma above none
 
 
 @dataclass(frozen=True)
 class TorqueFriction:
-    """phi, its jackknife sigma and the rows it was measured on (0 rows: nothing to measure on, phi 0)."""
+    """phi as used, its jackknife sigma, the rows it was measured on (0: nothing to measure on) and the
+    regression's own value (phi is 0 where that is within two sigma of none)."""
 
     share: float
     sigma: float
     rows: int
+    measured: float = 0.0
 
 
 def shared_points(cold, hot) -> np.ndarray:
@@ -62,4 +67,5 @@ def measure(cold, hot, extra_friction_nm: np.ndarray) -> TorqueFriction:
     blocks = np.array_split(np.arange(x.size), BLOCKS)
     jack = np.array([np.delete(xy, b).sum() / np.delete(xx, b).sum() for b in blocks])
     sigma = float(np.sqrt((BLOCKS - 1) / BLOCKS * np.sum((jack - jack.mean()) ** 2)))
-    return TorqueFriction(float(np.clip(phi, 0.0, 1.0)), sigma, int(same.sum()))
+    shown = phi > SHOWN_SIGMAS * sigma
+    return TorqueFriction(float(np.clip(phi, 0.0, 1.0)) if shown else 0.0, sigma, int(same.sum()), phi)

@@ -27,7 +27,7 @@ from scipy.optimize import lsq_linear
 
 from postproc.results.analysis import Analysis
 from postproc.results.intervals import KEYS
-from postproc.residual.candidates import LIBRARY, Candidate, PhasePair
+from postproc.residual.candidates import LIBRARY, Candidate, MissingSignal, PhasePair, converter
 from postproc.residual.curve import measured_flows_g_s
 from postproc.residual.fit import bin_grams, fold_of_bins
 from postproc.residual.loop import candidate_signatures
@@ -35,6 +35,7 @@ from postproc.residual.loop import candidate_signatures
 EVIDENCE_PCT = 0.5  # pt a candidate moves the curve at its physical minimum: its own signals show it directly
 ADD_BAR = 0.2  # between the gains absent (<= 0.00) and present (>= 0.37) candidates get on the simulator (seeds 1-3,
 #                benchmarks/calibrate_joint_bar.py); never set on the external set, which only validates it
+HELD_OFF_MIN_ROWS = 100  # 10 s of driving the hot phase locks at and the cold converter has not yet locked once
 SUM_WEIGHT = 1e3  # the mixture's weights sum to one: a stiff row of the least squares
 
 
@@ -146,8 +147,29 @@ def joint_fit(a: Analysis, library: tuple[Candidate, ...] = LIBRARY, add_bar: fl
     weights = dict(zip(names, c[:n_mix].tolist()))
     shares = {k: float(sum(w * np.nan_to_num(a.scenarios[n][k])[-1] for n, w in weights.items()) / hot_g * 100.0)
               for k in KEYS}
+    held = _held_off_lockup(a, pair)
+    if held is not None:
+        added = [e for e in added if e.name != held[0].name] + [held[0]]
+        notes.append(held[1])
     return JointResult(added, weights, cv, in_play, float(np.sqrt(np.mean(before ** 2))),
                        float(np.sqrt(np.mean(after ** 2))), notes, shares)
+
+
+def _held_off_lockup(a: Analysis, pair: PhasePair) -> tuple[JointEffect, str] | None:
+    """A lock-up held off is shown by TCU_TccState itself, not by the residual's shape: its fuel is already in
+    the operating-points row (the cold phase runs at the open converter's speed and torque), so no fit can
+    find it beside that row. Named when the cold converter stays open from the start through at least
+    HELD_OFF_MIN_ROWS rows the hot phase locks at; its share is the operating-points row on those rows."""
+    try:
+        rows = converter.held_off_rows(pair)
+    except MissingSignal:
+        return None
+    if rows.sum() < HELD_OFF_MIN_ROWS or a.model.operating_points_g_s is None:
+        return None
+    share = float(a.model.operating_points_g_s[rows].sum() * a.dt_s / a.bags.hot_g * 100.0)
+    return (JointEffect(converter.CANDIDATE.name, 1.0, share),
+            f"{converter.CANDIDATE.name}: TCU_TccState shows it (the cold converter open from the start through "
+            f"{rows.sum() * a.dt_s:.0f} s the hot phase drives locked): {share:+.2f} pt, inside the operating-points row")
 
 
 def print_joint(r: JointResult) -> None:

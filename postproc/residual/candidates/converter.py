@@ -51,6 +51,27 @@ def rows(pair: PhasePair) -> np.ndarray:
     return ~cold_locked & hot_locked & (v_cold >= threshold) & ~idle
 
 
+OIL = "TCU_OilTemp"
+
+
+def held_off_rows(pair: PhasePair) -> np.ndarray:
+    """Direct evidence of a lock-up held off: rows of rows() before the cold converter first locks at all
+    (drivers crossing the lock-up speed a moment apart scatter through the phase; a held-off lock-up is
+    one stretch from the start). Rows the engine file's own TCU calibration explains (gearbox oil below
+    [transmission] lockup_min_oil_degc) are the calibration's, not an undeclared effect."""
+    candidate = rows(pair)
+    cold_locked = locked(pair, "cold")
+    first = int(np.argmax(cold_locked)) if cold_locked.any() else cold_locked.size
+    held = candidate & (np.arange(candidate.size) < first)
+    floor = pair.a.engine.lockup_min_oil_degc
+    if floor is not None:
+        try:
+            held &= pair.column(OIL, "cold") >= floor
+        except MissingSignal:
+            pass
+    return held
+
+
 def signature(pair: PhasePair) -> np.ndarray:
     return np.where(rows(pair), pair.operating_point_shift_g_s, 0.0)
 
