@@ -137,13 +137,15 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m postproc.lab_engine", description=__doc__.splitlines()[0])
     p.add_argument("lab_json", type=Path)
     p.add_argument("--out", type=Path, required=True)
-    for flag in ("oil-nu40", "oil-nu100", "evo-hot-deg", "viscosity-exponent", "viscosity-exponent-sigma", "ua"):
+    for flag in ("oil-nu40", "oil-nu100", "evo-hot-deg", "viscosity-exponent", "viscosity-exponent-sigma", "ua",
+                 "lockup-min-oil-degc"):
         p.add_argument(f"--{flag}", type=float)
     args = p.parse_args(argv)
     try:
         convert_file(args.lab_json, args.out, oil_nu40=args.oil_nu40, oil_nu100=args.oil_nu100,
                      evo_hot_deg=args.evo_hot_deg, viscosity_exponent=args.viscosity_exponent,
-                     viscosity_exponent_sigma=args.viscosity_exponent_sigma, ua_w_per_k=args.ua)
+                     viscosity_exponent_sigma=args.viscosity_exponent_sigma, ua_w_per_k=args.ua,
+                     lockup_min_oil_degc=args.lockup_min_oil_degc)
     except BadInputError as error:
         print(f"lab_engine: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
