@@ -61,3 +61,15 @@ def test_lubricant_and_hardware_are_given_jointly_where_one_warm_up_cannot_split
 
 def test_the_residual_loop_adds_no_absent_effect(result):
     assert all(not run["residual"]["false"] for run in result["runs"])
+
+
+def test_each_paper_share_within_a_point_or_its_joint_interval_holds(result):
+    """Issue 22's first bar, counted by the bench: within 1 pt of the truth, or not separable with the
+    joint interval holding the pair's truth."""
+    assert all(bench.paper_rows_met(run) == (4, 4) for run in result["runs"])
+
+
+def test_the_joint_fit_names_the_alternator_its_own_signals_show_and_nothing_absent(result):
+    joint = {run["run"]: run["joint_residual"] for run in result["runs"]}
+    assert joint["ext_03"]["missed"] == [] and "alternator_recharge" in joint["ext_03"]["added"]
+    assert all(not j["false"] for j in joint.values())

@@ -13,10 +13,11 @@ reports is load it sees, and phi is its regression on the lubricant model's own 
 (through the origin; its sigma by a 20-block jackknife). phi is clipped to 0..1: an ECU torque
 cannot hold more friction than there is, nor less than none; and it is taken only where the data
 show it, above two sigma: on the project's simulator (whose torque signal is the brake torque)
-phi reads 0.05-0.10 +- 0.11-0.16, and taking that noise would move the row by up to 0.4 pt. Whatever else loads the cold engine
-at the same operating point (a gearbox's cold oil, the alternator) shows there too, and is
-carved out of the operating-points row with it: that row is the fuel of running at other
-speeds (raised idle, converter slip, another gear, the drivers' differences), not of loads.
+phi reads 0.05-0.10 +- 0.11-0.16, and taking that noise would move the row by up to 0.4 pt.
+Whatever else loads the cold engine at the same operating point (a gearbox's cold oil, the
+alternator) shows there too, and is carved out of the operating-points row with it: that row is
+the fuel of running at other speeds (raised idle, converter slip, another gear, the drivers'
+differences), not of loads.
 """
 
 from __future__ import annotations

@@ -169,7 +169,8 @@ def _held_off_lockup(a: Analysis, pair: PhasePair) -> tuple[JointEffect, str] | 
     share = float(a.model.operating_points_g_s[rows].sum() * a.dt_s / a.bags.hot_g * 100.0)
     return (JointEffect(converter.CANDIDATE.name, 1.0, share),
             f"{converter.CANDIDATE.name}: TCU_TccState shows it (the cold converter open from the start through "
-            f"{rows.sum() * a.dt_s:.0f} s the hot phase drives locked): {share:+.2f} pt, inside the operating-points row")
+            f"{rows.sum() * a.dt_s:.0f} s the hot phase drives locked): {share:+.2f} pt, "
+            "inside the operating-points row")
 
 
 def print_joint(r: JointResult) -> None:
