@@ -10,7 +10,8 @@ from __future__ import annotations
 import argparse
 from dataclasses import fields
 
-from postproc.choices import EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, HOT_MAPS, WALL_TEMPERATURES
+from postproc.choices import (EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, HOT_MAPS, UA_HEAT_FLOWS,
+                              WALL_TEMPERATURES)
 from postproc.models.options import ModelOptions
 
 
@@ -33,6 +34,13 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hot-map", choices=HOT_MAPS, default="engine",
                    help="the hot fuel map: the engine file's [fuel_map], or one fitted on the hot phase's own running "
                         "(Willans lines per speed band from the ECU's fuel flow; its slopes' error in the intervals)")
+    p.add_argument("--ua-heat-flow", choices=UA_HEAT_FLOWS, default="cycle",
+                   help="eq. 10's UA on the coolant: moved from the dyno's fuel flow where it was fitted (the engine "
+                        "file's ua_fuel_g_per_s) to the cycle's by Woschni's h ~ (p w)^0.8, in proportion to the "
+                        "fuel flow, or as fitted")
+    p.add_argument("--torque-friction-share", type=float, metavar="PHI",
+                   help="the share of the cold engine's extra friction EMS_EngTorqueAct shows (default: measured "
+                        "where both phases share a locked operating point)")
 
 
 def model_options(args: argparse.Namespace) -> ModelOptions:
