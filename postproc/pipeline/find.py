@@ -30,11 +30,11 @@ class Found:
         return [self.cold_file] if self.hot_file is self.cold_file else [self.cold_file, self.hot_file]
 
 
-def _with_speed(prepared: Prepared) -> Prepared:
+def _with_speed(prepared: Prepared) -> None:
     """A recording without the contract's vehicle speed (another tool's names): say what it holds."""
     held = sorted(prepared.decoded.series)
     if names.VEHICLE_SPEED in held:
-        return prepared
+        return
     shown = ", ".join(held[:6]) + (f" and {len(held) - 6} more" if len(held) > 6 else "") if held else "none"
     raise DataError(f"{prepared.path}: no vehicle speed ({names.VEHICLE_SPEED}) among its channels ({shown}): "
                     "cannot find the phases; --channels MAP.toml maps a recording's own names (docs/channels.md)")
@@ -56,16 +56,19 @@ def _naming_damage(prepared: Prepared) -> Iterator[None]:
 def find(cold_path: Path, hot_path: Path | None, report: Progress) -> Found:
     """Prepare the file(s) (0..80 % of the progress) and find phase 1 and phase 3 in them."""
     if hot_path is None:
-        cold_file = hot_file = _with_speed(prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING))
+        cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING)
         report("finding the phases", 0.8)
         with _naming_damage(cold_file):
+            _with_speed(cold_file)
             cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s())
         return Found(cold_file, hot_file, cold_phase, hot_phase)
-    cold_file = _with_speed(prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING))
-    hot_file = _with_speed(prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING))
+    cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING)
+    hot_file = prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING)
     report("finding the phases", 0.8)
     with _naming_damage(cold_file):
+        _with_speed(cold_file)
         cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold")
     with _naming_damage(hot_file):
+        _with_speed(hot_file)
         hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot")
     return Found(cold_file, hot_file, cold_phase, hot_phase)
