@@ -32,11 +32,11 @@ class Found:
         return [self.cold_file] if self.hot_file is self.cold_file else [self.cold_file, self.hot_file]
 
 
-def _with_speed(prepared: Prepared) -> Prepared:
+def _with_speed(prepared: Prepared) -> None:
     """A recording without the contract's vehicle speed (another tool's names): say what it holds."""
     held = sorted(prepared.decoded.series)
     if names.VEHICLE_SPEED in held:
-        return prepared
+        return
     shown = ", ".join(held[:6]) + (f" and {len(held) - 6} more" if len(held) > 6 else "") if held else "none"
     raise DataError(f"{prepared.path}: no vehicle speed ({names.VEHICLE_SPEED}) among its channels ({shown}): "
                     "cannot find the phases; --channels MAP.toml maps a recording's own names (docs/channels.md)")
@@ -61,18 +61,21 @@ def find(cold_path: Path, hot_path: Path | None, report: Progress, ecu_path: Pat
     (FTP-75: phase 1 and phase 3); ``ecu_path``: the ECU's variables of the (cold) run in a second file;
     ``cycle`` None reads it from the cold file's test sheet."""
     if hot_path is None:
-        cold_file = hot_file = _with_speed(prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING, ecu_path))
+        cold_file = hot_file = prepare(cold_path, report, (0.0, 0.8), PHASE_FINDING, ecu_path)
         cycle = cycle or cycle_of_sheet(cold_file.loaded.test, str(cold_path))
         report("finding the phases", 0.8)
         with _naming_damage(cold_file):
+            _with_speed(cold_file)
             cold_phase, hot_phase = find_phases(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), cycle)
         return Found(cold_file, hot_file, cold_phase, hot_phase, cycle)
-    cold_file = _with_speed(prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING, ecu_path))
+    cold_file = prepare(cold_path, report, (0.0, 0.4), PHASE_FINDING, ecu_path)
     cycle = cycle or cycle_of_sheet(cold_file.loaded.test, str(cold_path))
-    hot_file = _with_speed(prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING))
+    hot_file = prepare(hot_path, report, (0.4, 0.4), PHASE_FINDING)
     report("finding the phases", 0.8)
     with _naming_damage(cold_file):
+        _with_speed(cold_file)
         cold_phase = find_phase(cold_file.table, cold_path, DT_S, cold_file.engine_starts_s(), "cold", cycle)
     with _naming_damage(hot_file):
+        _with_speed(hot_file)
         hot_phase = find_phase(hot_file.table, hot_path, DT_S, hot_file.engine_starts_s(), "hot", cycle)
     return Found(cold_file, hot_file, cold_phase, hot_phase, cycle)
