@@ -62,10 +62,10 @@ def configure(s: ProtocolSession, entries: list[tuple[int, int]], event: int = 0
 
 def test_connect_response_layout(memory: EcuMemory) -> None:
     fresh = session(memory)
-    # RES, RESOURCE=DAQ, COMM_MODE_BASIC=optional|slave block|Intel|byte, MAX_CTO, MAX_DTO (LE), versions
-    assert fresh.handle(b"\xff\x00") == [bytes([0xFF, 0x04, 0xC0, 255]) + struct.pack("<H", 1468) + b"\x01\x01"]
+    # RES, RESOURCE=CAL/PAG|DAQ, COMM_MODE_BASIC=optional|slave block|Intel|byte, MAX_CTO, MAX_DTO (LE), versions
+    assert fresh.handle(b"\xff\x00") == [bytes([0xFF, 0x05, 0xC0, 255]) + struct.pack("<H", 1468) + b"\x01\x01"]
     can = session(memory, SessionLimits.for_can())
-    assert can.handle(b"\xff\x00") == [bytes([0xFF, 0x04, 0xC0, 8, 8, 0, 1, 1])]
+    assert can.handle(b"\xff\x00") == [bytes([0xFF, 0x05, 0xC0, 8, 8, 0, 1, 1])]
 
 
 def test_silent_while_disconnected(memory: EcuMemory) -> None:
@@ -117,7 +117,8 @@ def test_get_id_uploads_the_a2l_in_block_mode(memory: EcuMemory) -> None:
 
 def test_status_and_info_commands(s: ProtocolSession) -> None:
     assert s.handle(cmd(0xFD)) == [bytes([0xFF, 0, 0, 0, 0, 0])]
-    assert s.handle(cmd(0xFB)) == [bytes([0xFF, 0, 0, 0, 0, 0, 0, 0x10])]
+    # COMM_MODE_INFO: master block mode (DOWNLOAD_NEXT), MAX_BS 32, MIN_ST 0, queue 0, driver 1.0
+    assert s.handle(cmd(0xFB)) == [bytes([0xFF, 0, 0x01, 0, 32, 0, 0, 0x10])]
     # DAQ_PROPERTIES dynamic|prescaler|timestamps, MAX_DAQ 8, 2 events, MIN_DAQ 0, key byte 0
     assert s.handle(cmd(0xDA)) == [bytes([0xFF, 0x13]) + struct.pack("<HHBB", 8, 2, 0, 0)]
     # granularity 1, MAX_ODT_ENTRY_SIZE 255, STIM 1/0, TIMESTAMP_MODE 1us|fixed|4 bytes, 1 tick
