@@ -116,8 +116,11 @@ def test_wrong_file_type(tmp_path: Path, suffix: str, content: bytes | None) -> 
 
 
 def test_unknown_suffix_missing_file_and_directory(tmp_path: Path) -> None:
-    (tmp_path / "run.blf").write_bytes(b"LOGG")
-    with pytest.raises(BadInputError, match="unknown run-file type '.blf'"):
+    (tmp_path / "run.dat").write_bytes(b"LOGG")
+    with pytest.raises(BadInputError, match="unknown run-file type '.dat'"):
+        read_run(tmp_path / "run.dat")
+    (tmp_path / "run.blf").write_bytes(b"LOGG")  # a BLF log's suffix, four bytes of its magic and nothing else
+    with pytest.raises(BadInputError, match="not a readable BLF log"):
         read_run(tmp_path / "run.blf")
     with pytest.raises(BadInputError, match="no such file"):
         read_run(tmp_path / "missing.mcap")
