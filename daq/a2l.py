@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from coldphase.errors import BadInputError
-from daq.a2l_cache import open_a2l
+from daq.a2l_cache import open_a2l, pya2l_session
 from daq.a2l_symbols import DATATYPES, A2lMeasurement, resolve
 
 __all__ = ["DATATYPES", "A2lDatabase", "A2lEvent", "A2lMeasurement", "XcpTransports", "load_a2l"]
@@ -57,6 +57,11 @@ class A2lDatabase:
     def names(self) -> frozenset[str]:
         """Every MEASUREMENT's name."""
         return frozenset(name for (name,) in self.db.execute("SELECT name FROM measurement"))
+
+    @cached_property
+    def session(self) -> Any:
+        """pya2l's session on the same database (daq/a2l_cal.py reads CHARACTERISTICs through it)."""
+        return pya2l_session(self.cache_entry / "a2l.a2ldb")
 
     def resolve(self, name: str) -> list[A2lMeasurement]:
         """The scalars ``name`` stands for: one for a scalar, every element of an array or structure."""

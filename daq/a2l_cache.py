@@ -151,6 +151,20 @@ def _import(path: Path, folder: Path) -> Any:
     return session
 
 
+def pya2l_session(database: Path) -> Any:
+    """pya2l's own session on a cached database, for what only its API reads (CHARACTERISTICs with
+    their record layouts and conversions); opening it costs pya2l's import, not a parse."""
+    hook = sys.excepthook
+    try:
+        import pya2l
+    finally:
+        sys.excepthook = hook
+    with contextlib.redirect_stdout(io.StringIO()):
+        session = pya2l.open_existing(str(database), loglevel="ERROR")
+    quiet_pya2l()
+    return session
+
+
 def quiet_pya2l() -> None:
     """pya2l logs (through rich) each IF_DATA tag and formula it cannot read; what the recorder needs
     is checked here and named in one line instead."""
