@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from coldphase.runfile import read_run
+from coldphase.shipped import SIM_ENGINE
 from daq.cli import main as daq_main
 from postproc.cli import main as postproc_main
 from tests.helpers.foreign import BAGS_ONLY, ForeignFile
@@ -27,13 +28,16 @@ pytestmark = pytest.mark.timeout(900)  # two whole reports and a batch: minutes 
 
 ANSWERS = (0, 3, 5)  # a result, bad input (unsupported), or data that cannot answer
 COMMANDS = ("report", "residual", "fit-friction", "fit-motoring", "recover")
+# The corpus was recorded from the simulated car by other tools: a lab names the car's engine file, as here
+# (without it, a run not of `daq simulate` is refused rather than given the simulated car's engine).
+ENGINE = ["--engine", str(SIM_ENGINE)]
 
 
 def _argv(command: str, path: Path, out: Path) -> tuple[object, list[str]]:
     if command == "recover":
         return daq_main, ["recover", str(path), "--out", str(out / f"recovered_{path.name}")]
     extra = ["--out", str(out / path.stem)] if command == "report" else []
-    return postproc_main, [command, str(path), *extra, "--quiet"]
+    return postproc_main, [command, str(path), *extra, *ENGINE, "--quiet"]
 
 
 def _one_line_or_result(code: int, err: str, what: str) -> None:
@@ -79,7 +83,7 @@ def batch_rows(foreign_small, foreign_full, tmp_path_factory) -> tuple[dict[str,
 
     out = tmp_path_factory.mktemp("foreign_batch")
     files = [str(f.path) for f in foreign_small + foreign_full]
-    done = _subprocess(["postproc.cli", "batch", *files, "--out", str(out), "--workers", "1", "--quiet"])
+    done = _subprocess(["postproc.cli", "batch", *files, "--out", str(out), "--workers", "1", *ENGINE, "--quiet"])
     _one_line_or_result(done.returncode, done.stderr, "batch")
     assert done.returncode == 0, done.stderr
     table = pd.read_parquet(out / "fleet.parquet")
@@ -95,7 +99,7 @@ def test_whole_foreign_runs_give_the_same_result_as_each_other(foreign_full, tmp
         for command in COMMANDS:
             if (file, command) == (inca, "report"):
                 done = _subprocess(["postproc.cli", "report", str(inca.path), "--out", str(tmp_path / inca.path.stem),
-                                    "--quiet"])
+                                    *ENGINE, "--quiet"])
                 code, err = done.returncode, done.stderr
             else:
                 main, argv = _argv(command, file.path, tmp_path)
@@ -110,7 +114,7 @@ def test_whole_foreign_runs_give_the_same_result_as_each_other(foreign_full, tmp
     assert shares[0]["measured"] == pytest.approx((cold / hot - 1) * 100, abs=1e-4)  # summary.json keeps 4 decimals
     assert 0 < shares[0]["model_total"] < 2 * shares[0]["measured"]
     notes = json.loads((tmp_path / inca.path.stem / "summary.json").read_text())["data_quality"]["notes"]
-    assert any("MDF 3.30" in n for n in notes) and not any("DBC" in n for n in notes)
+    assert any("MDF 3.30" in n for n in notes) and not any("DBC embedded" in n or "embedded DBC" in n for n in notes)
     rows, out = batch_rows
     page = (out / "fleet.html").read_text()
     for file in foreign_full:

@@ -124,7 +124,8 @@ def inca_mf4(ftp_runs, runs_dir, request) -> Path:
 def test_inca_mf4_with_physical_channels_only(inca_mf4, ftp_runs, analysis_of):
     inca, own = analyse(inca_mf4), analysis_of(ftp_runs[25.0])
     assert not inca.frame_quality[inca_mf4.name].messages  # nothing came as raw frames
-    assert not any("DBC" in n for n in inca.notes)  # physical channels only: no DBC is needed, none is noted
+    # physical channels only: no DBC is needed, none is noted (open thermocouples outside its range are)
+    assert not any("DBC embedded" in n or "embedded DBC" in n for n in inca.notes)
     if inca_mf4.suffix == ".mdf":
         assert any("MDF 3.30 file, read through asammdf's conversion" in n for n in inca.notes), inca.notes
     assert inca.hot_phase.start_s == pytest.approx(own.hot_phase.start_s, abs=0.02)

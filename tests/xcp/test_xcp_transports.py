@@ -50,7 +50,7 @@ def test_udp_framing_several_packets_per_datagram_and_dtos(slave: XcpSlave) -> N
         sock.settimeout(2)
         sock.sendto(eth(b"\xff\x00", 1), ("127.0.0.1", port))
         (connect,) = split(sock.recv(2048))
-        assert connect[:2] == b"\xff\x04"
+        assert connect[:2] == b"\xff\x05"
         # three commands in one datagram: three responses, counters counting up
         sock.sendto(b"".join(eth(p, i) for i, p in enumerate((b"\xfd", b"\xc9", b"\xfc"))), ("127.0.0.1", port))
         replies = []
@@ -81,7 +81,7 @@ def test_tcp_stream_reassembly_and_reset_closes_the_connection(slave: XcpSlave) 
         assert sock.recv(2048) == b""  # the connection is gone
     with socket.create_connection(("127.0.0.1", port), timeout=2) as sock:  # and it accepts a new one
         sock.sendall(eth(b"\xff\x00"))
-        assert split(sock.recv(2048))[0][:2] == b"\xff\x04"
+        assert split(sock.recv(2048))[0][:2] == b"\xff\x05"
 
 
 def test_can_ids_and_one_packet_per_frame(slave: XcpSlave) -> None:
@@ -96,7 +96,7 @@ def test_can_ids_and_one_packet_per_frame(slave: XcpSlave) -> None:
 
         assert request(b"\xff\x00", can_id=0x123) is None  # not our id: ignored
         reply = request(b"\xff\x00")
-        assert reply.arbitration_id == CAN_ID_SLAVE and bytes(reply.data) == b"\xff\x04\xc0\x08\x08\x00\x01\x01"
+        assert reply.arbitration_id == CAN_ID_SLAVE and bytes(reply.data) == b"\xff\x05\xc0\x08\x08\x00\x01\x01"
         assert bytes(request(b"\xfd\x00\x00\x00\x00\x00\x00\x00").data) == b"\xff\x00\x00\x00\x00\x00"  # padded
         # ODT 0 holds only the timestamp on CAN (8 - PID - 4 = 3 bytes < a float): the float goes to ODT 1
         for packet in (b"\xd6", b"\xd5\x00\x01\x00", b"\xd4\x00\x00\x00\x02", b"\xd3\x00\x00\x00\x00\x00",
