@@ -20,11 +20,11 @@ import numpy as np
 from cantools.database.can import Database
 
 from coldphase import testsheet
-from coldphase.codec import load_dbc
-from coldphase.errors import BadInputError, DataError
+from coldphase.errors import DataError
 from coldphase.records import FrameBatch, SignalBatch
 from coldphase.runfile import read_run
-from coldphase.runfile.base import DBC_NAME, TEST_NAME
+from coldphase.runfile.base import TEST_NAME
+from coldphase.runfile.meta import run_dbc, time_scale
 from daq.export.can_decode import decode_frames
 
 SLICE_ROWS = 10_000  # rows per block when a whole run (MF4) is handed on
@@ -86,26 +86,6 @@ class RunInfo:
         return self.origin_ns + int(round(seconds * 1e9))
 
 
-def _time_scale(recorder: dict[str, Any], path: Path) -> float:
-    raw = recorder.get("time_scale", 1)
-    try:
-        scale = float(raw)
-    except (TypeError, ValueError):
-        raise BadInputError(f"{path}: recorder time_scale {raw!r} is not a number") from None
-    if not np.isfinite(scale) or scale <= 0:
-        raise BadInputError(f"{path}: recorder time_scale {raw!r} must be a positive number")
-    return scale
-
-
-def _dbc(attachments: dict[str, bytes], notes: list[str]) -> Database:
-    if DBC_NAME in attachments:
-        try:
-            return load_dbc(text=attachments[DBC_NAME].decode())
-        except (UnicodeDecodeError, BadInputError) as error:
-            notes.append(f"the embedded DBC is unusable ({error}); used the project's dbc/vehicle.dbc")
-    else:
-        notes.append("no DBC embedded in the run file; used the project's dbc/vehicle.dbc")
-    return load_dbc()
 
 
 def _can_sources(dbc: Database, frame_counts: dict[tuple[int, bool], int]) -> dict[str, Source]:
@@ -183,10 +163,10 @@ class RunStream:
         sidecar = testsheet.sidecar_path(self.path)
         if sidecar.is_file():  # the lab's bag results are added there after the run (read_run's rule)
             attachments[TEST_NAME] = sidecar.read_bytes()
-        dbc = _dbc(attachments, notes)
+        dbc = run_dbc(attachments, notes, sum(first.frame_counts.values()))
         sources = {**_can_sources(dbc, first.frame_counts), **first.rasters}
         assert first.origin is not None
-        return RunInfo(self.path, first.origin, _time_scale(recorder, self.path), dbc, sources, attachments,
+        return RunInfo(self.path, first.origin, time_scale(recorder, self.path), dbc, sources, attachments,
                        recorder, list(events), notes)
 
     def blocks(self, wanted: set[str] | None = None) -> Iterator[Block]:

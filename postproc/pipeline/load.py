@@ -16,11 +16,10 @@ from typing import Any
 import numpy as np
 from cantools.database.can import Database
 
-from coldphase.codec import load_dbc
 from coldphase.cycles import FTP75, Cycle, shipped
-from coldphase.errors import BadInputError, DataError
+from coldphase.errors import DataError
 from coldphase.runfile import read_run
-from coldphase.runfile.base import DBC_NAME
+from coldphase.runfile.meta import run_dbc, time_scale
 from coldphase.shipped import SIM_SOURCE, SIM_VEHICLE
 from coldphase.records import FrameBatch, SignalBatch
 
@@ -57,32 +56,11 @@ class LoadedRun:
         return min(starts)
 
 
-def _time_scale(recorder: dict[str, Any], path: Path) -> float:
-    raw = recorder.get("time_scale", 1)
-    try:
-        scale = float(raw)
-    except (TypeError, ValueError):
-        raise BadInputError(f"{path}: recorder time_scale {raw!r} is not a number") from None
-    if not np.isfinite(scale) or scale <= 0:
-        raise BadInputError(f"{path}: recorder time_scale {raw!r} must be a positive number")
-    return scale
-
 
 def _stretch(stamps: np.ndarray, origin_ns: int, scale: float) -> np.ndarray:
     """t0 + (t - t0) * N: source time -> vehicle time."""
     return origin_ns + np.rint((stamps - origin_ns).astype(np.float64) * scale).astype(np.int64)
 
-
-def _dbc(attachments: dict[str, bytes], notes: list[str], frames: int) -> Database:
-    """The run's own DBC, else the project's; a file of physical channels only (INCA) needs none."""
-    if DBC_NAME in attachments:
-        try:
-            return load_dbc(text=attachments[DBC_NAME].decode())
-        except (UnicodeDecodeError, BadInputError) as error:
-            notes.append(f"the embedded DBC is unusable ({error}); used the project's dbc/vehicle.dbc")
-    elif frames:
-        notes.append("no DBC embedded in the run file; used the project's dbc/vehicle.dbc")
-    return load_dbc()
 
 
 def load_run(path: str | Path) -> LoadedRun:
@@ -90,8 +68,8 @@ def load_run(path: str | Path) -> LoadedRun:
     path = Path(path)
     run = read_run(path)
     notes = list(run.notes)
-    scale = _time_scale(run.metadata.get("recorder", {}), path)
-    loaded = LoadedRun(path, run.frames, dict(run.signals), _dbc(run.attachments, notes, len(run.frames)),
+    scale = time_scale(run.metadata.get("recorder", {}), path)
+    loaded = LoadedRun(path, run.frames, dict(run.signals), run_dbc(run.attachments, notes, len(run.frames)),
                        run.metadata.get("test") or {}, scale, list(run.events), run.quality, notes,
                        recorder=dict(run.metadata.get("recorder") or {}))
     if scale != 1.0:
