@@ -49,6 +49,10 @@ PRODUCERS = [
     "foreign_mcap_json_signals",
     "foreign_mcap_protobuf_can",
     "foreign_mcap_ros2_can_msgs",
+    "foreign_canalyzer_log",
+    "foreign_canoe_log",
+    "foreign_pcan_log",
+    "foreign_candump",
     "foreign_batch",
 ]
 
@@ -74,7 +78,7 @@ REFERENCED = [
      "tests/io/test_runfile_damage.py::test_bit_flipped_mcap_never_raises_anything_else"),
     ("truncated / bit-flipped MF4 (hypothesis)", "30 examples", "CRC-checked columns", "BadInputError or partial",
      "tests/io/test_runfile_damage.py::test_damaged_mf4_gives_bad_input_or_data_never_another_exception"),
-    ("foreign MCAP / MF4 / MDF 3 files mutated: truncated, bit-flipped, block links pointed elsewhere, counts set huge "
+    ("foreign MCAP / MF4 / MDF 3 files and BLF / ASC / TRC / candump logs mutated: truncated, bit-flipped, block links pointed elsewhere, counts set huge "
      "(hypothesis, each read in a child process with a 10 s limit)", "12 per reader (10,000 in benchmarks/fuzz_readers.py)",
      "what the intact part holds", "a RunData or one line; never another exception, a crash or a hang",
      "tests/io/test_fuzz_readers.py::test_a_damaged_foreign_file_is_read_or_refused_in_one_line"),

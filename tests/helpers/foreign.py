@@ -1,5 +1,6 @@
 """A corpus of run files other tools wrote: asammdf (MDF 3.30, 4.10, 4.11), python-can's MF4Writer,
-and the mcap library (JSON, protobuf and ROS 2 schemas of their own layout).
+the mcap library (JSON, protobuf and ROS 2 schemas of their own layout), and python-can's writers of
+the CAN logs labs keep (Vector BLF and ASC, PCAN TRC, candump).
 
 None of these goes through coldphase's writers: each file is what a lab's INCA, CANape, a CAN
 logger or a ROS bag would hand over, written by that tool's own library. ``small_corpus`` takes
@@ -152,13 +153,43 @@ def _python_can_mf4(root: Path) -> ForeignFile:
     frames, _ = _small_traffic(5)
     path = root / "python_can_logger.mf4"
     with can.io.MF4Writer(str(path)) as writer:
-        for k in range(len(frames)):
-            n = int(frames.lengths()[k])
-            writer.on_message_received(can.Message(
-                timestamp=int(frames.timestamp_ns[k]) / 1e9, arbitration_id=int(frames.arbitration_id[k]),
-                is_extended_id=bool(frames.flags[k] & FLAG_EXTENDED), channel=int(frames.channel[k]),
-                data=bytes(frames.data[k, :n]), is_rx=bool(frames.flags[k] & FLAG_RX)))
+        for message in _messages(frames):
+            writer.on_message_received(message)
     return ForeignFile(path, "python-can MF4Writer log (no test sheet)", "python-can MF4Writer")
+
+
+# ---- CAN logs: Vector BLF and ASC, PCAN TRC, candump, each by python-can's own writer -------------
+
+CAN_LOG_WRITERS = {  # file name -> (python-can writer, what a lab calls it)
+    "canalyzer_log.blf": ("BLFWriter", "Vector BLF log (CANalyzer/CANoe)"),
+    "canoe_log.asc": ("ASCWriter", "Vector ASC log (CANalyzer/CANoe)"),
+    "pcan_log.trc": ("TRCWriter", "PCAN TRC log (PCAN-View)"),
+    "candump.log": ("CanutilsLogWriter", "candump -l log (can-utils)"),
+}
+
+
+def _messages(frames: FrameBatch) -> list:
+    import can
+
+    lengths = frames.lengths()
+    return [can.Message(timestamp=int(frames.timestamp_ns[k]) / 1e9, arbitration_id=int(frames.arbitration_id[k]),
+                        is_extended_id=bool(frames.flags[k] & FLAG_EXTENDED), channel=int(frames.channel[k]),
+                        data=bytes(frames.data[k, :int(lengths[k])]), is_rx=bool(frames.flags[k] & FLAG_RX))
+            for k in range(len(frames))]
+
+
+def _can_log(root: Path, name: str, seed: int) -> ForeignFile:
+    """A few seconds of classic CAN traffic in one lab log format, with a sidecar sheet holding only the bags."""
+    import can
+
+    writer_name, kind = CAN_LOG_WRITERS[name]
+    frames, _ = _small_traffic(seed)
+    path = root / name
+    with getattr(can, writer_name)(str(path)) as writer:
+        for message in _messages(frames):
+            writer.on_message_received(message)
+    path.with_name(path.stem + ".test.toml").write_text(BAGS_ONLY)
+    return ForeignFile(path, kind, f"python-can {writer_name}")
 
 
 # ---- MCAP of other layouts --------------------------------------------------------------------
@@ -250,6 +281,7 @@ def small_corpus(root: Path) -> list[ForeignFile]:
         _mcap_json(root),
         _mcap_protobuf(root),
         _mcap_ros2(root),
+        *(_can_log(root, name, seed) for seed, name in enumerate(CAN_LOG_WRITERS, start=11)),
     ]
 
 

@@ -147,7 +147,8 @@ def mutate(data: bytes, suffix: str, kind: str, seed: int) -> bytes:
 
 
 # What each reader is fuzzed on: the corpus files of its format (tests/helpers/foreign.py).
-READERS = {"MCAP": (".mcap",), "MF4": (".mf4",), "MDF3": (".mdf",)}
+READERS = {"MCAP": (".mcap",), "MF4": (".mf4",), "MDF3": (".mdf",), "BLF": (".blf",), "ASC": (".asc",),
+           "TRC": (".trc",), "candump": (".log",)}
 
 
 def corpus_for(reader: str, files: list[Path]) -> list[Path]:
