@@ -90,26 +90,52 @@ class FrameBatch:
 
 @dataclass
 class SignalBatch:
-    """Samples of physical ECU variables that share one raster (an XCP event), in columns."""
+    """Samples of physical ECU variables that share one raster (an XCP event), in columns.
+
+    ``values`` holds every column as float64, what the analysis computes with; a column that
+    is an integer on the ECU (an A2L integer without a scaling conversion) is kept as well in
+    ``exact``, in its own dtype, because float64 rounds integers above 2**53 (an A_UINT64
+    counter) and the run files store that column in its own type.
+    """
 
     raster: str  # e.g. "10ms"
     names: list[str]
     timestamp_ns: np.ndarray  # int64, on the recorder's clock (ECU time mapped onto it)
     values: np.ndarray  # float64 (n_samples, n_names)
     units: list[str] = field(default_factory=list)
+    exact: dict[str, np.ndarray] = field(default_factory=dict)  # name -> integer column (n_samples,)
 
     def __len__(self) -> int:
         return int(self.timestamp_ns.shape[0])
 
+    def rows(self, index: np.ndarray | slice) -> "SignalBatch":
+        """The samples at ``index``, integer columns included."""
+        return SignalBatch(self.raster, self.names, self.timestamp_ns[index], self.values[index], self.units,
+                           {name: column[index] for name, column in self.exact.items()})
+
+    def column(self, name: str) -> np.ndarray:
+        """One variable's samples: the integer column when there is one, else the float64 one."""
+        return self.exact[name] if name in self.exact else self.values[:, self.names.index(name)]
+
     @classmethod
     def concat(cls, batches: list["SignalBatch"]) -> "SignalBatch":
         first = batches[0]
+        dtypes = {name: column.dtype for b in reversed(batches) for name, column in b.exact.items()}
+        exact = {name: np.concatenate([b.exact[name] if name in b.exact else b.values[:, b.names.index(name)]
+                                       for b in batches]).astype(dtype, copy=False)
+                 for name, dtype in dtypes.items()}
         return cls(
             first.raster, list(first.names),
             np.concatenate([b.timestamp_ns for b in batches]),
             np.concatenate([b.values for b in batches]),
-            list(first.units),
+            list(first.units), exact,
         )
+
+
+def integer_columns(names: list[str], columns: list[np.ndarray]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """``values`` (float64, samples x names) and ``exact`` (the integer columns) of a SignalBatch."""
+    values = np.column_stack([c.astype(np.float64, copy=False) for c in columns])
+    return values, {n: c for n, c in zip(names, columns) if c.dtype.kind in "iu"}
 
 
 @dataclass

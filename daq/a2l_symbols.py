@@ -68,6 +68,21 @@ class A2lMeasurement:
     def size(self) -> int:
         return self.dtype.itemsize
 
+    @property
+    def integer(self) -> bool:
+        """An integer whose physical value is its raw one (no scaling): stored in its own type."""
+        return self.dtype.kind in "iu" and self.conversion.kind in ("IDENTICAL", "TAB_VERB")
+
+    def to_integer(self, raw: np.ndarray) -> np.ndarray:
+        """Raw values of an ``integer`` measurement in its own dtype, through BIT_MASK; exact at 64 bits."""
+        raw = np.asarray(raw, dtype=self.dtype.newbyteorder("="))
+        if not self.bit_mask:
+            return raw
+        mask = self.bit_mask & ((1 << (8 * self.size)) - 1)
+        unsigned = raw.view(raw.dtype.str.replace("i", "u"))
+        return ((unsigned & unsigned.dtype.type(mask)) >> unsigned.dtype.type((mask & -mask).bit_length() - 1)
+                ).astype(raw.dtype)
+
     def to_physical(self, raw: np.ndarray) -> np.ndarray:
         """Raw ECU values -> physical, through BIT_MASK (masked, shifted down) and the COMPU_METHOD."""
         raw = np.asarray(raw)

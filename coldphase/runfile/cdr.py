@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from coldphase.records import FLAG_FD, FrameBatch, SignalBatch, XcpDaqBatch, payload_lengths, payload_lengths_without_errors
+from coldphase.records import (FLAG_FD, FrameBatch, SignalBatch, XcpDaqBatch, integer_columns, payload_lengths,
+                               payload_lengths_without_errors)
 
 FRAME_SCHEMA_NAME = "coldphase_msgs/msg/CanFrameBatch"
 FRAME_SCHEMA = """\
@@ -33,6 +34,19 @@ string[] names
 string[] units
 float64[] values        # row-major: samples x names
 """
+
+TYPED_SIGNAL_SCHEMA_NAME = "coldphase_msgs/msg/TypedSignalBatch"
+TYPED_SIGNAL_SCHEMA = """\
+# Values of the ECU variables of one XCP raster, each column in its own type (docs/file-format.md).
+uint64[] timestamp_ns
+string[] names
+string[] units
+string[] types          # per name: float64, or the integer's own type (int8 ... uint64)
+float64[] values        # row-major: samples x the float64 columns
+int64[] signed          # row-major: samples x the signed integer columns (int8 ... int64)
+uint64[] unsigned       # row-major: samples x the unsigned integer columns (uint8 ... uint64)
+"""
+INTEGER_TYPES = ("int8", "int16", "int32", "int64", "uint8", "uint16", "uint32", "uint64")
 
 XCP_SCHEMA_NAME = "coldphase_msgs/msg/XcpDaqBatch"
 XCP_SCHEMA = """\
@@ -173,7 +187,13 @@ def decode_frames(data: bytes) -> FrameBatch:
     return FrameBatch(timestamp.copy(), channel.copy(), arbitration_id.copy(), flags.copy(), dlc.copy(), table)
 
 
+def column_types(batch: SignalBatch) -> list[str]:
+    """Per name, the type its column is stored in: an integer's own, else float64."""
+    return [batch.exact[name].dtype.name if name in batch.exact else "float64" for name in batch.names]
+
+
 def encode_signals(batch: SignalBatch) -> bytes:
+    """Every column as float64 (schema SIGNAL_SCHEMA): a raster without integer columns."""
     out = _Writer()
     out.array(batch.timestamp_ns.astype(np.int64, copy=False).view(np.uint64), "<u8")
     out.strings(batch.names)
@@ -182,13 +202,46 @@ def encode_signals(batch: SignalBatch) -> bytes:
     return out.bytes()
 
 
-def decode_signals(data: bytes, raster: str) -> SignalBatch:
+def encode_typed_signals(batch: SignalBatch, types: list[str]) -> bytes:
+    """Each column in its own type (schema TYPED_SIGNAL_SCHEMA); ``types`` as column_types gives them."""
+    out = _Writer()
+    out.array(batch.timestamp_ns.astype(np.int64, copy=False).view(np.uint64), "<u8")
+    out.strings(batch.names)
+    out.strings(batch.units or [""] * len(batch.names))
+    out.strings(types)
+    for kind, dtype in (("f", "<f8"), ("i", "<i8"), ("u", "<u8")):
+        columns = [batch.column(batch.names[k]).astype(dtype) for k, t in enumerate(types) if np.dtype(t).kind == kind]
+        out.array(np.column_stack(columns) if columns else np.empty(0), dtype)
+    return out.bytes()
+
+
+def decode_signals(data: bytes, raster: str, typed: bool = False) -> SignalBatch:
+    """A batch of either schema (``typed``: TYPED_SIGNAL_SCHEMA); files from before integer
+    columns carry only SIGNAL_SCHEMA."""
     cdr = _Reader(data)
     timestamp = cdr.array("<u8").view(np.int64)
-    names, units, values = cdr.strings(), cdr.strings(), cdr.array("<f8")
-    if len(units) != len(names) or values.size != timestamp.size * len(names):
-        raise CdrError(f"{values.size} values for {timestamp.size} samples of {len(names)} variables")
-    return SignalBatch(raster, names, timestamp.copy(), values.reshape(timestamp.size, len(names)).copy(), units)
+    names, units = cdr.strings(), cdr.strings()
+    if not typed:
+        values = cdr.array("<f8")
+        if len(units) != len(names) or values.size != timestamp.size * len(names):
+            raise CdrError(f"{values.size} values for {timestamp.size} samples of {len(names)} variables")
+        return SignalBatch(raster, names, timestamp.copy(), values.reshape(timestamp.size, len(names)).copy(), units)
+    types = cdr.strings()
+    if len(units) != len(names) or len(types) != len(names):
+        raise CdrError(f"{len(names)} variables with {len(units)} units and {len(types)} types")
+    if any(t != "float64" and t not in INTEGER_TYPES for t in types):
+        raise CdrError(f"unknown column type in {types}")
+    columns: list[np.ndarray | None] = [None] * len(names)
+    for kind, dtype in (("f", "<f8"), ("i", "<i8"), ("u", "<u8")):
+        picked = [k for k, t in enumerate(types) if np.dtype(t).kind == kind]
+        block = cdr.array(dtype)
+        if block.size != timestamp.size * len(picked):
+            raise CdrError(f"{block.size} {dtype} values for {timestamp.size} samples of {len(picked)} variables")
+        block = block.reshape(timestamp.size, len(picked))
+        for position, k in enumerate(picked):
+            columns[k] = block[:, position].astype(types[k])
+    values, exact = integer_columns(names, columns)
+    return SignalBatch(raster, names, timestamp.copy(), values, units, exact)
 
 
 def encode_xcp(batch: XcpDaqBatch) -> bytes:

@@ -75,6 +75,8 @@ class McapRunWriter(RunWriter):
         frame_schema = self._mcap.register_schema(cdr.FRAME_SCHEMA_NAME, "ros2msg", cdr.FRAME_SCHEMA.encode())
         self._signal_schema = self._mcap.register_schema(
             cdr.SIGNAL_SCHEMA_NAME, "ros2msg", cdr.SIGNAL_SCHEMA.encode())
+        self._typed_signal_schema = self._mcap.register_schema(
+            cdr.TYPED_SIGNAL_SCHEMA_NAME, "ros2msg", cdr.TYPED_SIGNAL_SCHEMA.encode())
         xcp_schema = self._mcap.register_schema(cdr.XCP_SCHEMA_NAME, "ros2msg", cdr.XCP_SCHEMA.encode())
         event_schema = self._mcap.register_schema("coldphase.RecorderEvent", "jsonschema", EVENT_SCHEMA)
         quality_schema = self._mcap.register_schema("coldphase.FrameQuality", "jsonschema", QUALITY_SCHEMA)
@@ -84,6 +86,7 @@ class McapRunWriter(RunWriter):
         self._quality_channel = self._mcap.register_channel(QUALITY_TOPIC, "json", quality_schema)
         self._signal_channels: dict[str, int] = {}
         self._signal_names: dict[str, list[str]] = {}
+        self._signal_types: dict[str, list[str] | None] = {}  # raster -> column types; None: all float64
         self._frames: list[FrameBatch] = []
         self._xcp: list[XcpDaqBatch] = []
         self._signals: dict[str, list[SignalBatch]] = defaultdict(list)
@@ -195,20 +198,20 @@ class McapRunWriter(RunWriter):
     def _emit_signals(self, raster: str, final: bool) -> None:
         if not self._signals.get(raster):
             return
-        if raster not in self._signal_channels:
-            self._signal_channels[raster] = self._mcap.register_channel(
-                SIGNALS_PREFIX + raster, "cdr", self._signal_schema)
         pending = SignalBatch.concat(self._signals.pop(raster))
+        if raster not in self._signal_channels:  # a raster with integer columns gets the typed schema
+            types = cdr.column_types(pending) if pending.exact else None
+            self._signal_types[raster] = types
+            self._signal_channels[raster] = self._mcap.register_channel(
+                SIGNALS_PREFIX + raster, "cdr", self._typed_signal_schema if types else self._signal_schema)
+        types = self._signal_types[raster]
         whole = len(pending) if final else len(pending) // BATCH_ROWS * BATCH_ROWS
         for start in range(0, whole, BATCH_ROWS):
-            stop = min(start + BATCH_ROWS, whole)
-            part = SignalBatch(raster, pending.names, pending.timestamp_ns[start:stop],
-                               pending.values[start:stop], pending.units)
+            part = pending.rows(slice(start, min(start + BATCH_ROWS, whole)))
             self._add(self._signal_channels[raster], part.timestamp_ns.max(), part.timestamp_ns.min(),
-                      cdr.encode_signals(part))
+                      cdr.encode_typed_signals(part, types) if types else cdr.encode_signals(part))
         if whole < len(pending):
-            self._signals[raster] = [SignalBatch(raster, pending.names, pending.timestamp_ns[whole:],
-                                                 pending.values[whole:], pending.units)]
+            self._signals[raster] = [pending.rows(slice(whole, None))]
 
 
 class McapScan:
@@ -393,7 +396,9 @@ class Collector:
                 self.frame_count += len(frames)
                 self.on_frames(frames)
             elif topic.startswith(SIGNALS_PREFIX):
-                signals = cdr.decode_signals(message.data, topic[len(SIGNALS_PREFIX):])
+                schema = self.schemas.get(channel.schema_id)
+                typed = schema is not None and schema.name == cdr.TYPED_SIGNAL_SCHEMA_NAME
+                signals = cdr.decode_signals(message.data, topic[len(SIGNALS_PREFIX):], typed)
                 self.sample_count += signals.values.size
                 self.on_signals(signals)
             elif topic == XCP_TOPIC:

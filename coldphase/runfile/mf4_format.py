@@ -218,7 +218,7 @@ class _Mf4Builder:
 
     def signals(self, batch: SignalBatch) -> None:
         times = self._seconds(batch.timestamp_ns)
-        columns = [np.ascontiguousarray(batch.values[:, k]) for k in range(len(batch.names))]
+        columns = [np.ascontiguousarray(batch.column(name)) for name in batch.names]  # integers in their own type
         units = batch.units or [""] * len(batch.names)
         self._add("raster " + batch.raster, times, columns, lambda: self.mdf.append(
             [Signal(samples=c, timestamps=times, name=n, unit=u) for c, n, u in zip(columns, batch.names, units)],
@@ -535,7 +535,7 @@ def _read_signal_group(mdf: MDF, index: int, origin: int, sums: _Checksums) -> S
     group = mdf.groups[index]
     acq_name = getattr(group.channel_group, "acq_name", "") or f"group{index}"
     master = mdf.masters_db.get(index)
-    names, units, columns = [], [], []
+    names, units, columns, exact = [], [], [], {}
     for position, channel in enumerate(group.channels):
         if position == master:
             continue
@@ -547,10 +547,13 @@ def _read_signal_group(mdf: MDF, index: int, origin: int, sums: _Checksums) -> S
         names.append(channel.name.split("\\")[0])
         units.append(signal.unit or "")
         columns.append(signal.samples.astype(np.float64))
+        if signal.samples.dtype.kind in "iu" and channel.conversion is None:  # an integer as the ECU had it
+            exact[names[-1]] = signal.samples.astype(signal.samples.dtype.newbyteorder("="))
     if not names:
         return None
     values = np.column_stack(columns)
-    return SignalBatch(acq_name, names, _times(mdf, index, origin, sums, f"raster {acq_name}"), values, units)
+    return SignalBatch(acq_name, names, _times(mdf, index, origin, sums, f"raster {acq_name}"), values, units,
+                       exact)
 
 
 def _unique(existing: dict[str, SignalBatch], key: str) -> str:

@@ -53,16 +53,14 @@ class Mf4Export:
         if not blocks:
             return
         times = self._seconds(np.concatenate([b.time_ns for b in blocks]))
-        values = np.concatenate([b.values for b in blocks])
         first = blocks[0]
+        columns = [_column(blocks, k, name) for k, name in enumerate(first.names)]
         if topic in self.groups:
-            self.mdf.extend(self.groups[topic], [(times, None)] + [(np.ascontiguousarray(values[:, k]), None)
-                                                                   for k in range(values.shape[1])])
+            self.mdf.extend(self.groups[topic], [(times, None)] + [(c, None) for c in columns])
             return
         what = f"CAN message {first.source}" if first.kind == "vehicle" else f"ECU raster {first.source}"
-        self.mdf.append([Signal(np.ascontiguousarray(values[:, k]), times, name=name, unit=unit,
-                                comment=self._comment(topic, name))
-                         for k, (name, unit) in enumerate(zip(first.names, first.units))],
+        self.mdf.append([Signal(c, times, name=name, unit=unit, comment=self._comment(topic, name))
+                         for c, name, unit in zip(columns, first.names, first.units)],
                         acq_name=first.source, comment=f"{what}, decoded physical values", common_timebase=True)
         self.groups[topic] = len(self.mdf.groups) - 1
 
@@ -91,6 +89,13 @@ class Mf4Export:
             self.mdf.save(str(path), overwrite=True, compression=2)
         finally:
             self.mdf.close()
+
+
+def _column(blocks: list[Block], k: int, name: str) -> np.ndarray:
+    """Column ``k`` of the blocks: an ECU integer in its own type (float64 rounds 64-bit ones), else float64."""
+    if all(name in b.exact for b in blocks):
+        return np.concatenate([b.exact[name] for b in blocks])
+    return np.ascontiguousarray(np.concatenate([b.values[:, k] for b in blocks]))
 
 
 def write_mf4(blocks: Iterator[Block], info: RunInfo, path: Path, progress) -> int:

@@ -40,6 +40,7 @@ class Block:
     units: list[str]
     time_ns: np.ndarray  # int64, vehicle time (Unix epoch ns)
     values: np.ndarray  # float64 (samples, names)
+    exact: dict[str, np.ndarray] = field(default_factory=dict)  # ECU integer columns in their own type
 
     def __len__(self) -> int:
         return int(self.time_ns.shape[0])
@@ -179,9 +180,7 @@ class RunStream:
             yield from decode_frames(run.frames.take(slice(start, start + SLICE_ROWS)), self.info, wanted)
         for batch in run.signals.values():
             for start in range(0, len(batch), SLICE_ROWS):
-                part = SignalBatch(batch.raster, batch.names, batch.timestamp_ns[start:start + SLICE_ROWS],
-                                   batch.values[start:start + SLICE_ROWS], batch.units)
-                yield from _ecu_block(part, self.info, wanted)
+                yield from _ecu_block(batch.rows(slice(start, start + SLICE_ROWS)), self.info, wanted)
 
     def _mcap_blocks(self, wanted: set[str] | None) -> Iterator[Block]:
         from coldphase.runfile import mcap_format
@@ -206,5 +205,6 @@ def _ecu_block(batch: SignalBatch, info: RunInfo, wanted: set[str] | None) -> li
     if not columns:
         return []
     values = np.asarray(batch.values, dtype=np.float64)[:, columns]
-    return [Block("ecu", batch.raster, [batch.names[k] for k in columns], [source.units[k] for k in columns],
-                  info.stretch(batch.timestamp_ns), values)]
+    names = [batch.names[k] for k in columns]
+    return [Block("ecu", batch.raster, names, [source.units[k] for k in columns],
+                  info.stretch(batch.timestamp_ns), values, {n: batch.exact[n] for n in names if n in batch.exact})]

@@ -91,7 +91,7 @@ class Selection:
                 keep &= block.time_ns <= end
             if keep.any():
                 yield Block(block.kind, block.source, block.names, block.units, block.time_ns[keep],
-                            block.values[keep])
+                            block.values[keep], {n: c[keep] for n, c in block.exact.items()})
 
 
 def check_window_reached(info: RunInfo, selection: Selection, written: int) -> None:

@@ -37,7 +37,8 @@ def _arrays(info: RunInfo, at: np.ndarray, values: list[np.ndarray], valid: list
 
 def write_csv(table: Table, times: np.ndarray, info: RunInfo, path: Path) -> int:
     names = ["time [s]"] + [_header(n, u) for n, u in zip(table.names, table.units)]
-    schema = pa.schema([pa.field(n, pa.float64()) for n in names])
+    types = [pa.float64()] + [pa.from_numpy_dtype(d) for d in table.dtypes()]
+    schema = pa.schema([pa.field(n, t) for n, t in zip(names, types)])
     rows = 0
     with pacsv.CSVWriter(str(path), schema) as writer:
         for at, values, valid in row_blocks(table, times):
@@ -49,8 +50,8 @@ def write_csv(table: Table, times: np.ndarray, info: RunInfo, path: Path) -> int
 def parquet_schema(table: Table, info: RunInfo) -> pa.Schema:
     fields = [pa.field("time_s", pa.float64(), metadata={"unit": "s", "description": "seconds from the run's start"}),
               pa.field("timestamp", pa.timestamp("ns", tz="UTC"), metadata={"description": "vehicle time"})]
-    fields += [pa.field(name, pa.float64(), metadata={"unit": unit, "source": topic})
-               for name, unit, (topic, _) in zip(table.names, table.units, table.columns)]
+    fields += [pa.field(name, pa.from_numpy_dtype(dtype), metadata={"unit": unit, "source": topic})
+               for name, unit, (topic, _), dtype in zip(table.names, table.units, table.columns, table.dtypes())]
     return pa.schema(fields, metadata={"coldphase.source": info.path.name, "coldphase.writer": LIBRARY,
                                        "coldphase.origin_ns": str(info.origin_ns),
                                        "coldphase.time_scale": f"{info.time_scale:g}"})

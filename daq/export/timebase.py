@@ -32,15 +32,20 @@ class Gathered:
     units: list[str]
     times: list[np.ndarray] = field(default_factory=list)
     values: list[np.ndarray] = field(default_factory=list)
+    exact: list[dict[str, np.ndarray]] = field(default_factory=list)
 
-    def close(self) -> tuple[np.ndarray, np.ndarray]:
+    def close(self) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]:
+        """Times, float64 values, and the integer columns every block kept exact (by column)."""
         time_ns = np.concatenate(self.times)
         values = np.concatenate(self.values)
-        self.times, self.values = [], []
+        exact = {k: np.concatenate([e[name] for e in self.exact]) for k, name in enumerate(self.names)
+                 if all(name in e for e in self.exact)}
+        self.times, self.values, self.exact = [], [], []
         if time_ns.size > 1 and np.any(np.diff(time_ns) < 0):
             order = np.argsort(time_ns, kind="stable")
             time_ns, values = time_ns[order], values[order]
-        return time_ns, values
+            exact = {k: column[order] for k, column in exact.items()}
+        return time_ns, values, exact
 
 
 @dataclass
@@ -51,6 +56,11 @@ class Table:
     names: list[str]  # column names in table order
     units: list[str]
     columns: list[tuple[str, int]]  # column -> (topic, column in its source)
+    exact: dict[tuple[str, int], np.ndarray] = field(default_factory=dict)  # ECU integers in their own type
+
+    def dtypes(self) -> list[np.dtype]:
+        """Each column's type: an ECU integer's own, else float64."""
+        return [self.exact[c].dtype if c in self.exact else np.dtype(np.float64) for c in self.columns]
 
 
 def gather(blocks: Iterator[Block], order: list[str]) -> Table:
@@ -60,16 +70,19 @@ def gather(blocks: Iterator[Block], order: list[str]) -> Table:
         entry = gathered.setdefault(block.topic, Gathered(block.names, block.units))
         entry.times.append(block.time_ns)
         entry.values.append(block.values)
-    sources, names, units, columns = {}, [], [], []
+        entry.exact.append(block.exact)
+    sources, names, units, columns, exact = {}, [], [], [], {}
     for topic in [t for t in order if t in gathered]:
         entry = gathered.pop(topic)
-        sources[topic] = entry.close()
+        time_ns, values, integers = entry.close()
+        sources[topic] = (time_ns, values)
+        exact.update({(topic, k): column for k, column in integers.items()})
         for k, (name, unit) in enumerate(zip(entry.names, entry.units)):
             if name not in names:  # a CAN signal wins over a physical channel of the same name (as postproc)
                 names.append(name)
                 units.append(unit)
                 columns.append((topic, k))
-    return Table(sources, names, units, columns)
+    return Table(sources, names, units, columns, exact)
 
 
 def time_base(table: Table, raster_s: float | None, window: tuple[int | None, int | None], origin_ns: int) -> np.ndarray:
@@ -87,20 +100,21 @@ def time_base(table: Table, raster_s: float | None, window: tuple[int | None, in
     return start + step * np.arange((end - start) // step + 1, dtype=np.int64)
 
 
-def held(time_ns: np.ndarray, values: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of ``values`` in force at each ``at`` (latest sample at or before it), and which are valid."""
+def held(time_ns: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The row in force at each ``at`` (latest sample at or before it), and which are valid."""
     index = np.searchsorted(time_ns, at, side="right") - 1
     valid = index >= 0
     index = np.maximum(index, 0)
     valid &= (at - time_ns[index]) <= int(HOLD_LIMIT_S * 1e9)
-    return values[index], valid
+    return index, valid
 
 
 def row_blocks(table: Table, times: np.ndarray) -> Iterator[tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]]:
-    """(times, column values, column validity) a block of rows at a time."""
+    """(times, column values, column validity) a block of rows at a time; ECU integers in their own type."""
     for start in range(0, times.size, ROWS_PER_BLOCK):
         at = times[start:start + ROWS_PER_BLOCK]
-        per_source = {topic: held(t, v, at) for topic, (t, v) in table.sources.items()}
-        values = [per_source[topic][0][:, k] for topic, k in table.columns]
+        per_source = {topic: held(t, at) for topic, (t, _) in table.sources.items()}
+        values = [table.exact[(topic, k)][per_source[topic][0]] if (topic, k) in table.exact
+                  else table.sources[topic][1][per_source[topic][0], k] for topic, k in table.columns]
         valid = [per_source[topic][1] for topic, _ in table.columns]
         yield at, values, valid

@@ -68,5 +68,4 @@ def _write_interleaved(writer, frames: FrameBatch, signals: dict[str, SignalBatc
         for batch in signals.values():
             rows = (batch.timestamp_ns >= edges[k]) & (batch.timestamp_ns < edges[k + 1])
             if rows.any():
-                writer.write_signals(SignalBatch(batch.raster, batch.names, batch.timestamp_ns[rows],
-                                                 batch.values[rows], batch.units))
+                writer.write_signals(batch.rows(rows))

@@ -42,12 +42,13 @@ from pyxcp.master import Master
 from daq.a2l import A2lDatabase, load_a2l
 from coldphase.errors import BadInputError, DeviceError, UserError
 from daq.experiment import TRANSPORTS, MeasureRequest
-from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch
+from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch, integer_columns
 from daq.sources.base import Sink
 from daq.sources.xcp.alloc import allocate
 from daq.sources.xcp.clock_map import ClockMap
 from daq.sources.xcp.plan import PlannedList, check_limits, plan_lists
 from daq.sources.xcp.policy import CollectingPolicy
+from daq.sources.xcp.samples import sample_columns
 from daq.sources.xcp.stats import RasterStats
 
 log = logging.getLogger("daq.xcp")
@@ -329,8 +330,8 @@ class XcpSource:
                       rows: list, ecu_ns: np.ndarray, host_ns: np.ndarray) -> None:
         headers = [name for name, _ in policy.daq_lists[index].headers]
         order = [headers.index(m.name) for m in planned.measurements]  # pyxcp delivers in ODT order
-        raw_values = np.array([r[2] for r in rows], np.float64)[:, order]
-        values = np.column_stack([m.to_physical(raw_values[:, i]) for i, m in enumerate(planned.measurements)])
+        names = [m.name for m in planned.measurements]
+        values, exact = integer_columns(names, sample_columns(planned.measurements, [r[2] for r in rows], order))
         stamps = self._clock.map(ecu_ns)
         ramp = np.arange(len(stamps), dtype=np.int64)  # keep each raster strictly increasing across refits
         stamps = np.maximum.accumulate(np.maximum(stamps, self._last_ts[index] + 1) - ramp) + ramp
@@ -342,8 +343,8 @@ class XcpSource:
         for position, missing in stats.add(ecu_ns, host_ns, host_ns - stamps):
             detail = {"raster": planned.event.name, "lost": missing}
             self._emit(RecorderEvent(int(stamps[max(position, 0)]), "xcp_samples_lost", json.dumps(detail)))
-        self._emit(SignalBatch(planned.event.name, [m.name for m in planned.measurements], stamps, values,
-                               [m.unit for m in planned.measurements]))
+        self._emit(SignalBatch(planned.event.name, names, stamps, values, [m.unit for m in planned.measurements],
+                               exact))
 
     def _emit(self, item: SignalBatch | XcpDaqBatch | RecorderEvent) -> None:
         """Hand ``item`` to the sink; a failing sink (disk full...) stops the source, stop() re-raises."""
