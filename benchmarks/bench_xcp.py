@@ -72,7 +72,7 @@ class FileSink:
 def run_level(a2l, transport: str, speedup: float, seconds: float, out_dir: Path) -> dict:
     child = subprocess.Popen([*DRIVER, transport, str(speedup), str(seconds)],
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT)
-    sink = FileSink(out_dir / f"bench_{transport}_{speedup:g}.mcap", a2l.text)
+    sink = FileSink(out_dir / f"bench_{transport}_{speedup:g}.mcap", a2l.path.read_text(encoding="latin-1"))
     try:
         port = int(child.stdout.readline())
         source = XcpSource(XcpSourceConfig(a2l, transport, MEASURES, port=port, time_scale=speedup))

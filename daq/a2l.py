@@ -51,6 +51,7 @@ class A2lDatabase:
     transports: XcpTransports
     db: sqlite3.Connection = field(repr=False)  # pya2ldb's database, read-only
     cache_entry: Path | None = None
+    partial: bool = False  # read from a cut-out of the file (daq/a2l_scan.py): only the recorded names
     _resolved: dict[str, list[A2lMeasurement]] = field(default_factory=dict, repr=False)
 
     @cached_property
@@ -137,15 +138,26 @@ def _transports(xcp: dict[str, Any]) -> XcpTransports:
 _CACHE: dict[tuple[str, int, int], A2lDatabase] = {}  # (path, mtime, size): within one process
 
 
-def load_a2l(path: str | Path) -> A2lDatabase:
-    """Read ``path`` (parsed once per file content, cached on disk); missing or malformed files are a BadInputError."""
+def load_a2l(path: str | Path, wanted: list[str] | None = None) -> A2lDatabase:
+    """Read ``path`` (parsed once per file content, cached on disk); missing or malformed files are a
+    BadInputError. ``wanted``: the names a recording needs, so that a first start of a large A2L may
+    read only their blocks (``partial``: then the database holds little more than them)."""
     path = Path(path)
     try:
         status = path.stat()
     except OSError as error:
         raise BadInputError(f"cannot read A2L {path}: {error.strerror}") from error
     key = (str(path.resolve()), status.st_mtime_ns, status.st_size)
-    if key not in _CACHE:
-        db, xcp, entry = open_a2l(path)
-        _CACHE[key] = A2lDatabase(path, _events(xcp, path.name), _transports(xcp), db, entry)
-    return _CACHE[key]
+    if key in _CACHE:
+        return _CACHE[key]
+    db, xcp, entry, partial = open_a2l(path, wanted)
+    database = database_of(path, db, xcp, entry, partial)
+    if not partial:
+        _CACHE[key] = database
+    return database
+
+
+def database_of(path: Path, db: sqlite3.Connection, xcp: dict[str, Any], entry: Path | None,
+                partial: bool = False) -> A2lDatabase:
+    """An A2lDatabase on pya2ldb's database ``db`` and the module's IF_DATA XCP."""
+    return A2lDatabase(path, _events(xcp, path.name), _transports(xcp), db, entry, partial)

@@ -43,6 +43,8 @@ from coldphase.errors import BadInputError
 FORMAT = 1  # bump when what is stored changes
 KEEP = 8  # cache entries kept (a 50,000-measurement A2L takes ~17 MB)
 LOUD_BYTES = 1 << 20  # a first parse of a larger A2L takes long enough to say so on stderr
+SCAN_BYTES = 4 << 20  # a first start cuts a larger A2L down to what it records (~20 s of pya2ldb's parse)
+CHECK_NAME = "scan-check.json"  # in an entry: the background parse's comparison with the cut-out read
 log = logging.getLogger("daq.a2l")
 _INCLUDE = re.compile(rb'/include\s+"?([^"\s]+)"?')
 
@@ -83,9 +85,19 @@ def _hash_file(path: Path, sha: Any) -> tuple[bool, set[str]]:
     return seen, includes
 
 
-def open_a2l(path: Path) -> tuple[sqlite3.Connection, dict[str, Any], Path]:
-    """(read-only database, the module's IF_DATA XCP, cache entry) for ``path``, parsing it if needed."""
+def open_a2l(path: Path, wanted: list[str] | None = None) -> tuple[sqlite3.Connection, dict[str, Any], Path, bool]:
+    """(read-only database, the module's IF_DATA XCP, cache entry, partial) for ``path``, parsing it
+    if needed. With ``wanted`` names, a large A2L not cached yet is read from a cut-out of it
+    (``daq/a2l_scan.py``; partial = True) while the full parse runs in the background."""
     entry = cache_root() / f"{digest_a2l(path)}-v{FORMAT}-pya2ldb{version('pya2ldb')}"
+    if (entry / "xcp.json").exists():
+        _report_check(entry)
+    elif wanted and path.stat().st_size > scan_bytes():
+        scanned = _scanned(path, entry, wanted)
+        if scanned is not None:
+            xcp = json.loads((scanned / "xcp.json").read_text())
+            db = sqlite3.connect(f"file:{scanned / 'a2l.a2ldb'}?mode=ro", uri=True, check_same_thread=False)
+            return db, xcp, scanned, True
     if not (entry / "xcp.json").exists():
         try:
             entry.parent.mkdir(parents=True, exist_ok=True)
@@ -99,13 +111,49 @@ def open_a2l(path: Path) -> tuple[sqlite3.Connection, dict[str, Any], Path]:
         os.utime(entry)  # most recently used: kept by _prune
     xcp = json.loads((entry / "xcp.json").read_text())
     db = sqlite3.connect(f"file:{entry / 'a2l.a2ldb'}?mode=ro", uri=True, check_same_thread=False)
-    return db, xcp, entry
+    return db, xcp, entry, False
 
 
-def _build(path: Path, entry: Path) -> None:
+def scan_bytes() -> int:
+    """A2Ls larger than this are cut out on a first start (``$COLDPHASE_A2L_SCAN_BYTES`` for tests)."""
+    return int(os.environ.get("COLDPHASE_A2L_SCAN_BYTES", SCAN_BYTES))
+
+
+def _scanned(path: Path, entry: Path, wanted: list[str]) -> Path | None:
+    """A temporary entry parsed from the blocks ``wanted`` needs; the full parse started in the background.
+    None when the scan cannot cut this file (it is then parsed whole, here)."""
+    from daq.a2l_background import start_full_parse
+    from daq.a2l_scan import ScanError, cut_a2l
+
+    started = time.monotonic()
+    try:
+        text = cut_a2l(path.read_bytes(), wanted, path.parent)
+    except (ScanError, OSError) as error:
+        log.info("%s cannot be cut out (%s): parsed whole", path.name, error)
+        return None
+    folder = Path(tempfile.mkdtemp(prefix="coldphase-a2l-scan-"))
+    (folder / path.name).write_bytes(text)
+    _build(folder / path.name, folder / "entry", quiet=True)
+    _say(f"read the {len(wanted)} variables of {path.name} from its blocks in {time.monotonic() - started:.1f} s; "
+         f"the whole file is parsed in the background for the next start ({entry.parent})")
+    start_full_parse(path, entry, folder, wanted)
+    return folder / "entry"
+
+
+def _report_check(entry: Path) -> None:
+    """One warning when the background parse found a cut-out read that differed from its own."""
+    check = entry / CHECK_NAME
+    if check.exists():
+        mismatches = json.loads(check.read_text()).get("mismatches") or []
+        if mismatches:
+            _say(f"warning: an earlier first start read {', '.join(mismatches)} from a cut-out of the A2L "
+                 f"differently than the full parse does now (see {check})")
+
+
+def _build(path: Path, entry: Path, quiet: bool = False) -> None:
     """Parse with pya2l into a temporary folder beside ``entry``, then rename it into place."""
     size = path.stat().st_size
-    say = _say if size > LOUD_BYTES else log.info
+    say = _say if size > LOUD_BYTES and not quiet else log.info
     say(f"reading {path.name} ({size / 1e6:.1f} MB) with pya2ldb; cached for the next start in {entry.parent}")
     started = time.monotonic()
     work = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=entry.parent))

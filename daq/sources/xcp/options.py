@@ -68,7 +68,9 @@ def source_from_args(args: argparse.Namespace, *, can_interface: str | None = No
     from daq.a2l import load_a2l
     from daq.calibration.snapshot import snapshot_characteristics
 
-    a2l = load_a2l(args.a2l)
+    # Without a calibration snapshot (CHARACTERISTICs through pya2l's API) a first start of a large
+    # A2L may read only the measured names' blocks (daq/a2l_scan.py).
+    a2l = load_a2l(args.a2l, None if snapshot else [m.name for m in measures])
     return XcpSource(XcpSourceConfig(
         a2l, transport, measures,
         host=args.xcp_host or file_xcp.get("host"), port=args.xcp_port or file_xcp.get("port"),
