@@ -3,8 +3,9 @@
 A generated A2L (benchmarks/big_a2l.py: the shipped ECU's plus --count measurements) is
 recorded from by a fresh process (``--child``: imports, ``load_a2l``, ``XcpSource`` connect
 and DAQ start over UDP to the simulated ECU in its own process, until the first sample
-reaches the sink), twice with one cache folder: the first start parses and fills the
-cache, the second reads it. The shipped 6-measurement A2L is measured the same way side by
+reaches the sink), twice with one cache folder: the first start parses (a large A2L: only the
+measured variable's blocks, the full parse left to a background process, waited for), the second
+reads the cache. The shipped 6-measurement A2L is measured the same way side by
 side, as the reference. Usage: python benchmarks/bench_a2l.py [--count 50000]
 """
 
@@ -33,7 +34,7 @@ def child(a2l: str, port: int) -> None:
     from daq.experiment import parse_measure_option
     from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 
-    database = load_a2l(a2l)
+    database = load_a2l(a2l, ["IgnAngleAct"])  # as daq record passes its --measure names
     loaded = time.monotonic()
     first = threading.Event()
     source = XcpSource(XcpSourceConfig(database, "udp", parse_measure_option("IgnAngleAct@10ms"), port=port))
@@ -87,6 +88,21 @@ def main() -> None:
                 print(f"{a2l.name:>16} {which:>6} start: first sample after {n['wall_to_first_sample_s']:6.2f} s "
                       f"(A2L {n['load_s']:6.2f} s, DAQ running {n['daq_running_s']:6.2f} s), "
                       f"CPU {n['cpu_s']:6.2f} s, RSS {n['max_rss_mb']:5.0f} MB", flush=True)
+                if which == "first":
+                    wait_for_background_parse(cache)
+
+
+def wait_for_background_parse(cache: Path) -> None:
+    """A first start of a large A2L leaves the full parse to a background process (daq/a2l_background.py):
+    the second start is measured once it has filled the cache; its wall time is printed."""
+    started = time.monotonic()
+    locks = list((cache / "a2l").glob(".*.building")) if (cache / "a2l").exists() else []
+    while any(lock.exists() for lock in locks):
+        time.sleep(0.5)
+    if locks:
+        log = "".join(p.read_text() for p in (cache / "a2l").glob(".*.log")).strip().splitlines()
+        print(f"{'':>16} background full parse done {time.monotonic() - started:6.1f} s after the first start "
+              f"ended: {log[-1] if log else ''}", flush=True)
 
 
 if __name__ == "__main__":
