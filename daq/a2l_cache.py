@@ -133,10 +133,18 @@ def _scanned(path: Path, entry: Path, wanted: list[str]) -> Path | None:
         return None
     folder = Path(tempfile.mkdtemp(prefix="coldphase-a2l-scan-"))
     (folder / path.name).write_bytes(text)
-    _build(folder / path.name, folder / "entry", quiet=True)
+    try:
+        _build(folder / path.name, folder / "entry", quiet=True)
+    except BadInputError as error:  # the full parse decides, and names what is wrong
+        log.info("the cut-out of %s is not readable (%s): parsed whole", path.name, error)
+        shutil.rmtree(folder, ignore_errors=True)
+        return None
     _say(f"read the {len(wanted)} variables of {path.name} from its blocks in {time.monotonic() - started:.1f} s; "
          f"the whole file is parsed in the background for the next start ({entry.parent})")
-    start_full_parse(path, entry, folder, wanted)
+    try:
+        start_full_parse(path, entry, folder, wanted)
+    except OSError as error:  # no writable cache folder: every start reads the cut-out
+        log.warning("no writable cache folder (%s): the full A2L is not parsed for the next start", error)
     return folder / "entry"
 
 
