@@ -81,3 +81,15 @@ def test_a_block_structure_the_scan_does_not_understand_is_a_scan_error() -> Non
         module_blocks(b"/begin PROJECT p /begin MODULE m /begin MEASUREMENT x /begin IF_DATA XCP /end MODULE")
     with pytest.raises(ScanError, match="no complete"):
         module_blocks(b"/begin PROJECT p /begin MODULE m /begin MEASUREMENT x /end MEASUREMENT")
+
+
+def test_with_an_unwritable_cache_the_cut_out_still_records(tmp_path: Path, monkeypatch, caplog) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("COLDPHASE_CACHE_DIR", str(blocker))
+    monkeypatch.setenv("COLDPHASE_A2L_SCAN_BYTES", "0")
+    for name in ("arrays.a2l", "xcp_14.aml"):
+        (tmp_path / name).write_bytes((CORPUS / name).read_bytes())
+    a2l = load_a2l(tmp_path / "arrays.a2l", ["Odometer"])
+    assert a2l.partial and a2l.measurement("Odometer").address == 0x1400
+    assert "no writable cache folder" in caplog.text
