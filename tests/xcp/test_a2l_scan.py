@@ -6,6 +6,7 @@ the cut-out's reading against its own. Here the corpus files are treated as larg
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -93,3 +94,5 @@ def test_with_an_unwritable_cache_the_cut_out_still_records(tmp_path: Path, monk
     a2l = load_a2l(tmp_path / "arrays.a2l", ["Odometer"])
     assert a2l.partial and a2l.measurement("Odometer").address == 0x1400
     assert "no writable cache folder" in caplog.text
+    a2l.db.close()
+    shutil.rmtree(a2l.cache_entry.parent)  # the cut-out's temporary folder: no background parse removes it
