@@ -57,8 +57,10 @@ def test_no_step_back_and_no_step_beyond_the_period(seed, period_us, drift_ppm, 
     ecu_step = np.diff(ecu)[settled] * (1 + drift_ppm * 1e-6)
     assert np.max(np.abs(step[settled] - ecu_step)) < 1_000_000  # within 1 ms of the ECU's own period
     # the map sits at the fastest delivery (0.2 ms), not the packing delay (up to 100 ms), and follows the drift
+    # within the first packets' delay slewed off at 0.1 % (1 ms), the newest sample's wait for its packet (up to
+    # one ECU period: the fastest delivery seen is that of a sample that waited less) and the delivery jitter
     error = (mapped - sent)[1:][settled] - 200_000
-    assert np.abs(error).max() < 1_000_000 + 2 * jitter_us * 1_000  # the first packets' delay, slewed off at 0.1 %
+    assert np.abs(error).max() < 1_000_000 + period + 2 * jitter_us * 1_000
     # the lag between a packet's newest sample and its departure beats between 0 and one ECU period: over a
     # few seconds that is indistinguishable from drift, so the reported error is an estimate, not a bound
     assert 0 < clock.mapping_error_ns < 10_000_000 + 4 * jitter_us * 1_000
