@@ -13,9 +13,10 @@ from typing import Any
 from coldphase.errors import UserError
 from coldphase.runfile import read_run, sidecar_path
 from coldphase.runfile.base import parse_test_toml
-from postproc.batch.schema import DISTANCE_SHARES, INTERVAL_SHARES, RESIDUAL_METRICS, SHARES, distance_column
+from postproc.batch.schema import (DISTANCE_SHARES, FLEET_DISTANCES_KM, INTERVAL_SHARES, RESIDUAL_METRICS, SHARES,
+                                   distance_column)
 from postproc.report.summary import summary
-from postproc.results.analysis import DISTANCES_KM, Analysis
+from postproc.results.analysis import NEAR_KM, Analysis
 
 
 def _number(value: Any) -> float | None:
@@ -97,6 +98,21 @@ def _residual(entry: dict[str, Any] | None) -> dict[str, Any]:
     return row
 
 
+def _distances(a: Analysis, s: dict[str, Any]) -> dict[str, Any]:
+    """The per-distance shares at the round kilometres the run's cycle reaches, and its phases' ends; a phase
+    ending within NEAR_KM of a round km stands for it, as in the report (the WLTC's high phase ends at 15.0 km)."""
+    entries = s["per_distance"]
+    row: dict[str, Any] = {}
+    for km in FLEET_DISTANCES_KM:
+        near = [e for e in entries if abs(e["distance_km"] - km) <= NEAR_KM]
+        entry = near[0] if near and km < s["phases"]["cold"]["distance_km"] else None
+        row |= {distance_column(k, km): entry.get(f"{k}_pct") if entry else None for k in DISTANCE_SHARES}
+    cold_km = a.cold_distance_km
+    ends = [(label, float(round(cold_km[max(b - 1, 0)], 3))) for label, _, b in a.phase_ends()]
+    return row | {"cycle_analysed": a.driven_cycle.name, "phase_names": [name for name, _ in ends],
+                  "phase_ends_km": [km for _, km in ends]}
+
+
 def analysis_row(a: Analysis, meta: dict[str, Any]) -> dict[str, Any]:
     """Every column a finished run fills; bags come from the Analysis (what the model used)."""
     s = summary(a)
@@ -107,10 +123,7 @@ def analysis_row(a: Analysis, meta: dict[str, Any]) -> dict[str, Any]:
     row |= {f"{k}_pct": increase.get(k) for k in SHARES}
     for k in INTERVAL_SHARES:
         row[f"{k}_lo_pct"], row[f"{k}_hi_pct"] = s["interval_pct"].get(k, (None, None))
-    by_km = {entry["distance_km"]: entry for entry in s["per_distance"]}
-    for km in DISTANCES_KM:
-        entry = by_km.get(round(km, 3)) if km < s["phases"]["cold"]["distance_km"] else None
-        row |= {distance_column(k, km): entry.get(f"{k}_pct") if entry else None for k in DISTANCE_SHARES}
+    row |= _distances(a, s)
     model = s["model"]
     row |= {"hot_scale": model["hot_scale"], "viscosity_exponent": model["viscosity_exponent"],
             "ua_w_per_k": model["ua_w_per_k"], "measured_source": s["measured_source"]}

@@ -21,6 +21,11 @@ RESIDUAL_METRICS = ("rms_before_pct", "rms_after_pct", "final_error_before_pct",
                     "drive_operating_points_pct")  # summary.json's "residual" numbers
 
 
+# The round kilometres a row keeps: the report's 1..5 km and every 5 km beyond, as far as a cycle's cold test goes
+# (the WLTC's 23.3 km reaches 20 km); a run fills those within its own cycle, the rest stay null.
+FLEET_DISTANCES_KM = (*DISTANCES_KM, 10.0, 15.0, 20.0, 25.0, 30.0)
+
+
 def distance_column(share: str, km: float) -> str:
     """``lubricant`` at 2 km -> ``lubricant_pct_2km``: excess over a trip of that length started cold."""
     return f"{share}_pct_{km:g}km"
@@ -44,7 +49,9 @@ COLUMNS: list[tuple[str, pa.DataType]] = [
     # each effect's share of the cold phase's excess, % of the hot bag (summary.json's increase_pct)
     *[(f"{s}_pct", pa.float64()) for s in SHARES],
     *[(f"{s}_{end}_pct", pa.float64()) for s in INTERVAL_SHARES for end in ("lo", "hi")],  # summary's interval_pct
-    *[(distance_column(s, km), pa.float64()) for km in DISTANCES_KM for s in DISTANCE_SHARES],
+    *[(distance_column(s, km), pa.float64()) for km in FLEET_DISTANCES_KM for s in DISTANCE_SHARES],
+    # the cycle analysed, its phases and where each ends in the cold test (km): each run's own distances
+    ("cycle_analysed", pa.string()), ("phase_names", pa.list_(pa.string())), ("phase_ends_km", pa.list_(pa.float64())),
     ("hot_scale", pa.float64()), ("viscosity_exponent", pa.float64()), ("ua_w_per_k", pa.float64()),
     ("measured_source", pa.string()),
     # the residual loop (summary.json's "residual"): what the measured curve has beyond the model

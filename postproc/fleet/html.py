@@ -22,7 +22,7 @@ from postproc.results.analysis import EFFECT_LABELS, EFFECTS
 
 FLEET_NAME = "fleet.html"
 DQ_FLAGS = {"dq_not_cold_start": "not a cold start (coolant > 10 K above ambient)",
-            "dq_off_schedule": "speed outside the FTP's 2 mph / 1 s band", "dq_frames_lost": "CAN frames lost",
+            "dq_off_schedule": "speed outside the cycle's 2 mph / 1 s band", "dq_frames_lost": "CAN frames lost",
             "dq_frames_invalid": "invalid CAN frames (checksum, DLC)",
             "dq_no_ecu_fuel": "no ECU fuel signal (bags only, no curve)"}
 
@@ -61,28 +61,27 @@ def _slope(x: pd.Series, y: pd.Series) -> float:
 def _key_numbers(table: pd.DataFrame, ok: pd.DataFrame) -> str:
     t = ok["ambient_degc"].dropna()
     measured = ok.loc[t.index, "measured_pct"]
-    phase_km = float(ok["cold_distance_km"].median())
+    copert_t = pd.Series(copert.cold_excess_pct(ok.loc[t.index, "cold_distance_km"], t), index=t.index)
     items = [("runs analysed", f"{len(ok)} of {len(table)}"),
              ("ambient", f"{t.min():.0f} to {t.max():.0f} °C" if t.size else "-"),
              ("cold-phase excess, median", _pct(float(ok["measured_pct"].median()))),
              ("per °C warmer (fit)", _pt(_slope(t, measured))),
-             ("COPERT per °C", _pt(_slope(t, pd.Series(copert.cold_excess_pct(phase_km, t), index=t.index)))),
+             ("COPERT per °C", _pt(_slope(t, copert_t))),  # each run's own cold-test distance
              ("extra fuel per cold start", f"{trips.excess_g(ok).median():.0f} g")]
     return '<div class="key">' + "".join(f"<div>{escape(k)}<b>{escape(v)}</b></div>" for k, v in items) + "</div>"
 
 
 def _short_trips(ok: pd.DataFrame) -> tuple[str, str]:
-    """The table per ambient band, and the sentences for the urban trip lengths."""
-    bands = trips.band_of(ok["ambient_degc"])
+    """The table per cycle and ambient band, and the sentences for the urban trip lengths."""
+    groups = trips.groups(ok)
+    several = len({cycle for cycle, _, _ in groups}) > 1
     rows, sentences = [], []
     (short_km, short_share), (long_km, long_share) = trips.URBAN_TRIPS.items()
-    for low, high, label in trips.BANDS:
-        runs = ok[bands == label]
-        if runs.empty:
-            continue
+    for cycle, label, runs in groups:
         ambient = float(runs["ambient_degc"].mean())
         phase_km = float(runs["cold_distance_km"].median())
-        cells = [escape(label), str(len(runs)), f"{ambient:.1f}", f"{trips.excess_g(runs).median():.0f}"]
+        cells = [escape(label), escape(cycle), f"{phase_km:.1f}", str(len(runs)), f"{ambient:.1f}",
+                 f"{trips.excess_g(runs).median():.0f}"]
         for km in (None, short_km, long_km):
             measured = trips.phase_share(runs, "measured") if km is None else trips.penalty_pct(runs, "measured", km)
             model = trips.phase_share(runs, "total") if km is None else trips.penalty_pct(runs, "total", km)
@@ -91,18 +90,35 @@ def _short_trips(ok: pd.DataFrame) -> tuple[str, str]:
         rows.append(cells)
         short = float(trips.penalty_pct(runs, "measured", short_km).median())
         long = float(trips.penalty_pct(runs, "measured", long_km).median())
-        sentences.append(f"<li>Started cold {escape(label)} (mean {ambient:.0f} °C), a trip under {short_km:g} km "
-                         f"burns at least <b>{short:+.0f} %</b> more fuel than the same trip warm "
+        on = f" on the {escape(cycle)}" if several else ""
+        sentences.append(f"<li>Started cold {escape(label)}{on} (mean {ambient:.0f} °C), a trip under {short_km:g} km "
+                         f"burns at least <b>{_whole(short)}</b> more fuel than the same trip warm "
                          f"(COPERT {float(copert.cold_excess_pct(short_km, ambient)):+.0f} %); under {long_km:g} km, "
-                         f"at least <b>{long:+.0f} %</b> (COPERT {float(copert.cold_excess_pct(long_km, ambient)):+.0f} %)."
+                         f"at least <b>{_whole(long)}</b> (COPERT {float(copert.cold_excess_pct(long_km, ambient)):+.0f} %)."
                          "</li>")
-    head = ["ambient", "runs", "mean [°C]", "extra fuel per cold start [g]"]
-    for what in ("cold phase", f"{short_km:g} km trip", f"{long_km:g} km trip"):
+    head = ["ambient", "cycle", "cold test [km]", "runs", "mean [°C]", "extra fuel per cold start [g]"]
+    for what in ("cold test", f"{short_km:g} km trip", f"{long_km:g} km trip"):
         head += [f"{what}: measured", "model", "COPERT"]
     intro = (f"<p>A fifth ({short_share:.0%}) of daily urban trips are shorter than {short_km:g} km and two fifths "
              f"({long_share:.0%}) shorter than {long_km:g} km. The penalty falls with the trip's length, so every "
              "one of those trips pays at least the penalty at that length:</p>")
     return _table(head, rows), intro + "<ul>" + "".join(sentences) + "</ul>"
+
+
+def _whole(value: float) -> str:
+    """A trip's penalty in whole percent; "-" where the run's distances do not reach it (a phase's end)."""
+    return f"{value:+.0f} %" if np.isfinite(value) else "-"
+
+
+def _cycles(ok: pd.DataFrame) -> str:
+    """Which cycles the runs drove: the cold test's distance and where each phase ends."""
+    cycles = trips.cycle_of(ok)
+    rows = []
+    for cycle, runs in ok.groupby(cycles, sort=False):
+        ends = trips.phase_ends(runs)
+        rows.append([escape(cycle), str(len(runs)), f"{runs['cold_distance_km'].median():.2f}",
+                     escape(", ".join(f"{name} {km:.2f}" for name, km in ends)) or "-"])
+    return _table(["cycle", "runs", "cold test [km]", "phases' ends [km]"], rows)
 
 
 def _residual(ok: pd.DataFrame) -> str:
@@ -151,12 +167,12 @@ def _quality(table: pd.DataFrame, ok: pd.DataFrame) -> str:
 
 
 def _runs(ok: pd.DataFrame) -> str:
-    head = ["run", "vehicle", "ambient [°C]", "test effects", "measured", "model",
+    head = ["run", "vehicle", "cycle", "ambient [°C]", "test effects", "measured", "model",
             *[EFFECT_LABELS[e] for e in EFFECTS], "12 km trip", "notes", "test sheet lacks"]
     rows = []
-    twelve = trips.penalty_pct(ok, "measured", 12.0)
+    twelve, cycles = trips.penalty_pct(ok, "measured", 12.0), trips.cycle_of(ok)
     for k, r in ok.sort_values("ambient_degc").iterrows():
-        rows.append([escape(r["run_name"]), _text(r["vehicle"]),
+        rows.append([escape(r["run_name"]), _text(r["vehicle"]), escape(cycles[k]),
                      "-" if pd.isna(r["ambient_degc"]) else f"{r['ambient_degc']:.1f}",
                      _text(r["test_effects"]), _pct(r["measured_pct"]), _pct(r["model_total_pct"]),
                      *[_number(r[f"{e}_pct"]) for e in EFFECTS], _pct(twelve[k]), _count(r["dq_note_count"]),
@@ -178,6 +194,11 @@ def render(table: pd.DataFrame) -> str:
         return head + "<h2>Data quality</h2>" + _quality(table, ok) + "</body></html>\n"
     return head + f"""
 {_key_numbers(table, ok)}
+<h2>Cycles</h2>
+{_cycles(ok)}
+<p class="note">Each run is analysed on its own cycle: the cold test against its hot repeat (FTP-75: phase 1
+against phase 3; a WLTC: the whole cycle against the WLTC after the soak), its per-distance shares at the round
+kilometres and phase ends that cycle reaches. Medians are taken per cycle, never across two.</p>
 {_penalty(ok.dropna(subset=["ambient_degc"]))}
 <h2>Beyond the paper's model: what the residual loop found</h2>
 {_residual(ok)}
@@ -199,19 +220,24 @@ def _penalty(ok: pd.DataFrame) -> str:
     trip_table, trip_text = _short_trips(ok)
     return f"""<h2>Cold penalty against ambient temperature</h2>
 {_img(plots.penalty_vs_ambient(ok), "cold-phase excess against ambient, per effect, with COPERT")}
-<p class="note">Each point is one run's FTP-75 phase 1 against its phase 3, in % of the hot-phase fuel; lines are
+<p class="note">Each point is one run's cold test against its hot repeat, in % of the hot test's fuel; lines are
 least-squares fits. COPERT (gasoline): e_cold/e_hot = 1.47 - 0.009 t_a over the cold fraction of the trip
 beta = 0.6474 - 0.02545 l_trip - (0.00974 - 0.000385 l_trip) t_a (clipped to 0..1), i.e. an excess of
-beta (e_cold/e_hot - 1), drawn here for a trip as long as the cold phase.</p>
+beta (e_cold/e_hot - 1), drawn here for a trip as long as each cycle's cold test.</p>
 <h2>Cold penalty against trip distance</h2>
 {_img(plots.penalty_vs_distance(ok), "excess of a trip started cold against its length, per effect and band")}
-<p class="note">A trip of d km started cold: over the cold phase, the excess over its first d km in % of the hot
-fuel over the same km (the report's per-distance table); beyond it (dashed), the phase's extra grams spread
-over d km, assuming the engine warm after {ok["cold_distance_km"].median():.1f} km: a lower bound.
-Grey lines: 12 and 24 km.</p>
+<p class="note">A trip of d km started cold: over the cold test, the excess over its first d km in % of the hot
+fuel over the same km (the report's per-distance table, ticks at the cycle's phase ends); beyond it (dashed),
+the test's extra grams spread over d km, assuming the engine warm after the cycle's own cold test
+({escape(_ends_text(ok))}): a lower bound. Grey lines: 12 and 24 km.</p>
 <h2>What it means for short urban trips</h2>
 {trip_text}
 {trip_table}"""
+
+
+def _ends_text(ok: pd.DataFrame) -> str:
+    return ", ".join(f"{cycle} {runs['cold_distance_km'].median():.1f} km"
+                     for cycle, runs in ok.groupby(trips.cycle_of(ok), sort=False))
 
 
 def write_fleet_page(table: pd.DataFrame, out: Path) -> Path:

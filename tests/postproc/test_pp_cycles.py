@@ -151,3 +151,42 @@ def test_bad_cycle_files_and_options_are_one_line_and_exit_3(tmp_path):
     done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(tmp_path / "x.mcap"), "--cycle",
                            "nedc", "--out", str(tmp_path / "r")], capture_output=True, text=True, timeout=60)
     assert done.returncode == EXIT_BAD_INPUT and "unknown cycle 'nedc'" in done.stderr
+
+
+def test_the_fleet_page_follows_each_runs_cycle(wltc, ftp_runs, analysis_of):
+    """A WLTC and an FTP-75 in one batch: each row keeps its own cycle's round km and phase ends, the trip
+    penalty beyond each cold test spreads that test's own grams, and the page never takes a median across two."""
+    import re
+
+    import pandas as pd
+
+    from postproc.batch.row import analysis_row
+    from postproc.batch.schema import SCHEMA
+    from postproc.fleet import trips
+    from postproc.fleet.html import render
+
+    rows = []
+    for path, ambient in ((wltc, 23.0), (ftp_runs[25.0], 25.0)):
+        a = analysis_of(path)
+        rows.append({"run": str(path), "run_name": path.name, "vehicle": "sim", "ambient_degc": ambient}
+                    | analysis_row(a, {"ambient_degc": ambient}))
+    table = pd.DataFrame(rows).reindex(columns=SCHEMA.names)
+    w, f = table.iloc[0], table.iloc[1]
+    assert w["cycle_analysed"] == "wltc_3b" and f["cycle_analysed"] == "ftp75"
+    assert list(w["phase_names"]) == ["low", "medium", "high", "extra high"] and list(f["phase_names"]) == ["phase 1"]
+    assert w["phase_ends_km"][0] == pytest.approx(3.09, abs=0.05) and w["phase_ends_km"][-1] == pytest.approx(
+        w["cold_distance_km"], abs=1e-3)
+    assert f["phase_ends_km"][-1] == pytest.approx(f["cold_distance_km"], abs=1e-3) and f["cold_distance_km"] < 6.0
+    # the WLTC's cold test reaches 10, 15 and 20 km; the FTP-75's phase 1 stops before 10
+    # (3 km is the low phase's end at 3.09 km, 15 km the high's at 15.0: the report's NEAR_KM rule)
+    assert all(np.isfinite(w[f"measured_pct_{km}km"]) for km in (1, 2, 3, 4, 5, 10, 15, 20))
+    assert pd.isna(w["measured_pct_25km"]) and pd.isna(f["measured_pct_10km"])
+    twelve = trips.penalty_pct(table, "measured", 12.0)  # inside the WLTC: between its 10 and 15 km points
+    assert twelve[0] == pytest.approx(0.6 * w["measured_pct_10km"] + 0.4 * w["measured_pct_15km"])
+    assert w["measured_pct_15km"] < w["measured_pct_10km"] < w["measured_pct_5km"]  # the penalty is over early
+    assert twelve[1] == pytest.approx(f["measured_pct"] * f["cold_distance_km"] / 12.0)  # beyond phase 1: spread
+    assert trips.penalty_pct(table, "measured", 30.0)[0] == pytest.approx(w["measured_pct"] * w["cold_distance_km"] / 30)
+    assert [(c, len(r)) for c, _, r in trips.groups(table)] == [("ftp75", 1), ("wltc_3b", 1)]
+    page = re.sub(r'src="data:image/png;base64,[^"]*"', "", render(table))
+    assert "on the wltc_3b" in page and "on the ftp75" in page
+    assert "<td>wltc_3b</td><td>1</td><td>23." in page and "low 3.0" in page
