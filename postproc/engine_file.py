@@ -67,7 +67,7 @@ class EngineData:
     idle_rpm: float
     lhv_j_per_kg: float
     density_kg_per_l: float
-    fuel_map: FuelMap
+    fuel_map: FuelMap | None  # None: no [fuel_map], the analysis fits one on the hot phase (models/data_map.py)
     full_load_rpm: np.ndarray
     full_load_nm: np.ndarray
     reference_oil_degc: float
@@ -98,6 +98,7 @@ class EngineData:
     mbt_cold_shift_measured: bool = True
     expansion_measured: bool = True  # [valves] compression_ratio and expansion_polytropic given
     lockup_min_oil_degc: float | None = None  # [transmission]: the TCU's own calibration holds lock-up below this
+    fallbacks: tuple[str, ...] = ()  # what the file lacks and what stands in for it, one sentence each (the report)
 
     def mbt_cold_shift_deg(self, coolant_degc: np.ndarray) -> np.ndarray:
         """How much earlier the true MBT is than the ECU's IgnAngleMbt in a cold engine (dyno MBT sweeps)."""
@@ -161,20 +162,21 @@ def load_engine(path: str | Path | None = None) -> EngineData:
     path = Path(path) if path is not None else DEFAULT_ENGINE
     data = read_toml(path, "engine file")
     engine, fuel = _section(data, "engine", path), _section(data, "fuel", path)
-    fmap, full = _section(data, "fuel_map", path), _section(data, "full_load", path)
     friction, spark = _section(data, "friction", path), _section(data, "spark", path)
     valves, heat = _section(data, "valves", path), _section(data, "heat", path)
-
-    speed, torque = _axis(fmap, "speed_rpm", "fuel_map"), _axis(fmap, "torque_nm", "fuel_map")
-    table = _array(fmap, "fuel_g_per_s", "fuel_map")
-    if table.shape != (speed.size, torque.size):
-        raise BadInputError(f"fuel_map.fuel_g_per_s is {'x'.join(map(str, table.shape))}, "
-                            f"expected {speed.size}x{torque.size} (speed rows, torque columns)")
-    if np.any(table < 0):
-        raise BadInputError("fuel_map.fuel_g_per_s holds a negative fuel flow")
+    fallbacks = []
+    fuel_map = _fuel_map(data["fuel_map"], path) if "fuel_map" in data else None
+    if fuel_map is None:
+        fallbacks.append("no [fuel_map]: the hot map is fitted on the run's own warm running (Willans lines, "
+                         "as --hot-map data), its slopes' 95 % band in the intervals")
     fmep_rpm, fmep = _axis(friction, "speed_rpm", "friction"), _array(friction, "fmep_hot_bar", "friction")
     retard, loss = _axis(spark, "retard_deg", "spark"), _array(spark, "eta_loss", "spark")
-    full_rpm, full_nm = _axis(full, "speed_rpm", "full_load"), _array(full, "torque_nm", "full_load")
+    full = data.get("full_load")
+    if isinstance(full, dict):
+        full_rpm, full_nm = _axis(full, "speed_rpm", "full_load"), _array(full, "torque_nm", "full_load")
+    else:  # only the fitted map's torque axis reads it: the hot phase's own highest torque stands in
+        full_rpm, full_nm = np.array([0.0, 1.0]), np.zeros(2)
+        fallbacks.append("no [full_load]: the fitted hot map reaches the highest torque the hot phase ran")
     for name, x, y in (("friction.fmep_hot_bar", fmep_rpm, fmep), ("spark.eta_loss", retard, loss),
                        ("full_load.torque_nm", full_rpm, full_nm)):
         if y.shape != x.shape:
@@ -187,7 +189,7 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         idle_rpm=_number(engine, "idle_rpm", "engine", 100, 3000),
         lhv_j_per_kg=_number(fuel, "lhv_mj_per_kg", "fuel", 10, 60) * 1e6,
         density_kg_per_l=_number(fuel, "density_kg_per_l", "fuel", 0.5, 1.2),
-        fuel_map=FuelMap(speed, torque, table),
+        fuel_map=fuel_map,
         full_load_rpm=full_rpm, full_load_nm=full_nm,
         reference_oil_degc=_number(friction, "reference_oil_degc", "friction", 20, 150),
         fmep_speed_rpm=fmep_rpm, fmep_hot_bar=fmep,
@@ -201,7 +203,22 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         **_left_open(friction, spark, heat),
         expansion_measured="compression_ratio" in valves and "expansion_polytropic" in valves,
         lockup_min_oil_degc=_lockup_min(data),
+        fallbacks=tuple(fallbacks),
     )
+
+
+def _fuel_map(fmap: Any, path: Path) -> FuelMap:
+    """[fuel_map]: fuel flow on a speed x torque grid, checked."""
+    if not isinstance(fmap, dict):
+        raise BadInputError(f"{path}: [fuel_map] must be a table (docs/engine-file.md)")
+    speed, torque = _axis(fmap, "speed_rpm", "fuel_map"), _axis(fmap, "torque_nm", "fuel_map")
+    table = _array(fmap, "fuel_g_per_s", "fuel_map")
+    if table.shape != (speed.size, torque.size):
+        raise BadInputError(f"fuel_map.fuel_g_per_s is {'x'.join(map(str, table.shape))}, "
+                            f"expected {speed.size}x{torque.size} (speed rows, torque columns)")
+    if np.any(table < 0):
+        raise BadInputError("fuel_map.fuel_g_per_s holds a negative fuel flow")
+    return FuelMap(speed, torque, table)
 
 
 def _lockup_min(data: dict[str, Any]) -> float | None:

@@ -252,6 +252,8 @@ def fit_friction(run_path: str | Path, engine_path: str | Path | None = None, wa
     """Fit i and UA jointly on a dyno warm-up recording."""
     report = progress or silent
     engine = load_engine(engine_path)
+    if engine.fuel_map is None:  # the dyno point's friction torque is read through the map
+        raise DataError(f"{engine.path}: fit-friction needs the engine file's [fuel_map] (the dyno's hot map)")
     prepared = prepare(Path(run_path), report, (0.0, 0.5))
     notes: list[str] = []
     wall_channel = _wall_channel(prepared.table, wall_channel)

@@ -41,6 +41,7 @@ class DataMap:
     rms_g_s: float  # the rows' scatter about the lines
     mean_g_s: float
     rows: int
+    automatic: bool = False  # fitted because the engine file has no [fuel_map], not because --hot-map data asked
 
     @property
     def rms_pct(self) -> float:
@@ -52,7 +53,7 @@ class DataMap:
                 "it; the intervals include its slopes at +-1.96 sigma")
 
     def as_dict(self) -> dict:
-        return {"source": "data", "rows": self.rows, "bands_rpm": [round(float(s), 1) for s in self.fuel_map.speed_rpm],
+        return {"source": "data", "automatic": self.automatic, "rows": self.rows, "bands_rpm": [round(float(s), 1) for s in self.fuel_map.speed_rpm],
                 "rms_g_s": round(self.rms_g_s, 5), "rms_pct": round(self.rms_pct, 3)}
 
 

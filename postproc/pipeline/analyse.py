@@ -95,6 +95,7 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     sampling_g = sampling_halfwidth_g(inputs.cold, inputs.hot, engine.fuel_map, model.hot_scale, DT_S)
 
     notes = data_notes(found, cold, hot, engine, bags, (cold_ecu, hot_ecu), filled, model)
+    notes += [f"engine file {engine.path.name}: {fallback}" for fallback in engine.fallbacks]
     notes += [data_map.sentence()] if data_map is not None else []
     qualities = {prepared.path.name: prepared.decoded.quality for prepared in found.files}
     analysis = Analysis(cold_path, hot_path, engine, bags, DT_S, found.cold_phase, found.hot_phase, cold, hot, model,
@@ -109,14 +110,17 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
 
 def _hot_map(options: ModelOptions, engine: EngineData, inputs: ModelInputs, hot_ecu: MeasuredFuel | None,
              hot_path: Path) -> tuple[EngineData, DataMap | None]:
-    """The engine with the hot map fitted on the hot phase (``--hot-map data``), or as it is."""
-    if options.hot_map != "data":
+    """The engine with the hot map fitted on the hot phase (``--hot-map data``, or by itself where the engine
+    file has no [fuel_map]), or as it is."""
+    automatic = engine.fuel_map is None
+    if options.hot_map != "data" and not automatic:
         return engine, None
     if hot_ecu is None:
-        raise DataError(f"{hot_path}: --hot-map data needs the ECU's fuel flow ({names.INJ_FUEL} or "
+        why = f"{engine.path.name} has no [fuel_map], and fitting one" if automatic else "--hot-map data"
+        raise DataError(f"{hot_path}: {why} needs the ECU's fuel flow ({names.INJ_FUEL} or "
                         f"{names.FUEL_COUNTER}) in the hot phase")
     fitted = fit_hot_map(inputs.hot, hot_ecu.ecu_g_s, float(np.max(engine.full_load_nm)))
-    return replace(engine, fuel_map=fitted.fuel_map), fitted
+    return replace(engine, fuel_map=fitted.fuel_map), replace(fitted, automatic=automatic)
 
 
 def _simulated_or_stop(loaded: LoadedRun) -> None:

@@ -47,3 +47,39 @@ def test_the_data_map_gives_the_true_maps_shares_within_half_a_point(ftp_runs, a
     assert data_map.data_map.rms_pct < 10.0
     assert np.all(np.diff(data_map.engine.fuel_map.fuel_g_per_s, axis=1) >= 0)  # more torque, more fuel
     assert any("hot map fitted on the hot phase" in n for n in data_map.notes)
+
+
+def _without(engine_text: str, *tables: str) -> str:
+    """The engine file without the named [tables] (each up to the next table)."""
+    out, skip = [], False
+    for line in engine_text.splitlines():
+        if line.startswith("["):
+            skip = line.split("]")[0].strip("[") in tables
+        if not skip:
+            out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def test_an_engine_file_without_a_map_falls_back_to_the_data_map_and_says_so(ftp_runs, analysis_of, tmp_path):
+    """What a lab has: no [fuel_map], no [full_load]. The hot map is fitted on the hot phase by itself, each
+    fallback is named in the notes and summary.json, and the shares are those of --hot-map data."""
+    from postproc.engine_file import DEFAULT_ENGINE, load_engine
+    from postproc.report.summary import summary
+
+    lab = tmp_path / "lab_engine.toml"
+    lab.write_text(_without(DEFAULT_ENGINE.read_text(), "fuel_map", "full_load"))
+    engine = load_engine(lab)
+    assert engine.fuel_map is None and len(engine.fallbacks) == 2
+    run = ftp_runs[25.0]
+    true_map, asked, fallen_back = analysis_of(run), analysis_of(run, hot_map="data"), analysis_of(run, lab)
+    for effect in EFFECTS:
+        assert fallen_back.shares_pct()[effect] == pytest.approx(true_map.shares_pct()[effect], abs=0.5), effect
+        lo, hi = fallen_back.intervals_pct[effect]
+        assert lo <= true_map.shares_pct()[effect] <= hi, effect
+    # only the torque axis' reach differs from --hot-map data (the hot phase's highest torque, not the full load)
+    assert fallen_back.shares_pct()["lubricant"] == pytest.approx(asked.shares_pct()["lubricant"], abs=0.05)
+    s = summary(fallen_back)
+    assert s["model"]["hot_map"]["source"] == "data" and s["model"]["hot_map"]["automatic"] is True
+    assert summary(asked)["model"]["hot_map"]["automatic"] is False
+    assert [f.split(":")[0] for f in s["model"]["engine_fallbacks"]] == ["no [fuel_map]", "no [full_load]"]
+    assert sum("lab_engine.toml: no [fuel_map]" in n for n in fallen_back.notes) == 1
