@@ -12,8 +12,8 @@ fitted by least squares on the fuelled rows (fuel cut-off and engine-off rows ex
 on the engine file's grid form: a row per band's median speed, bilinear between them. The fit's
 slopes are known to their standard errors; the maps with every slope at +- 1.96 sigma are two more
 scenarios of the share intervals (results/intervals.py), and the rows' scatter about the lines is
-reported with the map. Phase 2 is not used: the phase finder does not separate it from phase 1's
-drive, and its first minutes are not warm.
+reported with the map. Where the run has a stabilised phase (FTP-75's phase 2), its rows as warm as the
+hot phase join the fit (postproc/pipeline/stabilised.py): more operating points, the same warm engine.
 """
 
 from __future__ import annotations
@@ -42,18 +42,21 @@ class DataMap:
     mean_g_s: float
     rows: int
     automatic: bool = False  # fitted because the engine file has no [fuel_map], not because --hot-map data asked
+    stabilised_rows: int = 0  # of ``rows``, those from the stabilised phase (FTP-75's phase 2)
 
     @property
     def rms_pct(self) -> float:
         return self.rms_g_s / self.mean_g_s * 100.0
 
     def sentence(self) -> str:
-        return (f"hot map fitted on the hot phase's own running ({self.rows} fuelled rows, "
+        phase2 = f", {self.stabilised_rows} of them from the stabilised phase" if self.stabilised_rows else ""
+        return (f"hot map fitted on the hot phase's own running ({self.rows} fuelled rows{phase2}, "
                 f"{self.fuel_map.speed_rpm.size} speed bands, Willans lines): rows scatter {self.rms_pct:.1f} % about "
                 "it; the intervals include its slopes at +-1.96 sigma")
 
     def as_dict(self) -> dict:
-        return {"source": "data", "automatic": self.automatic, "rows": self.rows, "bands_rpm": [round(float(s), 1) for s in self.fuel_map.speed_rpm],
+        return {"source": "data", "automatic": self.automatic, "rows": self.rows,
+                "stabilised_rows": self.stabilised_rows, "bands_rpm": [round(float(s), 1) for s in self.fuel_map.speed_rpm],
                 "rms_g_s": round(self.rms_g_s, 5), "rms_pct": round(self.rms_pct, 3)}
 
 

@@ -10,7 +10,7 @@ or Dask.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
@@ -23,6 +23,7 @@ from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
 from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
 from postproc.models.data_map import DataMap, fit_hot_map
+from postproc.pipeline.stabilised import Stabilised, joined, stabilised
 from postproc.models.options import ModelOptions
 from postproc.pipeline.align import DT_S
 from postproc.pipeline.calibration import calibration_snapshot
@@ -84,7 +85,8 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
     inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
                          phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
-    engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path)
+    engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path,
+                                lambda: stabilised(cold_file, found.cold_phase, found.cycle, inputs.hot, engine, density))
     with _naming_file(cold_path):
         model = run_model(inputs, engine, options)
     alternatives = alternative_shares(inputs, engine, options)
@@ -109,9 +111,9 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
 
 
 def _hot_map(options: ModelOptions, engine: EngineData, inputs: ModelInputs, hot_ecu: MeasuredFuel | None,
-             hot_path: Path) -> tuple[EngineData, DataMap | None]:
-    """The engine with the hot map fitted on the hot phase (``--hot-map data``, or by itself where the engine
-    file has no [fuel_map]), or as it is."""
+             hot_path: Path, phase2: Callable[[], Stabilised | None]) -> tuple[EngineData, DataMap | None]:
+    """The engine with the hot map fitted on the hot phase and the stabilised phase's warm rows where the run
+    has one (``--hot-map data``, or by itself where the engine file has no [fuel_map]), or as it is."""
     automatic = engine.fuel_map is None
     if options.hot_map != "data" and not automatic:
         return engine, None
@@ -119,8 +121,10 @@ def _hot_map(options: ModelOptions, engine: EngineData, inputs: ModelInputs, hot
         why = f"{engine.path.name} has no [fuel_map], and fitting one" if automatic else "--hot-map data"
         raise DataError(f"{hot_path}: {why} needs the ECU's fuel flow ({names.INJ_FUEL} or "
                         f"{names.FUEL_COUNTER}) in the hot phase")
-    fitted = fit_hot_map(inputs.hot, hot_ecu.ecu_g_s, float(np.max(engine.full_load_nm)))
-    return replace(engine, fuel_map=fitted.fuel_map), replace(fitted, automatic=automatic)
+    extra = phase2()
+    fitted = fit_hot_map(*joined(inputs.hot, hot_ecu.ecu_g_s, extra), float(np.max(engine.full_load_nm)))
+    return replace(engine, fuel_map=fitted.fuel_map), replace(fitted, automatic=automatic,
+                                                              stabilised_rows=extra.warm_rows if extra else 0)
 
 
 def _simulated_or_stop(loaded: LoadedRun) -> None:

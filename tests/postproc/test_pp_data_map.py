@@ -83,3 +83,32 @@ def test_an_engine_file_without_a_map_falls_back_to_the_data_map_and_says_so(ftp
     assert summary(asked)["model"]["hot_map"]["automatic"] is False
     assert [f.split(":")[0] for f in s["model"]["engine_fallbacks"]] == ["no [fuel_map]", "no [full_load]"]
     assert sum("lab_engine.toml: no [fuel_map]" in n for n in fallen_back.notes) == 1
+
+
+def test_the_stabilised_phase_joins_the_map_fit_with_its_warm_rows_only(ftp_runs, analysis_of, monkeypatch):
+    """FTP-75's phase 2 runs the warm engine over more operating points: its rows as warm as the hot phase join
+    the fit (its warming first minutes do not), and the lubricant share, the one that reads the map's slope
+    most, comes nearer the true map's than with the hot phase alone."""
+    import postproc.pipeline.analyse as pipeline
+    from postproc.models.options import ModelOptions
+    from postproc.pipeline.analyse import analyse
+
+    run = ftp_runs[10.0]
+    true_map, with_phase2 = analysis_of(run), analysis_of(run, hot_map="data")
+    rows, phase2 = with_phase2.data_map.rows, with_phase2.data_map.stabilised_rows
+    assert 0.4 * rows < phase2 < 0.8 * rows  # most of phase 2's 864 s, not its first minutes nor its fuel cuts
+    assert f"{phase2} of them from the stabilised phase" in with_phase2.data_map.sentence()
+    monkeypatch.setattr(pipeline, "stabilised", lambda *args, **kw: None)
+    alone = analyse(run, options=ModelOptions(hot_map="data"))
+    assert alone.data_map.stabilised_rows == 0 and alone.data_map.rows == rows - phase2
+    want = true_map.shares_pct()["lubricant"]
+    assert abs(with_phase2.shares_pct()["lubricant"] - want) < abs(alone.shares_pct()["lubricant"] - want)
+
+
+def test_a_cycle_without_a_stabilised_phase_fits_on_the_hot_repeat_alone():
+    from coldphase.cycles import shipped
+    from postproc.pipeline.stabilised import stabilised
+
+    assert [p.name for p in shipped("ftp75").phases if not p.analysed] == ["phase2"]
+    assert [p for p in shipped("wltc_3b").phases if not p.analysed] == []
+    assert stabilised(None, None, shipped("wltc_3b"), None, None, 0.745) is None  # nothing after the analysed test
