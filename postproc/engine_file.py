@@ -16,6 +16,7 @@ import numpy as np
 from coldphase.errors import BadInputError
 from coldphase.tomlfile import read_toml
 from coldphase.shipped import SIM_ENGINE
+from postproc import engine_defaults as defaults
 
 DEFAULT_ENGINE = SIM_ENGINE
 
@@ -99,6 +100,7 @@ class EngineData:
     expansion_measured: bool = True  # [valves] compression_ratio and expansion_polytropic given
     lockup_min_oil_degc: float | None = None  # [transmission]: the TCU's own calibration holds lock-up below this
     fallbacks: tuple[str, ...] = ()  # what the file lacks and what stands in for it, one sentence each (the report)
+    assumed: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()  # scenario -> (field, value)s of the spread
 
     def mbt_cold_shift_deg(self, coolant_degc: np.ndarray) -> np.ndarray:
         """How much earlier the true MBT is than the ECU's IgnAngleMbt in a cold engine (dyno MBT sweeps)."""
@@ -162,27 +164,22 @@ def load_engine(path: str | Path | None = None) -> EngineData:
     path = Path(path) if path is not None else DEFAULT_ENGINE
     data = read_toml(path, "engine file")
     engine, fuel = _section(data, "engine", path), _section(data, "fuel", path)
-    friction, spark = _section(data, "friction", path), _section(data, "spark", path)
-    valves, heat = _section(data, "valves", path), _section(data, "heat", path)
-    fallbacks = []
+    friction, spark, valves = (data.get(k) if isinstance(data.get(k), dict) else {} for k in ("friction", "spark",
+                                                                                              "valves"))
+    heat = _section(data, "heat", path)
+    measured, fallbacks, assumed = _lab_measured(friction, spark, valves)
     fuel_map = _fuel_map(data["fuel_map"], path) if "fuel_map" in data else None
     if fuel_map is None:
         fallbacks.append("no [fuel_map]: the hot map is fitted on the run's own warm running (Willans lines, "
                          "as --hot-map data), its slopes' 95 % band in the intervals")
-    fmep_rpm, fmep = _axis(friction, "speed_rpm", "friction"), _array(friction, "fmep_hot_bar", "friction")
-    retard, loss = _axis(spark, "retard_deg", "spark"), _array(spark, "eta_loss", "spark")
     full = data.get("full_load")
     if isinstance(full, dict):
         full_rpm, full_nm = _axis(full, "speed_rpm", "full_load"), _array(full, "torque_nm", "full_load")
     else:  # only the fitted map's torque axis reads it: the hot phase's own highest torque stands in
         full_rpm, full_nm = np.array([0.0, 1.0]), np.zeros(2)
         fallbacks.append("no [full_load]: the fitted hot map reaches the highest torque the hot phase ran")
-    for name, x, y in (("friction.fmep_hot_bar", fmep_rpm, fmep), ("spark.eta_loss", retard, loss),
-                       ("full_load.torque_nm", full_rpm, full_nm)):
-        if y.shape != x.shape:
-            raise BadInputError(f"{name} has {y.size} values for {x.size} points")
-    if np.any(loss < 0) or np.any(loss >= 1):
-        raise BadInputError("spark.eta_loss must be fractions in 0..1")
+    if full_nm.shape != full_rpm.shape:
+        raise BadInputError(f"full_load.torque_nm has {full_nm.size} values for {full_rpm.size} points")
     return EngineData(
         name=str(engine.get("name", path.stem)),
         displacement_m3=_number(engine, "displacement_m3", "engine", 1e-5, 0.05),
@@ -191,20 +188,60 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         density_kg_per_l=_number(fuel, "density_kg_per_l", "fuel", 0.5, 1.2),
         fuel_map=fuel_map,
         full_load_rpm=full_rpm, full_load_nm=full_nm,
-        reference_oil_degc=_number(friction, "reference_oil_degc", "friction", 20, 150),
-        fmep_speed_rpm=fmep_rpm, fmep_hot_bar=fmep,
-        viscosity_exponent=_number(friction, "viscosity_exponent", "friction", 0.0, 1.0),
-        retard_deg=retard, retard_eta_loss=loss,
-        evo_hot_deg=_number(valves, "evo_hot_deg", "valves", -180, 180),
         ua_w_per_k=_number(heat, "ua_w_per_k", "heat", 0, 10_000),
         path=path,
-        **_beyond(friction, spark, valves),
+        **(_beyond(friction, spark, valves) | measured),
         wall_node=_wall_node(heat),
         **_left_open(friction, spark, heat),
         expansion_measured="compression_ratio" in valves and "expansion_polytropic" in valves,
         lockup_min_oil_degc=_lockup_min(data),
         fallbacks=tuple(fallbacks),
+        assumed=tuple(assumed),
     )
+
+
+def _lab_measured(friction: dict[str, Any], spark: dict[str, Any],
+                  valves: dict[str, Any]) -> tuple[dict[str, Any], list[str], list[tuple[str, tuple]]]:
+    """Friction, spark sweep and hot EVO as the file gives them, else the named class defaults
+    (postproc/engine_defaults.py): the fields, the sentences saying so, the scenarios of the assumed values."""
+    out: dict[str, Any] = {}
+    said: list[str] = []
+    assumed: list[tuple[str, tuple]] = []
+    if "fmep_hot_bar" in friction or "speed_rpm" in friction:
+        out["fmep_speed_rpm"], out["fmep_hot_bar"] = _curve(friction, "speed_rpm", "fmep_hot_bar", "friction")
+    else:
+        out["fmep_speed_rpm"], out["fmep_hot_bar"] = defaults.class_fmep_bar()
+        said.append(defaults.FMEP_SENTENCE)
+        assumed += [(f"assumed FMEP x{k:g}", (("fmep_hot_bar", out["fmep_hot_bar"] * k),)) for k in defaults.FMEP_SPREAD]
+    out["reference_oil_degc"] = _optional(friction, "reference_oil_degc", "friction", 20, 150,
+                                          defaults.REFERENCE_OIL_DEGC)
+    said += [] if "reference_oil_degc" in friction else [defaults.REFERENCE_OIL_SENTENCE]
+    if "viscosity_exponent" in friction:
+        out["viscosity_exponent"] = _number(friction, "viscosity_exponent", "friction", 0.0, 1.0)
+    else:
+        out["viscosity_exponent"], out["viscosity_exponent_sigma"] = (defaults.VISCOSITY_EXPONENT,
+                                                                      defaults.VISCOSITY_EXPONENT_SIGMA)
+        said.append(defaults.I_SENTENCE)
+    if "retard_deg" in spark or "eta_loss" in spark:
+        out["retard_deg"], out["retard_eta_loss"] = _curve(spark, "retard_deg", "eta_loss", "spark")
+        if np.any(out["retard_eta_loss"] < 0) or np.any(out["retard_eta_loss"] >= 1):
+            raise BadInputError("spark.eta_loss must be fractions in 0..1")
+    else:
+        out["retard_deg"], out["retard_eta_loss"] = defaults.class_spark_loss()
+        said.append(defaults.SPARK_SENTENCE)
+        assumed += [(f"assumed spark loss x{k:g}", (("retard_eta_loss", out["retard_eta_loss"] * k),))
+                    for k in defaults.SPARK_SPREAD]
+    out["evo_hot_deg"] = _number(valves, "evo_hot_deg", "valves", -180, 180) if "evo_hot_deg" in valves \
+        else float("nan")  # pipeline/analyse.py takes the hot phase's
+    said += [] if "evo_hot_deg" in valves else [defaults.EVO_SENTENCE]
+    return out, said, assumed
+
+
+def _curve(table: dict[str, Any], x_key: str, y_key: str, where: str) -> tuple[np.ndarray, np.ndarray]:
+    x, y = _axis(table, x_key, where), _array(table, y_key, where)
+    if y.shape != x.shape:
+        raise BadInputError(f"{where}.{y_key} has {y.size} values for {x.size} points")
+    return x, y
 
 
 def _fuel_map(fmap: Any, path: Path) -> FuelMap:

@@ -21,7 +21,7 @@ from coldphase.errors import DataError
 from postproc import names
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
-from postproc.models.cold_phase import ModelInputs, run_model, wall_temperatures
+from postproc.models.cold_phase import ModelInputs, PhaseInputs, run_model, wall_temperatures
 from postproc.models.data_map import DataMap, fit_hot_map
 from postproc.pipeline.stabilised import Stabilised, joined, stabilised
 from postproc.models.options import ModelOptions
@@ -85,6 +85,7 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
     inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
                          phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
+    engine = _measured_evo(engine, inputs.hot)
     engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path,
                                 lambda: stabilised(cold_file, found.cold_phase, found.cycle, inputs.hot, engine, density))
     with _naming_file(cold_path):
@@ -125,6 +126,16 @@ def _hot_map(options: ModelOptions, engine: EngineData, inputs: ModelInputs, hot
     fitted = fit_hot_map(*joined(inputs.hot, hot_ecu.ecu_g_s, extra), float(np.max(engine.full_load_nm)))
     return replace(engine, fuel_map=fitted.fuel_map), replace(fitted, automatic=automatic,
                                                               stabilised_rows=extra.warm_rows if extra else 0)
+
+
+def _measured_evo(engine: EngineData, hot: PhaseInputs) -> EngineData:
+    """Without the engine file's hot EVO (engine_defaults.EVO_SENTENCE), the hot phase's own median."""
+    if np.isfinite(engine.evo_hot_deg):
+        return engine
+    evo = hot.evo_deg[np.isfinite(hot.evo_deg)]
+    if evo.size == 0:
+        raise DataError(f"{engine.path.name} has no [valves] evo_hot_deg and the hot phase no {names.EVO}")
+    return replace(engine, evo_hot_deg=float(np.median(evo)))
 
 
 def _simulated_or_stop(loaded: LoadedRun) -> None:

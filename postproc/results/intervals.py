@@ -26,6 +26,7 @@ Each interval here is the envelope of the shares under:
   phase is its sampling error, and the two are combined in quadrature because the
   phases' errors need not cancel (sampling_halfwidth_g; on the simulated vehicle the
   change is 0.2-0.35 g per phase, its true errors 0.25-0.37 g);
+- where the engine file lacks a quantity, its class default's spread (engine_defaults.py);
 - the recorded signals' resolution and the 100 ms rows: at least RESOLUTION_FRACTION of
   the share either side (on the simulated vehicle, shares from the 10 Hz rows differ from
   the simulator's continuous truth by up to ~1 % for effects read straight off spark,
@@ -88,6 +89,8 @@ def scenario_curves(inputs: ModelInputs, engine: EngineData, options: ModelOptio
         out[name] = _cumulative_g(run_model(inputs, coarse, base), dt_s)
     for name, other_map in (maps or {}).items():
         out[name] = _cumulative_g(run_model(inputs, replace(engine, fuel_map=other_map), base), dt_s)
+    for name, fields in engine.assumed:  # the spread of a class default the engine file fell back to
+        out[name] = _cumulative_g(run_model(inputs, replace(engine, **dict(fields)), base), dt_s)
     for name, m in structural.scenarios(inputs, engine, base).items():
         out[name] = _cumulative_g(m, dt_s)  # what the lab's data leave open (results/structural.py)
     # Every effect on the cold phase's operating points, the hot map on the same bag scale.

@@ -1,0 +1,75 @@
+"""An engine file with only what a lab has (displacement, fuel, UA): each missing quantity a named class default,
+listed in the report, its spread in the intervals, which still hold the simulator's truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coldphase.errors import BadInputError
+from postproc import engine_defaults
+from postproc.engine_file import DEFAULT_ENGINE, load_engine
+
+SHARES = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware", "operating_points")
+LAB_LACKS = ("fuel_map", "full_load", "friction", "friction.oil", "friction.film", "spark", "valves")
+
+
+def _without(text: str, tables: tuple[str, ...]) -> str:
+    out, skip = [], False
+    for line in text.splitlines():
+        if line.startswith("["):
+            skip = line.split("]")[0].strip("[") in tables
+        if not skip:
+            out.append(line)
+    return "\n".join(out) + "\n"
+
+
+@pytest.fixture(scope="module")
+def minimal(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("lab") / "lab_engine.toml"
+    path.write_text(_without(DEFAULT_ENGINE.read_text(), LAB_LACKS))
+    return path
+
+
+def test_the_class_defaults_are_the_documented_curves(minimal):
+    engine = load_engine(minimal)
+    rpm, fmep = engine.fmep_speed_rpm, engine.fmep_hot_bar
+    assert fmep[rpm == 1600][0] == pytest.approx((97 + 24 + 12.8) / 100)  # Barnes-Moss at 1600 rpm: 133.8 kPa
+    assert engine.spark_eta_loss(np.array([20.0]))[0] == pytest.approx((20 / 60) ** 2)
+    assert engine.viscosity_exponent == 0.25 and 1.96 * engine.viscosity_exponent_sigma == pytest.approx(0.055, abs=1e-3)
+    assert np.isnan(engine.evo_hot_deg) and engine.fuel_map is None
+    assert [f.split(":")[0] for f in engine.fallbacks] == [
+        "no [friction] fmep_hot_bar", "no [friction] reference_oil_degc", "no [friction] viscosity_exponent",
+        "no [spark] sweep", "no [valves] evo_hot_deg", "no [fuel_map]", "no [full_load]"]
+    assert [name for name, _ in engine.assumed] == ["assumed FMEP x0.75", "assumed FMEP x1.25",
+                                                    "assumed spark loss x0.7", "assumed spark loss x1.4"]
+    assert load_engine(DEFAULT_ENGINE).fallbacks == () and load_engine(DEFAULT_ENGINE).assumed == ()
+
+
+def test_a_lab_engine_file_names_each_fallback_and_its_intervals_hold_the_truth(ftp_runs, analysis_of, truth_of,
+                                                                                 minimal):
+    from postproc.report.summary import summary
+
+    run = ftp_runs[25.0]
+    full, lab, truth = analysis_of(run), analysis_of(run, minimal), truth_of(run)["share_pct"]
+    for share in SHARES:
+        lo, hi = lab.intervals_pct[share]
+        assert lo <= truth[share] <= hi, share
+    widths = {k: (np.diff(lab.intervals_pct[k])[0], np.diff(full.intervals_pct[k])[0]) for k in SHARES}
+    assert widths["lubricant"][0] > 1.3 * widths["lubricant"][1]  # the assumed FMEP and i
+    assert widths["catalyst_ignition"][0] > 5 * widths["catalyst_ignition"][1]  # the assumed spark curve
+    # the hot EVO from the hot phase: the EVVT share as with the engine file's
+    assert lab.shares_pct()["catalyst_evvt"] == pytest.approx(full.shares_pct()["catalyst_evvt"], abs=0.1)
+    assert lab.engine.evo_hot_deg == pytest.approx(load_engine(DEFAULT_ENGINE).evo_hot_deg, abs=1.0)
+    fallbacks = summary(lab)["model"]["engine_fallbacks"]
+    assert len(fallbacks) == 7 and engine_defaults.SPARK_SENTENCE in fallbacks
+    assert sum(n.startswith("engine file lab_engine.toml: no ") for n in lab.notes) == 7
+
+
+def test_a_half_given_curve_is_one_line(tmp_path):
+    path = tmp_path / "half.toml"
+    path.write_text(_without(DEFAULT_ENGINE.read_text(), ("spark",)) + "[spark]\nretard_deg = [0, 10, 20]\n")
+    with pytest.raises(BadInputError, match="spark: missing eta_loss"):
+        load_engine(path)
