@@ -127,6 +127,8 @@ REFERENCED = [
      "tests/postproc/test_pp_cycles.py::test_bad_cycle_files_and_options_are_one_line_and_exit_3"),
     ("`postproc compare` given a single run", "1", "-", "one line, exit 3",
      "tests/postproc/test_pp_compare.py::test_the_command_writes_its_page_and_verdicts"),
+    ("engine file giving a curve by half (`[spark]` `retard_deg` without `eta_loss`)", "1", "-", "one line, exit 3",
+     "tests/postproc/test_pp_engine_defaults.py::test_a_half_given_curve_is_one_line"),
 ]
 
 

@@ -3,12 +3,14 @@ listed in the report, its spread in the intervals, which still hold the simulato
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from coldphase.errors import BadInputError
+from coldphase.errors import EXIT_BAD_INPUT, BadInputError
 from postproc import engine_defaults
 from postproc.engine_file import DEFAULT_ENGINE, load_engine
 
@@ -68,8 +70,26 @@ def test_a_lab_engine_file_names_each_fallback_and_its_intervals_hold_the_truth(
     assert sum(n.startswith("engine file lab_engine.toml: no ") for n in lab.notes) == 7
 
 
-def test_a_half_given_curve_is_one_line(tmp_path):
+def test_the_report_command_says_what_it_assumed(ftp_runs, minimal, tmp_path):
+    import json
+
+    out = tmp_path / "report"
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(ftp_runs[25.0]), "--engine", str(minimal),
+                           "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    model = json.loads((out / "summary.json").read_text())["model"]
+    assert model["hot_map"]["automatic"] is True and model["hot_map"]["stabilised_rows"] > 0
+    assert len(model["engine_fallbacks"]) == 7
+    page = (out / "report.html").read_text()
+    assert "Barnes-Moss" in page and "no [fuel_map]" in page
+
+
+def test_a_half_given_curve_is_one_line(tmp_path, ftp_runs):
     path = tmp_path / "half.toml"
     path.write_text(_without(DEFAULT_ENGINE.read_text(), ("spark",)) + "[spark]\nretard_deg = [0, 10, 20]\n")
     with pytest.raises(BadInputError, match="spark: missing eta_loss"):
         load_engine(path)
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(ftp_runs[25.0]), "--engine", str(path),
+                           "--out", str(tmp_path / "report"), "--quiet"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == EXIT_BAD_INPUT and done.stderr.count("\n") == 1 and "missing eta_loss" in done.stderr
+    assert not (tmp_path / "report" / "summary.json").exists()
