@@ -76,8 +76,10 @@ def penalty_vs_ambient(ok: pd.DataFrame) -> bytes:
     return png(figure)
 
 
-def _one_group(axis: plt.Axes, runs: pd.DataFrame, share: str, colour: str, marker: str, label: str | None) -> None:
-    """One cycle and band's median run: measured over its cold test (phase ends ticked), dashed beyond."""
+def _one_group(axis: plt.Axes, runs: pd.DataFrame, share: str, colour: str, marker: str, label: str | None,
+               copert_line: bool) -> None:
+    """One cycle and band's median run: measured over its cold test (phase ends ticked), dashed beyond;
+    ``copert_line``: COPERT at its mean ambient too (once per band)."""
     end_km = float(runs["cold_distance_km"].median())
     inside = [km for km in FLEET_DISTANCES_KM if km < end_km]
     points = [(km, float(trips.penalty_pct(runs, share, km).median())) for km in inside]
@@ -88,7 +90,7 @@ def _one_group(axis: plt.Axes, runs: pd.DataFrame, share: str, colour: str, mark
         axis.plot(*zip(points[-1], *beyond), color=colour, linewidth=1.2, linestyle="--")
     for _, km in trips.phase_ends(runs)[:-1]:  # the cold test's own end is the last point already
         axis.axvline(km, ymax=0.06, color=colour, linewidth=1.2)
-    if share in ("measured", "total"):
+    if copert_line and share in ("measured", "total"):
         km = np.linspace(1.0, LONG_TRIPS_KM[-1], 60)
         axis.plot(km, copert.cold_excess_pct(km, runs["ambient_degc"].mean()), color=colour, linewidth=1,
                   linestyle=":", alpha=0.9)
@@ -101,10 +103,12 @@ def penalty_vs_distance(ok: pd.DataFrame) -> bytes:
     colours = {label: colour for (_, _, label), colour in zip(trips.BANDS, BAND_COLOURS)}
     figure, axes = plt.subplots(2, 3, figsize=(12, 6.6), sharex=True)
     for axis, (share, title) in zip(axes.flat, PANELS):
+        drawn: set[str] = set()
         for cycle, band, runs in groups:
             named = f"{band}, {cycle}" if len(cycles) > 1 else band
             _one_group(axis, runs, share, colours[band], CYCLE_MARKERS[cycles.index(cycle) % len(CYCLE_MARKERS)],
-                       f"{named} ({len(runs)} runs)" if axis is axes[0, 0] else None)
+                       f"{named} ({len(runs)} runs)" if axis is axes[0, 0] else None, band not in drawn)
+            drawn.add(band)
         for km in trips.URBAN_TRIPS:
             axis.axvline(km, color="grey", linewidth=0.8, alpha=0.5)
         axis.set_title(title, fontsize=10)
