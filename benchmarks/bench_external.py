@@ -135,7 +135,7 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
     out = work / run.stem
     rep = _cli("report", run, "--engine", engine, "--out", out, "--quiet", *options)
     res_json = work / f"{run.stem}.residual.json"
-    res = _cli("residual", run, "--engine", engine, "--json", res_json, "--quiet", "--joint", *options)
+    res = _cli("residual", run, "--engine", engine, "--json", res_json, "--quiet", *options)
     truth = json.loads(run.with_name(run.stem + ".truth.json").read_text())
     row: dict = {"run": run.stem, "ambient_degC": truth.get("ambient_degC"), "effects_on": truth.get("effects_on", [])}
     if rep.returncode != 0:
@@ -174,18 +174,8 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
                        "absent": sorted(set(CANDIDATE_TRUTH) - present) + list(ABSENT_EVERYWHERE),
                        "rms_before": residual.get("rms_before_pct"), "rms_after": residual.get("rms_after_pct"),
                        "unexplained": residual.get("unexplained")}
-    joint_fit = residual.get("joint")
-    if joint_fit is not None:  # postproc/residual/joint.py beside the greedy loop
-        j_added = set(joint_fit["added_effects"])
-        j_shares = {e["name"]: e["share_pct"] for e in joint_fit["effects"]}
-        row["joint_residual"] = {
-            "added": sorted(j_added), "missed": sorted(present - j_added),
-            "false": sorted(a for a in j_added if a not in present and a not in BASE_RULES),
-            "found": {n: {"share": j_shares.get(n), "truth": m.get(CANDIDATE_TRUTH.get(n) or BASE_RULES.get(n), {})
-                          .get("pct_of_phase3")} for n in sorted(j_added)},
-            "rms_before": joint_fit["rms_before_pct"], "rms_after": joint_fit["rms_after_pct"],
-            "shares": {k: {"share": v, "truth": rows[k]["truth"], "error": v - rows[k]["truth"]}
-                       for k, v in joint_fit.get("shares_pct", {}).items() if k in rows}}
+    row["residual"]["shares"] = {k: {"share": v, "truth": rows[k]["truth"], "error": v - rows[k]["truth"]}
+                                  for k, v in residual.get("shares_under_reading_pct", {}).items() if k in rows}
     return row
 
 
@@ -220,9 +210,8 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
     for note in setup.notes:
         print(f"note: {note}")
     errors, covered, cases, op_errors = [], 0, 0, []
-    present_n = found_n = false_n = absent_n = j_found = j_false = 0
+    present_n = found_n = false_n = absent_n = shares_ok = shares_n = thirds_ok = thirds_n = 0
     rows_met = rows_cases = 0
-    j_errors: list[float] = []
     for row in results:
         print(f"{row['run']} ({row['ambient_degC']} degC; effects: {', '.join(row['effects_on']) or 'none'})")
         if "error" in row:
@@ -249,17 +238,16 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                               v["truth"] is not None else k for k, v in res["found"].items()) or "nothing"
         print(f"  residual: RMS {res['rms_before']:.2f} -> {res['rms_after']:.2f} pt; added {found_txt}; "
               f"missed {', '.join(res['missed']) or '-'}; false {', '.join(res['false']) or '-'}")
-        jr = row.get("joint_residual")
-        if jr is not None:
-            j_txt = ", ".join(f"{k} {v['share']:+.2f} (truth {v['truth']:+.2f})" if v["truth"] is not None else k
-                              for k, v in jr["found"].items()) or "nothing"
-            print(f"  joint fit: RMS {jr['rms_before']:.2f} -> {jr['rms_after']:.2f} pt; added {j_txt}; "
-                  f"missed {', '.join(jr['missed']) or '-'}; false {', '.join(jr['false']) or '-'}")
-            print("  joint fit's reading: " + ", ".join(f"{k} {v['share']:+.2f} (err {v['error']:+.2f})"
-                                                         for k, v in jr["shares"].items()))
-            j_errors += [abs(v["error"]) for k, v in jr["shares"].items() if k in PAPER_ROWS]
-            j_found += len(set(res["present"]) & set(jr["added"]))
-            j_false += len(jr["false"])
+        if res["added"]:
+            print("  the model's reading fitted with them: " + ", ".join(
+                f"{k} {v['share']:+.2f} (err {v['error']:+.2f})" for k, v in res["shares"].items()))
+        found_err = [(v["share"], v["truth"]) for k, v in res["found"].items()
+                     if k in res["present"] and v["share"] is not None and v["truth"] is not None]
+        shares_ok += sum(abs(s - t) <= max(1.0, 0.25 * abs(t)) for s, t in found_err)
+        shares_n += len(found_err)
+        if set(res["present"]) and set(res["present"]) <= set(res["added"]):
+            thirds_n += 1
+            thirds_ok += res["rms_after"] <= res["rms_before"] / 3.0
         present_n += len(res["present"])
         found_n += len(set(res["present"]) & set(res["added"]))
         false_n += len(res["false"])
@@ -270,14 +258,14 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                "paper_rows_met": f"{rows_met}/{rows_cases}",
                "coverage": f"{covered}/{cases}", "coverage_fraction": covered / cases if cases else float("nan"),
                "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}",
-               "joint_found": f"{j_found}/{present_n}", "joint_false_adds": f"{j_false}/{absent_n}",
-               "joint_worst_abs_error_pt": max(j_errors, default=float("nan"))}
+               "found_shares_within_1pt_or_25pct": f"{shares_ok}/{shares_n}",
+               "rms_to_a_third_where_all_found": f"{thirds_ok}/{thirds_n}"}
     print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
           f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
           f"within 1 pt or not separable with the joint interval holding the truth {rows_met}/{rows_cases}; "
           f"intervals hold the truth {covered}/{cases}; effects found {found_n}/{present_n}; "
-          f"false adds {false_n}/{absent_n} (joint fit: found {j_found}/{present_n}, false adds {j_false}/{absent_n}, "
-          f"worst |share - truth| under its reading {summary['joint_worst_abs_error_pt']:.2f} pt)")
+          f"false adds {false_n}/{absent_n}; found shares within 1 pt or 25 % {shares_ok}/{shares_n}; "
+          f"RMS to a third where all present were found {thirds_ok}/{thirds_n}")
     return summary
 
 

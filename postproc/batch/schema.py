@@ -18,7 +18,7 @@ INTERVAL_SHARES = (*EFFECTS, "operating_points")  # the shares with an interval 
 DISTANCE_SHARES = (*EFFECTS, "total", "measured")  # Analysis.per_distance's keys, without "_pct"
 CANDIDATES = tuple(c.name for c in LIBRARY)  # the residual loop's effects beyond the paper
 RESIDUAL_METRICS = ("rms_before_pct", "rms_after_pct", "final_error_before_pct", "final_error_after_pct",
-                    "drive_operating_points_pct")  # summary.json's "residual" numbers
+                    "operating_points_pct")  # summary.json's "residual" numbers
 
 
 def distance_column(share: str, km: float) -> str:

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from coldphase.errors import BadInputError, DataError, DiskFullError
 from postproc.model_options import add_model_options, model_options
-from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN, LoopOptions
+from postproc.residual.thresholds import ADD_BAR, MAX_FINAL_PCT, MAX_RMS_PCT, LoopOptions
 
 if TYPE_CHECKING:
     from postproc.residual.result import ResidualResult
@@ -25,8 +25,9 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         "residual", help="find the residual the paper's model leaves and the effects that explain it",
         description="Measured (ECU fuel scaled to the bags) minus the paper's model over the cold phase; a library "
                     "of effects the model lacks (cold enrichment, alternator recharge, converter slip, raised idle, "
-                    "transmission oil drag, crankcase fuel vapour), each chosen only when it lowers the "
-                    "out-of-sample error enough; the residual before and after. `postproc report` includes it.")
+                    "transmission oil drag, crankcase fuel vapour), fitted jointly with the model's own open "
+                    "readings, each chosen only when it lowers the out-of-sample error enough or its own signals "
+                    "show it; the residual before and after. `postproc report` includes it.")
     p.add_argument("run", type=Path, help="the run (.mcap or .mf4); its NAME.test.toml beside it holds the bags")
     p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
     p.add_argument("--engine", type=Path, metavar="TOML", help="engine characterization (default, for a run of "
@@ -34,10 +35,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     add_model_options(p)
     p.add_argument("--channels", type=Path, metavar="MAP.toml",
                    help="channel map: the file's channel names and units -> the contract's (docs/channels.md)")
-    p.add_argument("--joint", action="store_true",
-                   help="also fit the candidates jointly with the model's own open readings (postproc/residual/joint.py)")
-    p.add_argument("--min-gain", type=float, default=MIN_GAIN, metavar="SHARE",
-                   help=f"share of the out-of-sample error a candidate must remove to enter (default {MIN_GAIN:g})")
+    p.add_argument("--min-gain", type=float, default=ADD_BAR, metavar="SHARE",
+                   help=f"share of the out-of-sample error one more candidate must remove to enter (default {ADD_BAR:g})")
     p.add_argument("--max-rms", type=float, default=MAX_RMS_PCT, metavar="PT",
                    help=f"RMS of the residual left, in points of the hot bag, above which it is unexplained "
                         f"(default {MAX_RMS_PCT:g})")
@@ -61,7 +60,14 @@ def _print(r: ResidualResult, table: list) -> None:
     before, after = r.before, r.after
     print(f"residual (measured - paper's model, % of the hot bag): RMS {before.rms_pct:.2f} -> {after.rms_pct:.2f} pt, "
           f"end of phase {before.final_pct:+.2f} -> {after.final_pct:+.2f} pt")
-    print(f"  of which the drivers' operating points {r.drive_share_pct:+.2f} pt (taken out for scoring only)")
+    print(f"  of which Table 1's operating-points row {r.operating_points_pct:+.2f} pt (the joint fit reads it as the "
+          "model's)")
+    if r.added:
+        top = sorted(r.reading.items(), key=lambda kv: -kv[1])[:3]
+        print("  its reading, fitted with the effects: " + ", ".join(f"{k} {v:.2f}" for k, v in top if v > 1e-3)
+              + "; rows then " + ", ".join(f"{k} {v:+.2f}" for k, v in r.reading_shares_pct.items()) + " pt")
+    for note in r.notes:
+        print(f"  evidence: {note}")
     for e in r.added:
         print(f"  + {e.candidate.name}: {e.candidate.coefficient} = {e.coefficient:.3f} +- {e.sigma:.3f} "
               f"({e.reading}); share {e.share_pct:+.2f} +- {e.share_sigma_pct:.2f} pt")
@@ -92,15 +98,9 @@ def run(args: argparse.Namespace) -> int:
     if result is None:
         raise DataError(str(analysis.residual_error))
     _print(result, result.table(analysis))
-    joint = None
-    if args.joint:  # the joint fit beside the greedy loop (issue 22)
-        from postproc.residual.joint import joint_fit, print_joint
-        joint = joint_fit(analysis)
-        print_joint(joint)
     try:
         if args.json is not None:
-            args.json.write_text(json.dumps(result.summary() | ({"joint": joint.summary()} if joint else {}),
-                                            indent=1))
+            args.json.write_text(json.dumps(result.summary(), indent=1))
         if args.csv is not None:
             result.curves().to_csv(args.csv, index=False, float_format="%.6g")
     except OSError as error:

@@ -43,6 +43,15 @@ def _candidates(r: ResidualResult) -> str:
     return _table(["candidate", "status", "why", "bounds"], rows)
 
 
+def _evidence(r: ResidualResult) -> str:
+    if not r.added:
+        return ""
+    items = "".join(f"<li>{escape(n)}</li>" for n in r.notes)
+    shares = ", ".join(f"{escape(k)} {v:+.2f}" for k, v in r.reading_shares_pct.items())
+    return (f"<p>Table 1's rows under the model's reading fitted with the effects: {shares} pt.</p>"
+            + (f"<ul>{items}</ul>" if items else ""))
+
+
 def _table1(a: Analysis, r: ResidualResult) -> str:
     if not r.added:
         return "<p>Nothing added: Table 1 above stands.</p>"
@@ -76,14 +85,16 @@ def section(a: Analysis) -> str:
 {_table1(a, r)}
 <h3>Candidates</h3>
 {_candidates(r)}
-<p class="note">Residual = measured (each phase's ECU fuel scaled to its bag) minus the paper's model, cold minus hot
-at the same time in phase, in % of the hot bag. Each candidate is an extra fuel flow computed from recorded signals
-through the hot map, with one coefficient bounded by physics. The drivers' own differences (the paper's model on the
-cold phase's operating points where gear and lock-up are the same in both phases: {r.drive_share_pct:+.2f} pt here) are
-taken out of the 10 s bins the candidates are scored on, not out of the curves shown. A candidate enters when it
-removes at least {r.min_gain * 100:.0f} % of the cross-validated error left (five folds of interleaved 10 s bins) with
-its coefficient inside its bounds; the chosen coefficients are then fitted to the cumulative curve; their uncertainty
-is the block jackknife combined with the difference from the 10 s-bin fit.</p>
+{_evidence(r)}
+<p class="note">Residual = measured (each phase's ECU fuel scaled to its bag) minus the paper's model (Fig. 7; Table 1's
+operating-points row, {r.operating_points_pct:+.2f} pt here, is still in it), cold minus hot at the same time in phase, in % of
+the hot bag. Each candidate is an extra fuel flow computed from recorded signals through the hot map, with one
+coefficient bounded by physics. The candidates are fitted together with the model's own open readings, each with its
+operating-points row (any mixture of the readings its interval spans: a model term moves only as far as its data
+allow), every subset scored out of sample
+(five folds of interleaved 10 s bins); one more effect enters when it removes at least {r.min_gain * 100:.0f} % of the
+held-out error left, and an effect whose own signals show its fuel (V x I, lambda) is in every subset. Uncertainty: the
+block jackknife combined with the move from fitting it on Table 1's reading of the model.</p>
 """
 
 

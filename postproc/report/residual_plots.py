@@ -11,7 +11,7 @@ import numpy as np
 from postproc.report.render import plt, png
 from postproc.residual.result import ResidualResult
 
-BEFORE, AFTER, DRIVE = "#9a9a9a", "#1b1b1b", "#7fa6c9"
+BEFORE, AFTER, SHIFT = "#9a9a9a", "#1b1b1b", "#7fa6c9"
 EFFECT_COLOURS = ("#1a9850", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#a6761d")
 MG_PER_G = 1000.0
 
@@ -21,9 +21,12 @@ def _cumulative(axis: plt.Axes, x: np.ndarray, r: ResidualResult, label: str) ->
     band = r.max_rms_pct
     axis.axhspan(-band, band, color="#f1f1f1", zorder=0, label=f"+-{band:g} pt (RMS tolerance)")
     axis.axhline(0.0, color="#cccccc", linewidth=0.8)
-    axis.plot(x, curves["before_cum_pct"], color=BEFORE, linewidth=1.6, label="before: measured - paper's model")
-    axis.plot(x, curves["drive_cum_pct"], color=DRIVE, linewidth=1.0, linestyle=":",
-              label="of which the drivers' operating points")
+    axis.plot(x, curves["before_cum_pct"], color=BEFORE, linewidth=1.6, label="before: measured - Table 1's model")
+    axis.plot(x, curves["operating_points_cum_pct"], color=SHIFT, linewidth=1.0, linestyle=":",
+              label="of which Table 1's operating-points row")
+    if r.added:
+        axis.plot(x, curves["model_shift_cum_pct"], color=SHIFT, linewidth=1.4, linestyle="-.",
+                  label="the model's reading fitted with the effects")
     for e, colour in zip(r.added, EFFECT_COLOURS):
         axis.plot(x, curves[f"{e.candidate.name}_cum_pct"], color=colour, linewidth=1.2, linestyle="--",
                   label=f"{e.candidate.label} (added)")
@@ -61,10 +64,9 @@ def residual_figure(r: ResidualResult) -> bytes:
 
 
 def _scores(axis: plt.Axes, r: ResidualResult) -> None:
-    """Each candidate's out-of-sample gain at the first step it was tried, against the bar to enter."""
-    first = r.first_gains()
+    """Each candidate's out-of-sample gain (against the chosen set without it), against the bar to enter."""
     labels = [o.candidate.label for o in r.outcomes]
-    gains = [max(first.get(o.candidate.name, 0.0), 0.0) * 100.0 for o in r.outcomes]
+    gains = [max(r.gains.get(o.candidate.name, 0.0), 0.0) * 100.0 for o in r.outcomes]
     colours = ["#1a9850" if o.status == "added" else ("#dddddd" if o.status in ("not recorded", "no signal")
                                                       else "#bf5b5b") for o in r.outcomes]
     y = np.arange(len(labels))
@@ -75,6 +77,6 @@ def _scores(axis: plt.Axes, r: ResidualResult) -> None:
     axis.set_yticks(y, labels, fontsize=8)
     axis.invert_yaxis()
     axis.set_xlim(0, 110)
-    axis.set_xlabel("out-of-sample error removed when first tried [%]")
+    axis.set_xlabel("held-out error it removes [%]")
     axis.legend(fontsize=8, loc="lower right")
     axis.grid(axis="x", alpha=0.3)

@@ -2,7 +2,8 @@
 
 Per row in g/s, so a candidate effect's extra flow can be set against it directly; and
 cumulative in % of the hot bag, the unit of the paper's Fig. 7 and Table 1, so the curve
-is exactly ``curves()["measured"] - curves()["model_total"]``.
+is exactly ``curves()["measured"] - curves()["model_total"]``: Table 1's operating-points row
+(beyond the paper, not in model_total) is still in it; the joint fit reads it as part of the model.
 """
 
 from __future__ import annotations
@@ -39,6 +40,12 @@ def measured_flows_g_s(a: Analysis) -> tuple[np.ndarray, np.ndarray]:
     cold = a.cold_ecu.ecu_g_s * (a.bags.cold_g / a.cold_ecu.ecu_total_g)
     hot = a.hot_ecu.ecu_g_s * (a.bags.hot_g / a.hot_ecu.ecu_total_g)
     return cold, hot
+
+
+def operating_points_g_s(a: Analysis) -> np.ndarray:
+    """Table 1's operating-points row per row (zero where the analysis has none)."""
+    op = a.model.operating_points_g_s
+    return np.zeros(a.cold.shape[0]) if op is None else np.nan_to_num(np.asarray(op, dtype=np.float64))
 
 
 def residual_of(a: Analysis) -> Residual:

@@ -1,10 +1,10 @@
-"""``close_loop()``: residual -> candidates' signatures -> forward selection -> the model re-run with them.
+"""``close_loop()``: residual -> candidates' signatures -> the joint fit -> the model re-read with them.
 
-Every candidate whose signals are recorded and whose signature could matter at all
-(at its upper bound it would move the curve by at least MIN_SIGNAL_PCT) competes; the
-drivers' own differences are taken out of the scored bins; the selection adds what
-earns its place out of sample; the chosen coefficients are fitted to the cumulative
-measured curve; what is left is described when it exceeds the tolerances.
+Every candidate whose signals are recorded and whose signature could matter at all (at its
+upper bound it would move the curve by at least MIN_SIGNAL_PCT) competes; the joint fit
+(``joint``) fits them with the model's own open readings and lets in what earns its place out
+of sample; a lock-up held off is named from TCU_TccState itself (``held_off``); what is left is
+described when it exceeds the tolerances.
 """
 
 from __future__ import annotations
@@ -14,20 +14,19 @@ from dataclasses import replace
 import numpy as np
 
 from postproc.residual.candidates import LIBRARY, Candidate, MissingSignal, PhasePair
-from postproc.residual.curve import Residual, residual_of
-from postproc.residual.drive import drive_shift_g_s
-from postproc.residual.fit import bin_grams, fit_curve
+from postproc.residual.curve import operating_points_g_s, residual_of
+from postproc.residual.held_off import held_off_lockup
+from postproc.residual.joint import CHOSEN, JointFit, joint_fit, reading_shares_pct, scenario_rows_g_s
 from postproc.residual.result import AddedEffect, CandidateOutcome, ResidualResult
-from postproc.residual.select import Step, forward_select
 from postproc.residual.shape import describe
-from postproc.residual.thresholds import MAX_FINAL_PCT, MAX_RMS_PCT, MIN_GAIN
+from postproc.residual.thresholds import ADD_BAR, MAX_FINAL_PCT, MAX_RMS_PCT
 from postproc.results.analysis import Analysis
 
 MIN_SIGNAL_PCT = 0.1  # points of the hot bag: a signature that cannot move the curve by this is not in play
 
 
 def candidate_signatures(pair: PhasePair, hot_bag_g: float, library: tuple[Candidate, ...]
-                ) -> tuple[dict[str, np.ndarray], list[CandidateOutcome]]:
+                         ) -> tuple[dict[str, np.ndarray], list[CandidateOutcome]]:
     signatures, outcomes = {}, []
     for c in library:
         try:
@@ -44,65 +43,59 @@ def candidate_signatures(pair: PhasePair, hot_bag_g: float, library: tuple[Candi
     return signatures, outcomes
 
 
-def _why_not(name: str, steps: list[Step], min_gain: float) -> str:
-    tried = [s for s in steps if s.name == name]
-    last = tried[-1]
-    if last.at_bound:
-        return (f"the fit pushes its coefficient onto a physical bound (step {last.step}): the residual's shape is "
-                "not this effect's")
-    return f"lowers the out-of-sample error by only {last.gain * 100:.0f} % (needs {min_gain * 100:.0f} %)"
+def _outcome(c: Candidate, fit: JointFit, add_bar: float) -> CandidateOutcome:
+    gain = fit.gains[c.name]
+    if c.name in fit.forced:
+        return CandidateOutcome(c, "added", f"its own signals show it: at its least physical coefficient it moves "
+                                            f"the curve by {fit.evidence_pct[c.name]:.2f} pt (in every subset)")
+    if c.name in fit.chosen:
+        return CandidateOutcome(c, "added", f"removes {gain * 100:.0f} % of the held-out error the others leave "
+                                            f"(needs {add_bar * 100:.0f} %)")
+    return CandidateOutcome(c, "not added", f"removes only {gain * 100:.0f} % of the held-out error the chosen set "
+                                            f"leaves (needs {add_bar * 100:.0f} %), fitted with the model's readings")
 
 
-def _fitted(residual: Residual, chosen: list[Candidate], signatures: dict[str, np.ndarray],
-            binned: np.ndarray) -> tuple[list[AddedEffect], list[str]]:
-    """The chosen effects' coefficients fitted to the cumulative measured curve, and the names of those
-    the fit pushes onto a physical bound (they are not those effects).
-
-    Their uncertainty adds to the jackknife's the difference from the coefficients the
-    scored 10 s bins gave (``binned``): the two weigh the residual's slow part
-    differently, and its slow part is where the paper's model has errors of its own
-    (eq. 10's coolant lags the walls) and the bags theirs, which no block jackknife sees.
-    """
-    if not chosen:
-        return [], []
-    x = np.column_stack([residual.cumulative_pct(signatures[c.name]) for c in chosen])
-    low, high = np.array([c.bounds[0] for c in chosen]), np.array([c.bounds[1] for c in chosen])
-    curve = fit_curve(x, residual.cumulative_pct(), low, high)
-    sigma = np.hypot(curve.sigma, curve.coefficients - binned)
-    added = [AddedEffect(c, float(k), float(s), k * signatures[c.name], float(k * x[-1, i]), float(s * abs(x[-1, i])))
-             for i, (c, k, s) in enumerate(zip(chosen, curve.coefficients, sigma))]
-    return added, [c.name for c, bound in zip(chosen, curve.at_bound) if bound]
+def _model_shift_g_s(a: Analysis, weights: dict[str, float]) -> np.ndarray:
+    """The joint fit's reading of the model (with its operating-points row) minus the paper's rows, per row."""
+    rows = scenario_rows_g_s(a)
+    return sum(w * rows[n] for n, w in weights.items()) - rows[CHOSEN] + operating_points_g_s(a)
 
 
-def close_loop(a: Analysis, min_gain: float = MIN_GAIN, max_rms_pct: float = MAX_RMS_PCT,
+def _effect(a: Analysis, c: Candidate, signature: np.ndarray, fit: JointFit) -> AddedEffect:
+    """A chosen candidate: its fitted flow on top of the model, and for a shift of the operating points the part
+    Table 1's operating-points row already holds on its rows (its coefficient then the whole scale on the shift)."""
+    k, s = fit.coefficients[c.name], fit.sigma[c.name]
+    to_pct = a.dt_s / a.bags.hot_g * 100.0
+    per_unit_pct = float(signature.sum()) * to_pct
+    in_row_pct = float(operating_points_g_s(a)[signature != 0].sum()) * to_pct if c.in_operating_points else 0.0
+    whole = k + (in_row_pct / per_unit_pct if per_unit_pct else 0.0)
+    return AddedEffect(c, whole, s, k * signature, k * per_unit_pct + in_row_pct, s * abs(per_unit_pct), in_row_pct)
+
+
+def close_loop(a: Analysis, min_gain: float = ADD_BAR, max_rms_pct: float = MAX_RMS_PCT,
                max_final_pct: float = MAX_FINAL_PCT, library: tuple[Candidate, ...] = LIBRARY) -> ResidualResult:
     """Find, explain and close the residual of one analysed run."""
     residual = residual_of(a)
     pair = PhasePair(a)
-    drive = drive_shift_g_s(pair)
     signatures, outcomes = candidate_signatures(pair, a.bags.hot_g, library)
     by_name = {c.name: c for c in library}
-    columns = {n: bin_grams(s, a.dt_s) for n, s in signatures.items()}
-    y = bin_grams(residual.flow_g_s - drive, a.dt_s)
-    pinned: list[str] = []  # chosen, but the curve fit pushes them onto a bound: select again without them
-    while True:
-        free = {n: x for n, x in columns.items() if n not in pinned}
-        selection = forward_select(free, {n: by_name[n].bounds for n in free}, y, min_gain)
-        added, at_bound = _fitted(residual, [by_name[n] for n in selection.chosen], signatures,
-                                  selection.score.coefficients)
-        if not at_bound:
-            break
-        pinned += at_bound
-    for name in signatures:
-        if name in selection.chosen:
-            reason = f"added at step {selection.chosen.index(name) + 1}"
-            outcomes.append(CandidateOutcome(by_name[name], "added", reason))
-        elif name in pinned:
-            outcomes.append(CandidateOutcome(by_name[name], "not added", "chosen, but fitted to the measured curve "
-                                             "its coefficient lands on a physical bound: not this effect"))
-        else:
-            outcomes.append(CandidateOutcome(by_name[name], "not added", _why_not(name, selection.steps, min_gain)))
+    fit = joint_fit(a, signatures, by_name, min_gain)
+    added = [_effect(a, by_name[n], signatures[n], fit) for n in fit.chosen]
+    outcomes += [_outcome(by_name[n], fit, min_gain) for n in signatures]
+    notes = [o.reason for o in outcomes if o.candidate.name in fit.forced]
+    held = held_off_lockup(a, pair)
+    if held is not None:  # where the fit did not choose it, the part inside the row on the held-off rows
+        effect, note = held
+        if effect.candidate.name not in fit.chosen:
+            added.append(effect)
+        outcomes = [o for o in outcomes if o.candidate.name != effect.candidate.name]
+        outcomes.append(CandidateOutcome(effect.candidate, "added", note))
+        notes.append(note)
     order = {c.name: i for i, c in enumerate(library)}
     outcomes.sort(key=lambda o: order[o.candidate.name])
-    result = ResidualResult(residual, drive, added, outcomes, selection.steps, min_gain, max_rms_pct, max_final_pct)
+    moved = bool(added)  # nothing added, nothing changed: Table 1's reading stands
+    shift = _model_shift_g_s(a, fit.weights) if moved else np.zeros_like(residual.flow_g_s)
+    reading = fit.weights if moved else {CHOSEN: 1.0}
+    result = ResidualResult(residual, operating_points_g_s(a), shift, added, outcomes, fit.gains, min_gain,
+                            max_rms_pct, max_final_pct, reading, reading_shares_pct(a, reading), notes)
     return replace(result, shape=describe(a, result)) if result.unexplained else result

@@ -1,9 +1,8 @@
 """What the residual loop found: the residual before and after, each effect added, what is left.
 
-"Before" is the paper's model as the report's Table 1 has it, "after" the same model with
-the effects the selection let in; nothing added, nothing changed. The drive's own
-operating points (``drive``) only cleaned the scoring and are reported for what they are.
-Shares are in points of the hot bag, the unit of Table 1.
+"Before" is the paper's model as the report's Table 1 has it (Fig. 7: the operating-points row is
+not in it), "after" the model under the reading the joint fit chose (``joint``: its open readings
+with their operating-points rows) with the effects it let in; nothing added, nothing changed. Shares are in points of the hot bag, the unit of Table 1.
 """
 
 from __future__ import annotations
@@ -15,8 +14,7 @@ import pandas as pd
 
 from postproc.residual.candidates import Candidate
 from postproc.residual.curve import Residual
-from postproc.residual.fit import bin_grams, bin_starts
-from postproc.residual.select import Step
+from postproc.residual.bins import bin_grams, bin_starts
 from postproc.results.analysis import Analysis, TableRow
 
 
@@ -28,6 +26,7 @@ class AddedEffect:
     flow_g_s: np.ndarray  # coefficient x signature, per row
     share_pct: float  # of the hot bag: the points it adds to the cold-phase penalty
     share_sigma_pct: float
+    in_row_pct: float = 0.0  # of share_pct, what is already in the operating-points row (a lock-up held off)
 
     @property
     def reading(self) -> str:
@@ -58,18 +57,23 @@ class Metrics:
 @dataclass(frozen=True)
 class ResidualResult:
     residual: Residual
-    drive_g_s: np.ndarray  # the drivers' part of the residual, taken out for scoring only
+    operating_points_g_s: np.ndarray  # Table 1's operating-points row: still in the residual "before"
+    model_shift_g_s: np.ndarray  # the joint fit's reading of the model minus the paper's rows (0 when nothing is added)
     added: list[AddedEffect]
     outcomes: list[CandidateOutcome]
-    steps: list[Step]
+    gains: dict[str, float]  # candidate in play -> share of the held-out error it removes (joint.JointFit.gains)
     min_gain: float
     max_rms_pct: float
     max_final_pct: float
+    reading: dict[str, float] = field(default_factory=dict)  # scenario -> weight in the model's reading
+    reading_shares_pct: dict[str, float] = field(default_factory=dict)  # Table 1's rows under that reading
+    notes: list[str] = field(default_factory=list)  # direct evidence (joint.py, loop.py)
     shape: list[str] = field(default_factory=list)  # sentences on what is left, when something is
 
     @property
     def after_g_s(self) -> np.ndarray:
-        return self.residual.flow_g_s - sum((e.flow_g_s for e in self.added), np.zeros_like(self.drive_g_s))
+        effects = sum((e.flow_g_s for e in self.added), np.zeros_like(self.model_shift_g_s))
+        return self.residual.flow_g_s - self.model_shift_g_s - effects
 
     @property
     def before(self) -> Metrics:
@@ -80,8 +84,8 @@ class ResidualResult:
         return Metrics.of(self.residual.cumulative_pct(self.after_g_s))
 
     @property
-    def drive_share_pct(self) -> float:
-        return float(self.residual.cumulative_pct(self.drive_g_s)[-1])
+    def operating_points_pct(self) -> float:
+        return float(self.residual.cumulative_pct(self.operating_points_g_s)[-1])
 
     @property
     def unexplained(self) -> bool:
@@ -89,20 +93,14 @@ class ResidualResult:
         after = self.after
         return after.rms_pct > self.max_rms_pct or abs(after.final_pct) > self.max_final_pct
 
-    def first_gains(self) -> dict[str, float]:
-        """Share of the out-of-sample error each candidate removed at the first step it was tried."""
-        gains: dict[str, float] = {}
-        for step in self.steps:
-            gains.setdefault(step.name, round(step.gain, 4))
-        return gains
-
     def curves(self) -> pd.DataFrame:
-        """Per row: cumulative residual before and after (% of the hot bag), the drivers' part, each added
-        effect's cumulative, and the instantaneous residual before and after (g/s)."""
+        """Per row: cumulative residual before and after (% of the hot bag), the move of the model's reading,
+        each added effect's cumulative, and the instantaneous residual before and after (g/s)."""
         r = self.residual
         table = {"time_in_phase_s": r.time_in_phase_s, "cold_distance_km": r.distance_km,
                  "before_cum_pct": r.cumulative_pct(),
-                 "drive_cum_pct": r.cumulative_pct(self.drive_g_s),
+                 "operating_points_cum_pct": r.cumulative_pct(self.operating_points_g_s),
+                 "model_shift_cum_pct": r.cumulative_pct(self.model_shift_g_s),
                  "after_cum_pct": r.cumulative_pct(self.after_g_s)}
         table |= {f"{e.candidate.name}_cum_pct": r.cumulative_pct(e.flow_g_s) for e in self.added}
         table |= {"before_g_s": r.flow_g_s, "after_g_s": self.after_g_s}
@@ -123,9 +121,10 @@ class ResidualResult:
         total_g, hot = rows[-1].fuel_g, a.bags.hot_g
         rows[-1] = replace(rows[-1], note=rows[-1].note + " (the paper's model)")
         for e in self.added:
-            total_g += e.share_pct * hot / 100.0
+            inside = f"; {e.in_row_pct:+.2f} pt of it already in the operating-points row" if e.in_row_pct else ""
+            total_g += (e.share_pct - e.in_row_pct) * hot / 100.0
             rows.append(TableRow(f"+ {e.candidate.label} (residual loop)", total_g, (total_g / hot - 1.0) * 100.0,
-                                 note=f"{e.share_pct:+.2f} +- {e.share_sigma_pct:.2f} pt; {e.reading}"))
+                                 note=f"{e.share_pct:+.2f} +- {e.share_sigma_pct:.2f} pt; {e.reading}{inside}"))
         gap = (total_g / a.bags.cold_g - 1.0) * 100.0
         rows[-1] = replace(rows[-1], note=rows[-1].note + f"; model cold phase after the loop, {abs(gap):.2f} % "
                                                           f"{'below' if gap < 0 else 'above'} the cold bag")
@@ -139,13 +138,17 @@ class ResidualResult:
             "final_error_before_pct": round(before.final_pct, 4), "final_error_after_pct": round(after.final_pct, 4),
             "added_effects": [e.candidate.name for e in self.added],
             "unexplained": self.unexplained,
-            "drive_operating_points_pct": round(self.drive_share_pct, 4),
+            "operating_points_pct": round(self.operating_points_pct, 4),
             "effects": [{"name": e.candidate.name, "coefficient": round(e.coefficient, 5),
                          "sigma": round(e.sigma, 5), "coefficient_is": e.candidate.coefficient,
                          "reading": e.reading, "share_pct": round(e.share_pct, 4),
-                         "share_sigma_pct": round(e.share_sigma_pct, 4)} for e in self.added],
+                         "share_sigma_pct": round(e.share_sigma_pct, 4), "in_operating_points_pct": round(e.in_row_pct, 4)}
+                        for e in self.added],
             "candidates": {o.candidate.name: {"status": o.status, "reason": o.reason,
-                                              "first_gain": self.first_gains().get(o.candidate.name)}
+                                              "gain": None if o.candidate.name not in self.gains
+                                              else round(self.gains[o.candidate.name], 4)}
                            for o in self.outcomes},
-            "shape": self.shape,
+            "model_reading": {k: round(v, 4) for k, v in self.reading.items() if v > 1e-3},
+            "shares_under_reading_pct": {k: round(v, 4) for k, v in self.reading_shares_pct.items()},
+            "notes": self.notes, "shape": self.shape,
         }

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
-from postproc.residual.fit import bin_grams, bin_starts
+from postproc.residual.bins import bin_grams, bin_starts
 from postproc.residual.result import ResidualResult
 from postproc.results.analysis import Analysis
 

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-MIN_GAIN = 0.5  # share of the out-of-sample error a candidate must remove to enter
+ADD_BAR = 0.2  # share of the held-out error one more effect must remove to enter the joint fit: between the gains
+#                absent (<= 0.00) and present (>= 0.56) candidates get on the simulator (seeds 1-3,
+#                benchmarks/calibrate_joint_bar.py); never set on the external set, which only validates it
 MAX_RMS_PCT = 1.0  # a residual inside both is within the paper's model's own accuracy and the bags'
 MAX_FINAL_PCT = 1.5
 
@@ -13,6 +15,6 @@ MAX_FINAL_PCT = 1.5
 class LoopOptions:
     """The bars one run of the loop is held to (``postproc residual`` sets them, the report takes these)."""
 
-    min_gain: float = MIN_GAIN
+    min_gain: float = ADD_BAR
     max_rms_pct: float = MAX_RMS_PCT
     max_final_pct: float = MAX_FINAL_PCT

@@ -47,7 +47,8 @@ def test_report_table1_rows_for_an_added_effect(matrix_analysis):
     table = result.table(a)
     assert table[-1].label == "+ raised idle speed (residual loop)"
     assert len(table) == len(a.table()) + 1
-    assert table[-1].increase_pct - table[-2].increase_pct == pytest.approx(result.added[0].share_pct)
+    (found,) = result.added  # the part Table 1's operating-points row already holds is not added again
+    assert table[-1].increase_pct - table[-2].increase_pct == pytest.approx(found.share_pct - found.in_row_pct)
     gap_pct = (table[-1].fuel_g / a.bags.cold_g - 1.0) * 100.0
     assert abs(gap_pct) < abs(table[-2].fuel_g / a.bags.cold_g - 1.0) * 100.0  # closer to the cold bag than before
 

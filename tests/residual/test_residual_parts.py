@@ -1,4 +1,4 @@
-"""The loop's parts on inputs with a known answer: the fit, the selection, the spans, the physics."""
+"""The loop's parts on inputs with a known answer: the joint fit, the spans, the physics."""
 
 from __future__ import annotations
 
@@ -10,44 +10,41 @@ import pytest
 from coldphase.errors import DataError
 from postproc.pipeline.analyse import with_residual
 from postproc.report import residual as residual_html
-from postproc.residual.candidates import converter, crankcase_vapour, gearbox_drag
-from postproc.residual.fit import fit_curve, score
+from postproc.residual import joint
+from postproc.residual.candidates import converter, crankcase_vapour, enrichment, gearbox_drag
 from postproc.residual.loop import close_loop
-from postproc.residual.select import forward_select
 from postproc.residual.shape import spans
 
 RNG = np.random.default_rng(7)
 
 
-def test_score_recovers_a_coefficient_and_beats_nothing_out_of_sample():
-    x = RNG.uniform(0.5, 2.0, (51, 1))
-    y = 0.8 * x[:, 0] + RNG.normal(0.0, 0.1, 51)
-    s = score(x, y, np.array([0.0]), np.array([1.5]))
-    assert s.coefficients[0] == pytest.approx(0.8, abs=0.05)
-    assert s.cv_sse_g2 < 0.1 * np.sum(y ** 2) and not s.at_bound[0]
-    pinned = score(x, 0.3 * x[:, 0], np.array([1.0]), np.array([2.0]))  # the data want less than physics allows
-    assert pinned.coefficients[0] == pytest.approx(1.0) and pinned.at_bound[0]
+def test_joint_solve_reads_the_model_as_a_mixture_and_recovers_the_effect_on_top():
+    """Two readings of the model (weights summing to one) and one candidate: 0.3/0.7 and 1.2 come back."""
+    readings = RNG.uniform(0.5, 2.0, (60, 2))
+    effect = RNG.uniform(0.0, 1.0, 60)
+    y = readings @ np.array([0.3, 0.7]) + 1.2 * effect + RNG.normal(0.0, 0.01, 60)
+    x = np.column_stack([readings, effect])
+    low, high = np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.5])
+    c = joint._solve(x, y, low, high, n_mix=2)
+    assert c[:2].sum() == pytest.approx(1.0, abs=1e-3)
+    assert c[:2] == pytest.approx([0.3, 0.7], abs=0.03) and c[2] == pytest.approx(1.2, abs=0.03)
+    # out of sample the effect earns its place; a column of noise does not
+    with_effect = joint._cv(x, y, low, high, 2)
+    without = joint._cv(readings, y, low[:2], high[:2], 2)
+    noise = joint._cv(np.column_stack([x, RNG.normal(0, 1, 60)]), y, np.append(low, 0.0), np.append(high, 1.5), 2)
+    assert 1.0 - with_effect / without > 0.5 and 1.0 - noise / with_effect < 0.2
+    sigma = joint._jackknife(x, y + 0.02 * np.sin(np.arange(60)), low, high, 2)
+    assert 0.0 < sigma[2] < 0.1
 
 
-def test_forward_selection_takes_the_right_one_and_leaves_noise_and_the_unphysical_out():
-    true, noise = RNG.uniform(0, 1, 51), RNG.normal(0, 1, 51)
-    y = 1.2 * true + RNG.normal(0, 0.05, 51)
-    columns = {"true": true, "noise": noise, "small": true / 3.0}  # "small" would need 3.6, past its bound
-    bounds = {"true": (0.0, 1.5), "noise": (0.0, 1.5), "small": (0.0, 1.5)}
-    selection = forward_select(columns, bounds, y, min_gain=0.2)
-    assert selection.chosen == ["true"]
-    assert selection.score.coefficients[0] == pytest.approx(1.2, abs=0.05)
-    first = {s.name: s for s in selection.steps if s.step == 1}
-    assert first["small"].at_bound and not first["small"].accepted and first["noise"].gain < 0.2
+def test_enrichment_reads_the_excess_lambda_shows_and_not_the_fuel_cut():
+    class _Lambda:
+        measured_cold_g_s = np.full(4, 1.0)
 
+        def both(self, name):  # burning rich, burning at 1, the cold phase in fuel cut, the hot one in fuel cut
+            return np.array([0.8, 1.0, 2.5, 1.0]), np.array([1.0, 1.0, 1.0, 2.5])
 
-def test_curve_fit_jackknife_is_a_real_spread():
-    t = np.linspace(0, 1, 500)
-    x = (1 - np.exp(-5 * t))[:, None]
-    y = 0.9 * x[:, 0] + 0.02 * np.sin(20 * t)
-    fit = fit_curve(x, y, np.array([0.0]), np.array([1.5]))
-    assert fit.coefficients[0] == pytest.approx(0.9, abs=0.02)
-    assert 0.0 < fit.sigma[0] < 0.05
+    assert enrichment.signature(_Lambda()) == pytest.approx([0.2, 0.0, 0.0, 0.0])
 
 
 def test_spans_find_a_bump_and_ignore_scatter():

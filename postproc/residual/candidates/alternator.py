@@ -35,4 +35,4 @@ def _reading(k: float, sigma: float) -> str:
 CANDIDATE = Candidate(
     name="alternator_recharge", label="alternator recharge", coefficient="1/eta_alt [-]", bounds=(1.0 / 0.8, 1.0 / 0.4),
     physics="(V I_cold - V I_hot) / eta_alt as crank torque on the hot map", signals=(VOLTAGE, CURRENT),
-    signature=signature, reading=_reading)
+    signature=signature, reading=_reading, evidence_bounds=(1.0 / 0.8, 1.0 / 0.4))

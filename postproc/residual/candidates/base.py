@@ -112,6 +112,12 @@ class Candidate:
     signals: tuple[str, ...]  # the recorded signals it reads
     signature: Callable[[PhasePair], np.ndarray]  # g/s per unit coefficient, per row
     reading: Callable[[float, float], str] | None = None  # the coefficient (and sigma) as a physical quantity
+    # where its own signals show its fuel directly (V x I, lambda): the coefficient's physical range then, with a
+    # least value above zero (residual/joint.py holds the candidate in every subset when that least value shows)
+    evidence_bounds: tuple[float, float] | None = None
+    # its signature is a shift of the operating points: Table 1's operating-points row already holds part of its
+    # fuel on its rows, which the joint fit reads as the model's; its share and coefficient count that part too
+    in_operating_points: bool = False
 
     def read(self, value: float, sigma: float) -> str:
         if self.reading is not None:

@@ -80,4 +80,4 @@ CANDIDATE = Candidate(
     name="tcc_inhibit", label="torque-converter slip (lock-up inhibited)", coefficient="scale on the shift [-]",
     bounds=(0.0, 1.5), physics="model at the cold (n, tau) minus at the hot (n, tau) where only the cold converter "
                                "is open", signals=(SPEED, IDLE, GEAR, VEHICLE_SPEED), signature=signature,
-    reading=lambda v, s: f"{v:.2f} +- {s:.2f} x the model's operating-point shift")
+    reading=lambda v, s: f"{v:.2f} +- {s:.2f} x the model's operating-point shift", in_operating_points=True)

@@ -30,4 +30,4 @@ CANDIDATE = Candidate(
     name="raised_idle", label="raised idle speed", coefficient="scale on the shift [-]", bounds=(0.0, 1.5),
     physics="model at the cold (n, tau) minus at the hot (n, tau) where the cold engine idles faster",
     signals=(SPEED, IDLE), signature=signature,
-    reading=lambda v, s: f"{v:.2f} +- {s:.2f} x the model's operating-point shift")
+    reading=lambda v, s: f"{v:.2f} +- {s:.2f} x the model's operating-point shift", in_operating_points=True)
