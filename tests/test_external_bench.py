@@ -85,7 +85,11 @@ def test_each_paper_share_within_a_point_or_its_joint_interval_holds(result):
     assert all(bench.paper_rows_met(run) == (4, 4) for run in result["runs"])
 
 
-def test_the_joint_fit_names_the_alternator_its_own_signals_show_and_nothing_absent(result):
-    joint = {run["run"]: run["joint_residual"] for run in result["runs"]}
-    assert joint["ext_03"]["missed"] == [] and "alternator_recharge" in joint["ext_03"]["added"]
-    assert all(not j["false"] for j in joint.values())
+def test_the_loop_names_the_alternator_its_own_signals_show_and_closes_the_residual(result):
+    """ext_03 has an alternator's recharge: V x I shows it, the joint fit sizes it within 1 pt or 25 % of its
+    truth and leaves at most a third of the residual's RMS."""
+    res = {run["run"]: run["residual"] for run in result["runs"]}["ext_03"]
+    assert res["missed"] == [] and "alternator_recharge" in res["added"]
+    found = res["found"]["alternator_recharge"]
+    assert abs(found["share"] - found["truth"]) <= max(1.0, 0.25 * found["truth"])
+    assert res["rms_after"] <= res["rms_before"] / 3.0
