@@ -5,7 +5,7 @@ selection gives a candidate that is absent (a false add if it entered) and one t
 
 Simulates FTP-75s with no undeclared effect and with each of the library's effects the simulator
 has (``daq simulate --effects``), runs the joint fit (postproc/residual/joint.py) with no bar, and
-prints every step's gain: postproc.residual.joint.ADD_BAR must lie above the absent candidates'
+prints every step's gain: postproc.residual.thresholds.ADD_BAR must lie above the absent candidates'
 gains and below the present ones'. Calibrated on the project's own simulator only: the external
 development set is for validation, never for thresholds.
 """
@@ -24,11 +24,14 @@ EFFECTS = ("none", "cold_enrichment", "alternator_recharge", "tcc_inhibit", "rai
 
 def steps(a) -> list[tuple[str, float]]:
     """(candidate, gain) of every step of the selection with no bar, beyond the forced ones."""
+    from postproc.residual.candidates import LIBRARY, PhasePair
     from postproc.residual.joint import joint_fit
+    from postproc.residual.loop import candidate_signatures
 
-    res = joint_fit(a, add_bar=1.0)
+    signatures, _ = candidate_signatures(PhasePair(a), a.bags.hot_g, LIBRARY)
+    res = joint_fit(a, signatures, {c.name: c for c in LIBRARY}, add_bar=1.0)
     cv = res.cv_error
-    chosen = min(cv, key=len)
+    chosen = res.forced
     out = []
     while True:
         bigger = [s for s in cv if len(s) == len(chosen) + 1 and set(chosen) <= set(s)]

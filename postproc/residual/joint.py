@@ -49,6 +49,7 @@ class JointFit:
     gains: dict[str, float]  # in play -> share of the held-out error it removes (against the set without it)
     forced: tuple[str, ...]
     evidence_pct: dict[str, float]  # forced -> pt its signals show at its least physical coefficient
+    cv_error: dict[tuple[str, ...], float]  # every subset -> held-out RMS, g per bin
 
 
 def scenario_rows_g_s(a: Analysis) -> dict[str, np.ndarray]:
@@ -145,4 +146,4 @@ def joint_fit(a: Analysis, signatures: dict[str, np.ndarray], by_name: dict[str,
     sigma = np.hypot(_jackknife(*d(chosen)), c - _solve(*d(chosen, free_model=False)))
     return JointFit(chosen, {n: float(c[n_mix + j]) for j, n in enumerate(chosen)},
                     {n: float(sigma[n_mix + j]) for j, n in enumerate(chosen)},
-                    dict(zip(d.names, c[:n_mix].tolist())), gains, forced, d.evidence)
+                    dict(zip(d.names, c[:n_mix].tolist())), gains, forced, d.evidence, cv)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 ADD_BAR = 0.2  # share of the held-out error one more effect must remove to enter the joint fit: between the gains
-#                absent (<= 0.00) and present (>= 0.56) candidates get on the simulator (seeds 1-3,
+#                absent (<= 0.00) and present (>= 0.36) candidates get on the simulator (seeds 1-3,
 #                benchmarks/calibrate_joint_bar.py); never set on the external set, which only validates it
 MAX_RMS_PCT = 1.0  # a residual inside both is within the paper's model's own accuracy and the bags'
 MAX_FINAL_PCT = 1.5
