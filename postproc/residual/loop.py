@@ -82,7 +82,7 @@ def close_loop(a: Analysis, min_gain: float = ADD_BAR, max_rms_pct: float = MAX_
     fit = joint_fit(a, signatures, by_name, min_gain)
     added = [_effect(a, by_name[n], signatures[n], fit) for n in fit.chosen]
     outcomes += [_outcome(by_name[n], fit, min_gain) for n in signatures]
-    notes = [o.reason for o in outcomes if o.candidate.name in fit.forced]
+    notes = [f"{o.candidate.name}: {o.reason}" for o in outcomes if o.candidate.name in fit.forced]
     held = held_off_lockup(a, pair)
     if held is not None:  # where the fit did not choose it, the part inside the row on the held-off rows
         effect, note = held
@@ -90,7 +90,7 @@ def close_loop(a: Analysis, min_gain: float = ADD_BAR, max_rms_pct: float = MAX_
             added.append(effect)
         outcomes = [o for o in outcomes if o.candidate.name != effect.candidate.name]
         outcomes.append(CandidateOutcome(effect.candidate, "added", note))
-        notes.append(note)
+        notes.append(f"{effect.candidate.name}: {note}")
     order = {c.name: i for i, c in enumerate(library)}
     outcomes.sort(key=lambda o: order[o.candidate.name])
     moved = bool(added)  # nothing added, nothing changed: Table 1's reading stands
