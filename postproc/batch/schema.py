@@ -18,7 +18,7 @@ INTERVAL_SHARES = (*EFFECTS, "operating_points")  # the shares with an interval 
 DISTANCE_SHARES = (*EFFECTS, "total", "measured")  # Analysis.per_distance's keys, without "_pct"
 CANDIDATES = tuple(c.name for c in LIBRARY)  # the residual loop's effects beyond the paper
 RESIDUAL_METRICS = ("rms_before_pct", "rms_after_pct", "final_error_before_pct", "final_error_after_pct",
-                    "drive_operating_points_pct")  # summary.json's "residual" numbers
+                    "operating_points_pct")  # summary.json's "residual" numbers
 
 
 # The round kilometres a row keeps: the report's 1..5 km and every 5 km beyond, as far as a cycle's cold test goes
