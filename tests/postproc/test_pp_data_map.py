@@ -8,6 +8,7 @@ import pytest
 from coldphase.errors import DataError
 from postproc.models.cold_phase import PhaseInputs
 from postproc.models.data_map import fit_hot_map
+from tests.helpers.engine_text import without_tables
 
 EFFECTS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware")
 
@@ -49,17 +50,6 @@ def test_the_data_map_gives_the_true_maps_shares_within_half_a_point(ftp_runs, a
     assert any("hot map fitted on the hot phase" in n for n in data_map.notes)
 
 
-def _without(engine_text: str, *tables: str) -> str:
-    """The engine file without the named [tables] (each up to the next table)."""
-    out, skip = [], False
-    for line in engine_text.splitlines():
-        if line.startswith("["):
-            skip = line.split("]")[0].strip("[") in tables
-        if not skip:
-            out.append(line)
-    return "\n".join(out) + "\n"
-
-
 def test_an_engine_file_without_a_map_falls_back_to_the_data_map_and_says_so(ftp_runs, analysis_of, tmp_path):
     """What a lab has: no [fuel_map], no [full_load]. The hot map is fitted on the hot phase by itself, each
     fallback is named in the notes and summary.json, and the shares are those of --hot-map data."""
@@ -67,7 +57,7 @@ def test_an_engine_file_without_a_map_falls_back_to_the_data_map_and_says_so(ftp
     from postproc.report.summary import summary
 
     lab = tmp_path / "lab_engine.toml"
-    lab.write_text(_without(DEFAULT_ENGINE.read_text(), "fuel_map", "full_load"))
+    lab.write_text(without_tables(DEFAULT_ENGINE.read_text(), "fuel_map", "full_load"))
     engine = load_engine(lab)
     assert engine.fuel_map is None and len(engine.fallbacks) == 2
     run = ftp_runs[25.0]

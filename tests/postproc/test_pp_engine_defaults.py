@@ -13,25 +13,16 @@ import pytest
 from coldphase.errors import EXIT_BAD_INPUT, BadInputError
 from postproc import engine_defaults
 from postproc.engine_file import DEFAULT_ENGINE, load_engine
+from tests.helpers.engine_text import without_tables
 
 SHARES = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware", "operating_points")
 LAB_LACKS = ("fuel_map", "full_load", "friction", "friction.oil", "friction.film", "spark", "valves")
 
 
-def _without(text: str, tables: tuple[str, ...]) -> str:
-    out, skip = [], False
-    for line in text.splitlines():
-        if line.startswith("["):
-            skip = line.split("]")[0].strip("[") in tables
-        if not skip:
-            out.append(line)
-    return "\n".join(out) + "\n"
-
-
 @pytest.fixture(scope="module")
 def minimal(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("lab") / "lab_engine.toml"
-    path.write_text(_without(DEFAULT_ENGINE.read_text(), LAB_LACKS))
+    path.write_text(without_tables(DEFAULT_ENGINE.read_text(), *LAB_LACKS))
     return path
 
 
@@ -86,7 +77,7 @@ def test_the_report_command_says_what_it_assumed(ftp_runs, minimal, tmp_path):
 
 def test_a_half_given_curve_is_one_line(tmp_path, ftp_runs):
     path = tmp_path / "half.toml"
-    path.write_text(_without(DEFAULT_ENGINE.read_text(), ("spark",)) + "[spark]\nretard_deg = [0, 10, 20]\n")
+    path.write_text(without_tables(DEFAULT_ENGINE.read_text(), "spark") + "[spark]\nretard_deg = [0, 10, 20]\n")
     with pytest.raises(BadInputError, match="spark: missing eta_loss"):
         load_engine(path)
     done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(ftp_runs[25.0]), "--engine", str(path),
