@@ -103,6 +103,7 @@ def test_every_sample_at_speed_exact_and_on_the_recorder_clock(ecu, a2l_db) -> N
     assert np.percentile((fast.timestamp_ns - np.array(driver.tick_wall_ns)) / 1e6, 99) < LOADED_MS
     stats = source.stats()
     assert abs(stats["clock_rate"] * speedup - 1) < 0.02  # 10x: 0.1 recorder ns per ECU ns
+    assert stats["daq_clock"]["offered"] is True and stats["daq_clock"]["pairs"] >= 1  # GET_DAQ_CLOCK in the map
     fast_stats = stats["rasters"]["10ms"]
     assert (fast_stats["samples"], fast_stats["lost"], fast_stats["ecu_non_monotonic"]) == (driver.ticks, 0, 0)
     assert fast_stats["ecu_period_ms"] == {"mean": 10.0, "std": 0.0, "min": 10.0, "max": 10.0}
@@ -206,3 +207,13 @@ def test_bad_requests_fail_before_connecting(a2l_db) -> None:
         XcpSource(XcpSourceConfig(a2l_db, "udp", [MeasureRequest("LambdaAct", "1ms")]))
     with pytest.raises(BadInputError, match="--xcp must be one of"):
         XcpSource(XcpSourceConfig(a2l_db, "usb", MEASURES))
+
+
+def test_a_slave_without_get_daq_clock_is_mapped_from_its_dtos_alone(a2l_db) -> None:
+    """GET_DAQ_CLOCK is optional: a slave that answers ERR_CMD_UNKNOWN is asked once, and recorded whole."""
+    from daq.sim.ecu.xcp_slave.protocol import GET_DAQ_CLOCK
+
+    sink, driver = _record_one_second(replace(SessionLimits.for_ethernet(), lacks=frozenset({GET_DAQ_CLOCK})), a2l_db)
+    assert check_values(sink.signals("10ms")).tolist() == list(range(driver.ticks))
+    (stats,) = sink.events("xcp_stats")
+    assert stats["daq_clock"] == {"offered": False, "pairs": 0, "best_round_trip_ms": None}

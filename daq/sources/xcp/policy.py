@@ -77,6 +77,22 @@ class CollectingPolicy(DaqOnlinePolicy):
     def has_ecu_timestamps(self) -> bool:
         return bool(self._ts_format)
 
+    @property
+    def can_place_clock_reads(self) -> bool:
+        """A GET_DAQ_CLOCK read can be put on the DTOs' time line: they carry 4-byte timestamps (a 1- or
+        2-byte counter wraps within ms, between a read and the packets around it) and one has come."""
+        return self.armed and bool(self._ts_format) and self._ts_modulus >= 1 << 32 and max(self._ts_prev) >= 0
+
+    def ecu_ns_of_clock(self, ticks: int) -> int | None:
+        """A GET_DAQ_CLOCK value on the DTOs' unwrapped ECU time: the wrap nearest the newest sample's."""
+        if not self.can_place_clock_reads:
+            return None
+        with self._lock:
+            newest = max(self._ecu_ns)
+        wrap_ns = self._ts_modulus * self._ts_ns
+        value = (ticks % self._ts_modulus) * self._ts_ns
+        return int(value + round((newest - value) / wrap_ns) * wrap_ns)
+
     def _identify(self, packet: bytes) -> tuple[int, int] | None:
         if len(packet) < self._id_size:
             return None

@@ -5,7 +5,8 @@ dynamic DAQ list per event within the limits the slave reports, starts DAQ and
 returns; a thread then hands the sink, every ``flush_interval_s``:
 
 - one ``SignalBatch`` per raster: physical values (A2L conversions), timestamps on
-  the recorder's clock (ECU time through a fitted offset + drift, ``ClockMap``);
+  the recorder's clock (ECU time through a fitted offset + drift, ``ClockMap``, with the
+  slave's GET_DAQ_CLOCK read once a second where it answers it, ``DaqClockPoller``);
 - one ``XcpDaqBatch``: the raw DTOs with receive and ECU times;
 - ``RecorderEvent``s: samples lost, connection lost, a gap after a reconnect, and
   at ``stop()`` the statistics (``xcp_stats``).
@@ -46,6 +47,7 @@ from coldphase.records import RecorderEvent, SignalBatch, XcpDaqBatch, integer_c
 from daq.sources.base import Sink
 from daq.sources.xcp.alloc import allocate
 from daq.sources.xcp.clock_map import ClockMap
+from daq.sources.xcp.daq_clock import DaqClockPoller
 from daq.sources.xcp.plan import PlannedList, check_limits, plan_lists
 from daq.sources.xcp.policy import CollectingPolicy
 from daq.sources.xcp.samples import sample_columns
@@ -128,6 +130,7 @@ class XcpSource:
         self._first_error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="xcp-source", daemon=True)
         self._clock = ClockMap(1.0 / config.time_scale)
+        self._daq_clock = DaqClockPoller()
         self._stats = [RasterStats(p.event.cycle_ns) for p in self.plan]
         self._last_ts = [np.iinfo(np.int64).min] * len(self.plan)
         self._last_sample_ns: int | None = None
@@ -172,6 +175,7 @@ class XcpSource:
             "endpoint": self.endpoint, "reconnects": self.reconnects, "unknown_packets": self.unknown_packets,
             "clock_rate": self._clock.rate, "clock_mapping_error_ms": round(self._clock.mapping_error_ns / 1e6, 4),
             "clock_max_lag_ms": round(self._clock.max_lag_ns / 1e6, 4),
+            "daq_clock": self._daq_clock.summary(),
             "rasters": {p.event.name: s.summary() for p, s in zip(self.plan, self._stats)},
         }
 
@@ -252,6 +256,7 @@ class XcpSource:
         policy.arm()
         # The ECU's clock may restart with the session; its pace does not change.
         self._clock = ClockMap(self._clock.rate if self._clock.trusted else 1.0 / self.config.time_scale)
+        self._daq_clock.new_session()
         for stats in self._stats:
             stats.new_connection()
         restart_ns = time.time_ns()
@@ -265,7 +270,7 @@ class XcpSource:
     def _pump(self, master: Master, policy: CollectingPolicy) -> str | None:
         """Flush until stop() (None) or until the slave is gone (the reason)."""
         while not self._stop.wait(self.config.flush_interval_s):
-            self._flush(policy)
+            self._flush(policy, self._daq_clock.poll(master, policy))
             if policy.session_terminated:
                 return "the ECU ended the session (EV_SESSION_TERMINATED)"
             if getattr(master.transport, "status", 1) == 0:
@@ -312,12 +317,16 @@ class XcpSource:
         self._emit(RecorderEvent(start, "xcp_gap", json.dumps(detail)))
 
     # ---- data ----------------------------------------------------------------------
-    def _flush(self, policy: CollectingPolicy) -> None:
+    def _flush(self, policy: CollectingPolicy, clock_read: tuple[int, int] | None = None) -> None:
+        """Samples and DTOs since the last flush to the sink; a GET_DAQ_CLOCK read made just before joins
+        their (ECU, receive) pairs in one refit, so the fastest of them sets the first segment's line."""
         if not policy.armed:
             return
         rows, raw = policy.drain()
         times = [(np.array([r[1] for r in lr], np.int64), np.array([r[0] for r in lr], np.int64)) for lr in rows]
         pairs = [t for t in times if len(t[0])]
+        if clock_read is not None:
+            pairs.append((np.array([clock_read[0]], np.int64), np.array([clock_read[1]], np.int64)))
         if pairs:
             self._clock.add(np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs]))
         for index, (planned, list_rows) in enumerate(zip(self.plan, rows)):

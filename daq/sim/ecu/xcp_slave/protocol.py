@@ -82,6 +82,8 @@ class SessionLimits:
     # Some slaves report MAX_DAQ as the dynamic lists allocated so far (0 before ALLOC_DAQ),
     # as the standard allows; ALLOC_DAQ still accepts up to ``max_daq``.
     max_daq_counts_allocated: bool = False
+    # Optional commands this slave lacks (ERR_CMD_UNKNOWN), as slaves we did not write may: GET_DAQ_CLOCK...
+    lacks: frozenset[int] = frozenset()
 
     @classmethod
     def for_can(cls) -> "SessionLimits":
@@ -144,7 +146,7 @@ class ProtocolSession:
         with self.lock:
             if not self.connected and command != CONNECT:
                 return []
-            handler = self._handlers.get(command)
+            handler = None if command in self.limits.lacks else self._handlers.get(command)
             if handler is None:
                 return [bytes((PID_ERR, ERR_CMD_UNKNOWN))]
             try:
