@@ -14,24 +14,28 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from pyxcp.types import XcpResponseError
+
 from daq.sources.xcp.policy import CollectingPolicy
 
 POLL_INTERVAL_S = 1.0
+UNANSWERED_LIMIT = 3  # requests without any answer before a slave that never answered is not asked again
 
 
 class DaqClockPoller:
     """Asks the slave for its DAQ clock once a second while DAQ runs, if it answers at all.
 
-    ``offered`` is None until the first request, then whether the slave answered it: a slave
-    that refuses the optional command (ERR_CMD_UNKNOWN) or cannot be placed on the DTOs'
-    time line (1- or 2-byte DTO timestamps wrap too fast to unwrap a read made between
-    packets) is not asked again; the envelope of the DTOs alone maps its clock then."""
+    ``offered`` is None until the slave answered or refused: a slave that refuses the optional
+    command (an ERR packet), or never answers it in UNANSWERED_LIMIT requests, is not asked
+    again; one whose DTO timestamps are 1 or 2 bytes (they wrap too fast to unwrap a read made
+    between packets) is not asked at all. The envelope of the DTOs alone maps its clock then."""
 
     def __init__(self, interval_s: float = POLL_INTERVAL_S) -> None:
         self.interval_s = interval_s
         self.offered: bool | None = None
         self.pairs = 0
         self.best_round_trip_ns: int | None = None
+        self._unanswered = 0
         self._next = 0.0
 
     def new_session(self) -> None:
@@ -46,10 +50,14 @@ class DaqClockPoller:
         sent = time.time_ns()
         try:
             ticks = int(master.getDaqClock().timestamp)
-        except Exception:  # pyxcp raises its response error or a timeout alike
-            if self.offered is None:
-                self.offered = False  # never answered: an optional command this slave lacks
-            return None  # answered before: a late or lost answer, the stall check decides about the slave
+        except XcpResponseError:  # ERR_CMD_UNKNOWN and the like: an optional command this slave lacks
+            self.offered = self.offered or False
+            return None
+        except Exception:  # a timeout or a lost answer: the stall check decides about the slave itself
+            self._unanswered += 1
+            if self.offered is None and self._unanswered >= UNANSWERED_LIMIT:
+                self.offered = False  # a slave that ignores the command must not hold up every flush
+            return None
         received = time.time_ns()  # the slave read its clock between sent and received
         self.offered = True
         ecu_ns = policy.ecu_ns_of_clock(ticks)
