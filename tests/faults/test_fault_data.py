@@ -172,3 +172,36 @@ def test_damaged_runs_through_the_report_are_one_line_or_a_report(base, capsys, 
               "what the intact chunks hold", "a report noting the damage, or one line with exit 3 or 5; "
               "never a traceback")
     print("damaged runs through the report:", codes, "phase lost and damage named:", named_damage)
+
+
+def _without_ecu_fuel(rasters, t0):
+    """The ECU rasters without InjFuelMassFlow (the ECU's own injector estimate)."""
+    from dataclasses import replace
+
+    out = {}
+    for key, batch in rasters.items():
+        keep = [k for k, name in enumerate(batch.names) if name != "InjFuelMassFlow"]
+        out[key] = replace(batch, names=[batch.names[k] for k in keep], values=batch.values[:, keep],
+                           units=[batch.units[k] for k in keep] if batch.units else [],
+                           exact={n: c for n, c in batch.exact.items() if n != "InjFuelMassFlow"})
+    return out
+
+
+def test_no_fuel_map_and_no_ecu_fuel_is_one_line_and_exit_5(base, capsys, fault_row, tmp_path):
+    """A lab engine file without [fuel_map] makes the report fit the hot map on the run's ECU fuel flow; a run
+    without it (no InjFuelMassFlow over XCP, no EMS_2 with the fuel counter on CAN) cannot answer."""
+    from postproc.engine_file import DEFAULT_ENGINE
+    from tests.helpers.engine_text import without_tables
+
+    lab = tmp_path / "lab_engine.toml"
+    lab.write_text(without_tables(DEFAULT_ENGINE.read_text(), "fuel_map", "full_load"))
+    path = R.rewrite(base, base.with_name("nofuel.mcap"), frames=R.drop_id(0x0D0), signals=_without_ecu_fuel)
+    code = main(["report", str(path), "--out", str(tmp_path / "report"), "--engine", str(lab)])
+    err = capsys.readouterr().err
+    assert code == EXIT_DATA, err
+    line = one_line_error(err)
+    assert "has no [fuel_map], and fitting one needs the ECU's fuel flow" in line, line
+    assert not (tmp_path / "report" / "summary.json").exists()
+    fault_row("data_no_map_no_ecu_fuel", "engine file without [fuel_map] and a run without the ECU's fuel flow "
+              "(no InjFuelMassFlow, no EMS_2 fuel counter)", 1, "-",
+              "exit 5, one line: \"…has no [fuel_map], and fitting one needs the ECU's fuel flow…\"")

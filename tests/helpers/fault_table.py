@@ -31,6 +31,7 @@ PRODUCERS = [
     "data_no_oil_tc",
     "data_open_tc",
     "data_no_xcp",
+    "data_no_map_no_ecu_fuel",
     "bags_negative",
     "bags_hot_gt_2x_cold",
     "time_backwards",
