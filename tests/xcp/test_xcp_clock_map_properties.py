@@ -30,13 +30,22 @@ def bursty_run(seed: int, period_ns: int, drift_ppm: float, loss: float, jitter_
     return ecu[keep], (leaves + delay[packet])[keep], sent[keep]
 
 
-def feed(clock: ClockMap, ecu: np.ndarray, host: np.ndarray) -> np.ndarray:
-    """Add and map flush by flush; the mapped time of every sample, in arrival order."""
+def feed(clock: ClockMap, ecu: np.ndarray, host: np.ndarray, drift_ppm: float | None = None) -> np.ndarray:
+    """Add and map flush by flush; the mapped time of every sample, in arrival order. With ``drift_ppm``,
+    a GET_DAQ_CLOCK read joins the first flush's pairs and then one flush a second, as XcpSource polls it:
+    the slave reads its clock 0.05 ms after the flush's last packet, the answer is back 0.15 ms later."""
     mapped = np.empty_like(ecu)
     flush = (host - host[0]) // FLUSH_NS
     edges = np.flatnonzero(np.diff(flush, prepend=-1, append=flush[-1] + 1))
+    due = 0
     for start, stop in zip(edges[:-1], edges[1:]):
-        clock.add(ecu[start:stop], host[start:stop])
+        add_ecu, add_host = ecu[start:stop], host[start:stop]
+        if drift_ppm is not None and host[start] >= due:
+            due = host[start] + 1_000_000_000
+            read_at = host[stop - 1] + 50_000  # the moment the slave read its clock, on the recorder's clock
+            add_ecu = np.append(add_ecu, ecu[0] + int((read_at - T0) / (1 + drift_ppm * 1e-6)))
+            add_host = np.append(add_host, read_at + 150_000)
+        clock.add(add_ecu, add_host)
         mapped[start:stop] = clock.map(ecu[start:stop])
     return mapped
 
@@ -80,25 +89,6 @@ def test_a_refit_is_joined_without_a_step() -> None:
     assert abs(after[-1] - (host[-1] - 3_000_000)) < 1_500_000  # 2 s at 0.1 %: at least half the way to the new line
 
 
-def _with_clock_reads(clock: ClockMap, ecu: np.ndarray, host: np.ndarray, drift_ppm: float) -> np.ndarray:
-    """``feed``, with a GET_DAQ_CLOCK read once the first packet is in, refitted with that flush's pairs, and
-    once a second after, as XcpSource polls it: the slave reads its clock 0.05 ms after the request, the answer is back 0.15 ms later."""
-    mapped = np.empty_like(ecu)
-    flush = (host - host[0]) // FLUSH_NS
-    edges = np.flatnonzero(np.diff(flush, prepend=-1, append=flush[-1] + 1))
-    due = 0
-    for start, stop in zip(edges[:-1], edges[1:]):
-        read_ecu, read_host = np.empty(0, np.int64), np.empty(0, np.int64)
-        if host[start] >= due:  # a packet has come: a read, added with the flush's pairs in one refit
-            due = host[start] + 1_000_000_000
-            read_at = host[stop - 1] + 50_000  # the moment the slave read its clock, on the recorder's clock
-            read_ecu = np.array([ecu[0] + int((read_at - T0) / (1 + drift_ppm * 1e-6))])
-            read_host = np.array([read_at + 150_000])
-        clock.add(np.concatenate([ecu[start:stop], read_ecu]), np.concatenate([host[start:stop], read_host]))
-        mapped[start:stop] = clock.map(ecu[start:stop])
-    return mapped
-
-
 def test_daq_clock_reads_put_a_bursty_slave_on_its_own_clock_from_the_start() -> None:
     """~90 samples per packet every ~100 ms: without GET_DAQ_CLOCK the first seconds' map sits up to ~1.5 ms
     off the slave's clock (the first packets' delay, slewed off at 0.1 %); with a read once a second it is
@@ -106,7 +96,7 @@ def test_daq_clock_reads_put_a_bursty_slave_on_its_own_clock_from_the_start() ->
     for seed in range(5):
         ecu, host, sent = bursty_run(seed, 1_100_000, 60.0, 0.05, 500_000)
         without = np.abs(feed(ClockMap(), ecu, host) - sent)[10:]
-        mapped = _with_clock_reads(ClockMap(), ecu, host, 60.0)
+        mapped = feed(ClockMap(), ecu, host, drift_ppm=60.0)
         assert np.diff(mapped).min() > 0
         with_reads = np.abs(mapped - sent)[10:]
         assert with_reads.max() < 400_000 and with_reads.max() < without.max() / 2, seed

@@ -51,7 +51,8 @@ class DaqClockPoller:
         try:
             ticks = int(master.getDaqClock().timestamp)
         except XcpResponseError:  # ERR_CMD_UNKNOWN and the like: an optional command this slave lacks
-            self.offered = self.offered or False
+            if self.offered is None:
+                self.offered = False
             return None
         except Exception:  # a timeout or a lost answer: the stall check decides about the slave itself
             self._unanswered += 1
