@@ -8,13 +8,13 @@ import shlex
 import signal
 import socket
 import sys
-import threading
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
 from coldphase.errors import EXIT_INTERRUPTED, BadInputError, DeviceError
 from coldphase.runfile.base import parse_test_toml
+from coldphase.stop_signals import SignalStop
 from daq.sources.xcp import options as xcp_options
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -90,22 +90,22 @@ def run(args: argparse.Namespace) -> int:
             if isinstance(source, CanSource):
                 source.stop()
         raise
-    stop, stopped_by = _stop_on_signals()
-    recorder = Recorder(writer, sources, FrameChecker(db, restart_s=1.0 / args.time_scale),
-                        duration_s=args.duration)
-    target = ", ".join(b.describe() for b in buses) or f"XCP {xcp.endpoint}"
-    with _view(args, target, db) as view:
-        recorder.on_tick = view.update if view is not None else None
-        try:
-            result = recorder.run(stop)
-        except DeviceError:  # an XCP slave that never answered: nothing was recorded, leave no file
-            if recorder.loop.frames_written == 0:
-                for path in (args.out, args.out.with_name(args.out.name + ".journal.mcap")):
-                    path.unlink(missing_ok=True)
-            raise
-    if not args.quiet:
-        _summary(args.out, result, stopped_by)
-    return EXIT_INTERRUPTED if stopped_by else 0
+    with SignalStop(STOP_SIGNALS) as stop:
+        recorder = Recorder(writer, sources, FrameChecker(db, restart_s=1.0 / args.time_scale),
+                            duration_s=args.duration)
+        target = ", ".join(b.describe() for b in buses) or f"XCP {xcp.endpoint}"
+        with _view(args, target, db) as view:
+            recorder.on_tick = view.update if view is not None else None
+            try:
+                result = recorder.run(stop.event)
+            except DeviceError:  # an XCP slave that never answered: nothing was recorded, leave no file
+                if recorder.loop.frames_written == 0:
+                    for path in (args.out, args.out.with_name(args.out.name + ".journal.mcap")):
+                        path.unlink(missing_ok=True)
+                raise
+        if not args.quiet:
+            _summary(args.out, result, stop.stopped_by)
+        return EXIT_INTERRUPTED if stop.stopped_by else 0
 
 
 def _buses(args: argparse.Namespace) -> tuple[list[Any], BadInputError | None]:
@@ -167,22 +167,6 @@ def _recorder_info(args: argparse.Namespace, buses: list[Any]) -> dict[str, str]
             "command": shlex.join(["daq", *sys.argv[1:]]) if sys.argv[1:2] == ["record"] else "daq record",
             "time_scale": f"{args.time_scale:g}", "host": socket.gethostname(),
             "buses": "; ".join(f"{i}: {b.describe()}" for i, b in enumerate(buses))}
-
-
-def _stop_on_signals() -> tuple[threading.Event, list[str]]:
-    """Ctrl-C, SIGTERM and SIGHUP set an event instead of raising: the recorder closes the file itself."""
-    stop = threading.Event()
-    stopped_by: list[str] = []
-
-    def handler(number: int, _frame: object) -> None:
-        if not stopped_by:
-            stopped_by.append(signal.Signals(number).name)
-        stop.set()
-
-    if threading.current_thread() is threading.main_thread():
-        for number in STOP_SIGNALS:
-            signal.signal(number, handler)
-    return stop, stopped_by
 
 
 def _view(args: argparse.Namespace, target: str, db: Any) -> Any:

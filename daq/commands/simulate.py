@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from coldphase.errors import BadInputError, DeviceError
+from coldphase.stop_signals import SignalStop
 from daq.sim.cycles import TRACES
 from daq.sim.vehicle.effects import EFFECTS
 from daq.sim.vehicle.engine import PHYSICS
@@ -143,29 +144,29 @@ def _publish(config: SimConfig, pages, args: argparse.Namespace, say) -> None:
         raise DeviceError(f"cannot open {args.interface} channel {args.channel}: {error}") from None
     memory = EcuMemory()
     slaves = []
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    try:
-        if args.xcp:
-            from daq.sim.ecu.xcp_attach import start_slaves
-            slaves = start_slaves(memory, args.xcp, host=args.xcp_host, port=args.xcp_port, bus=bus,
-                                  calibration=pages)
-        if args.start_delay > 0 and _stopped_before_daq(slaves, args.start_delay, stop):
-            return
-        sim_run = _simulate(config, pages, say)
-        _write_sidecars(sim_run, args)
-        publisher = Publisher(broadcast_frames(sim_run), ecu_samples(sim_run), bus, args.speedup, memory, slaves)
-        progress = None if args.quiet else _progress_printer()
+    with SignalStop([signal.SIGTERM]) as stopping:
+        stop = stopping.event
         try:
-            stats = publisher.run(stop=stop, progress=progress)
-        except KeyboardInterrupt:
-            stats = publisher.stats
-        say(f"\nsent {stats.frames_sent} frames in {stats.wall_s:.1f} s "
-            f"({stats.send_errors} send errors, worst lateness {stats.late_max_ms:.1f} ms)")
-    finally:
-        for slave in slaves:
-            slave.close()
-        bus.shutdown()
+            if args.xcp:
+                from daq.sim.ecu.xcp_attach import start_slaves
+                slaves = start_slaves(memory, args.xcp, host=args.xcp_host, port=args.xcp_port, bus=bus,
+                                      calibration=pages)
+            if args.start_delay > 0 and _stopped_before_daq(slaves, args.start_delay, stop):
+                return
+            sim_run = _simulate(config, pages, say)
+            _write_sidecars(sim_run, args)
+            publisher = Publisher(broadcast_frames(sim_run), ecu_samples(sim_run), bus, args.speedup, memory, slaves)
+            progress = None if args.quiet else _progress_printer()
+            try:
+                stats = publisher.run(stop=stop, progress=progress)
+            except KeyboardInterrupt:
+                stats = publisher.stats
+            say(f"\nsent {stats.frames_sent} frames in {stats.wall_s:.1f} s "
+                f"({stats.send_errors} send errors, worst lateness {stats.late_max_ms:.1f} ms)")
+        finally:
+            for slave in slaves:
+                slave.close()
+            bus.shutdown()
 
 
 def _write_sidecars(sim_run, args: argparse.Namespace) -> None:

@@ -63,23 +63,32 @@ def test_a_terminal_gets_the_live_view(tmp_path, udp_env) -> None:
     os.close(follower)
     screen = b""
     try:
-        while not out.exists():
+        started = time.monotonic() + 120
+        while not out.exists() and process.poll() is None and time.monotonic() < started:
             time.sleep(0.05)
+        assert out.exists(), f"daq record made no file (exit status {process.poll()})"
         send("faulty", 0, GROUP, udp_env)
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 30  # ends as soon as the table shows a value
         while b"EMS_EngSpeed=" not in screen and time.monotonic() < deadline:
             if select.select([leader], [], [], 0.2)[0]:
                 screen += os.read(leader, 65536)
     finally:
         process.send_signal(signal.SIGINT)
-        while process.poll() is None:
+        stopping = time.monotonic() + 60  # the recorder closes within seconds; a hang is a failure, not a wait
+        while process.poll() is None and time.monotonic() < stopping:
             if select.select([leader], [], [], 0.2)[0]:
                 try:
                     screen += os.read(leader, 65536)
                 except OSError:
                     break
-        process.wait(30)
-        os.close(leader)
+        try:
+            process.wait(max(1.0, stopping - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(30)
+            raise AssertionError("daq record did not stop within 60 s of Ctrl-C") from None
+        finally:
+            os.close(leader)
     text = screen.decode(errors="replace")
     assert "frames/s" in text and "EMS_EngSpeed=" in text and "0x555" in text
     assert "recorded 810 frames" in text and process.returncode == 130
