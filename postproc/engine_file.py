@@ -57,6 +57,9 @@ class WallNode:
     heat_k_per_kj: float  # K the walls gain per kJ of fuel burned
     to_coolant_per_s: float  # conductance to the coolant over the heat capacity, 1/s
     to_oil_per_s: float
+    # eq. 10's own heat: walls below their hot temperature draw UA (T_hot - T_w) wholly, not the fuel's share of it
+    cold_draw_per_s: float = 0.0
+    hot_wall_degc: float = 0.0  # the dyno's hot wall temperature that draw is counted from
 
 
 @dataclass(frozen=True)
@@ -286,7 +289,9 @@ def _wall_node(heat: dict[str, Any]) -> WallNode | None:
         return None
     return WallNode(_number(wall, "heat_k_per_kj", "heat.wall", 0.0, 1.0),
                     _number(wall, "to_coolant_per_s", "heat.wall", 0.0, 1.0),
-                    _number(wall, "to_oil_per_s", "heat.wall", 0.0, 1.0))
+                    _number(wall, "to_oil_per_s", "heat.wall", 0.0, 1.0),
+                    _optional(wall, "cold_draw_per_s", "heat.wall", 0.0, 1.0, 0.0),
+                    _optional(wall, "hot_wall_degc", "heat.wall", 20.0, 200.0, 0.0))
 
 
 def _optional(table: dict[str, Any], key: str, where: str, low: float, high: float, default: float) -> float:

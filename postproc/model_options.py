@@ -11,7 +11,7 @@ import argparse
 from dataclasses import fields
 
 from postproc.choices import (EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, HOT_MAPS, UA_HEAT_FLOWS,
-                              WALL_TEMPERATURES)
+                              WALL_CHOICES)
 from postproc.models.options import ModelOptions
 
 
@@ -27,10 +27,12 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                    help="oil temperature of eq. 2: the sump (the paper) or the engine file's film estimate")
     p.add_argument("--evo-loss", choices=EVO_LOSSES, default="linear",
                    help="early-EVO loss: the paper's 1 - d_evvt/180, or the polytropic expansion work lost")
-    p.add_argument("--wall-temperature", choices=WALL_TEMPERATURES, default="coolant",
+    p.add_argument("--wall-temperature", choices=WALL_CHOICES, default="auto",
                    help="wall temperature of eq. 10: the coolant (the paper), a cylinder-head thermocouple on "
                         "TC_Ch2, or the engine file's wall node driven by coolant, oil and fuel ([heat.wall], "
-                        "fitted by fit-friction); the walls lead the coolant while the engine warms")
+                        "fitted by fit-friction); the walls lead the coolant while the engine warms. auto "
+                        "(default): the head where it reads, else the wall node where the engine file has one, "
+                        "else the coolant")
     p.add_argument("--hot-map", choices=HOT_MAPS, default="engine",
                    help="the hot fuel map: the engine file's [fuel_map], or one fitted on the hot phase's own running "
                         "(Willans lines per speed band from the ECU's fuel flow; its slopes' error in the intervals)")

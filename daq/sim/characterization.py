@@ -35,7 +35,8 @@ def _vogel_nu_mm2_s(t_degc: float) -> float:
 # What `postproc fit-friction` fits on `daq simulate --cycle dyno` (head thermocouple on TC_Ch2), as the lab
 # would: the node is a reduced model of the simulator's thermal network, not one of its parameters
 # (tests/beyond/test_wall_temperature.py checks the two agree).
-WALL_NODE = (0.01631, 0.04265, 0.00476)  # heat_k_per_kj, to_coolant_per_s, to_oil_per_s
+WALL_NODE = (0.008341, 0.02195, 0.001631, 0.003931, 102.9)  # heat_k_per_kj, to_coolant_per_s, to_oil_per_s,
+#                                                            cold_draw_per_s, hot_wall_degc
 
 
 def characterization_toml(p: EngineParams | None = None, physics: tuple[str, ...] = ()) -> str:
@@ -126,6 +127,8 @@ def _spark_valves_heat(p: EngineParams, mbt_shift: float) -> list[str]:
         f"heat_k_per_kj = {WALL_NODE[0]:.6g}",
         f"to_coolant_per_s = {WALL_NODE[1]:.6g}",
         f"to_oil_per_s = {WALL_NODE[2]:.6g}",
+        f"cold_draw_per_s = {WALL_NODE[3]:.6g}  # eq. 10's draw of walls below the dyno's hot wall",
+        f"hot_wall_degc = {WALL_NODE[4]:.6g}",
         "",
     ]
 

@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         w = fit.wall_node
         print(f"  wall node (eq. 10 --wall-temperature estimate): follows {fit.wall_channel} within "
               f"{fit.wall_node_rms_k:.2f} K rms; engine file, [heat.wall]: heat_k_per_kj = {w.heat_k_per_kj:.4g}, "
-              f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}")
+              f"to_coolant_per_s = {w.to_coolant_per_s:.4g}, to_oil_per_s = {w.to_oil_per_s:.4g}, "
+              f"cold_draw_per_s = {w.cold_draw_per_s:.4g}, hot_wall_degc = {w.hot_wall_degc:.4g}")
     if fit.alternatives:  # postproc/fits/dyno_ridge.py: what the warm-up cannot tell apart
         from postproc.fits.dyno_ridge import toml_lines
         alts = fit.alternatives

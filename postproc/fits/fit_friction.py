@@ -283,7 +283,7 @@ def fit_friction(run_path: str | Path, engine_path: str | Path | None = None, wa
     node, node_rms = None, None
     if wall_channel != names.COOLANT:  # the walls measured: the node that estimates them from coolant and fuel
         node, node_rms = fit_wall_node(data.wall_degc, data.fuel_g_s / G_PER_KG * engine.lhv_j_per_kg,
-                                       data.coolant_degc, data.oil_degc, DT_S)
+                                       data.coolant_degc, data.oil_degc, DT_S, float(np.median(data.wall_degc[data.hot])))
     alts = dyno_ridge.alternatives(data.fuel_g_s, data.speed_rpm, data.torque_nm, data.oil_degc, data.coolant_degc,
                                    data.hot, engine) if wall_channel == names.COOLANT else []
     report("done", 1.0)

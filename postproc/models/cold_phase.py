@@ -13,7 +13,7 @@ and reported as its own row, never added to the paper's total.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -77,6 +77,15 @@ def wall_temperatures(cold: PhaseInputs, hot: PhaseInputs) -> tuple[str, ...]:
                  if getattr(cold, field) is not None and getattr(hot, field) is not None)
 
 
+def with_walls_chosen(options: ModelOptions, cold: PhaseInputs, hot: PhaseInputs) -> ModelOptions:
+    """``wall_temperature`` "auto" made concrete: the walls where both phases know them (a head
+    thermocouple, measured, before the wall node, estimated), else the coolant (the paper's)."""
+    if options.wall_temperature != "auto":
+        return options
+    known = wall_temperatures(cold, hot)
+    return replace(options, wall_temperature=next(w for w in ("head", "estimate", "coolant") if w in known))
+
+
 def _check_walls(cold: PhaseInputs, hot: PhaseInputs, wall_temperature: str) -> None:
     """A wall temperature the phases do not read is a data error, said in one line."""
     if wall_temperature == "head" and (cold.head_degc is None or hot.head_degc is None):
@@ -122,13 +131,15 @@ def run_model(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
     instead of the sump; ``evo_loss`` "polytropic" the expansion work lost (models/evo.py);
     ``wall_temperature`` "head" gives eq. 10 the head thermocouple instead of the coolant
     (the walls warm ahead of the coolant, and run hotter than it in the hot phase), "estimate"
-    the wall node of models/wall_estimate.py; ``viscous_fraction`` overrides the engine file's;
+    the wall node of models/wall_estimate.py, "auto" the first of these the run has
+    (with_walls_chosen); ``viscous_fraction`` overrides the engine file's;
     ``ua_heat_flow`` "cycle" moves UA from the dyno's fuel flow to the cycle's (models/hardware.py).
     The operating-points row takes the cold torque less the share of the lubricant's extra torque
     the ECU's torque shows (models/torque_friction.py; ``torque_friction_share`` fixes it).
     The engine file's oil datasheet and cold MBT shift are always used (absent, they are the paper's).
     """
     cold, hot, dt_s = inputs.cold, inputs.hot, inputs.dt_s
+    options = with_walls_chosen(options, cold, hot)
     _check_walls(cold, hot, options.wall_temperature)
     i = engine.viscosity_exponent if options.viscosity_exponent is None else options.viscosity_exponent
     ua = engine.ua_w_per_k if options.ua_w_per_k is None else options.ua_w_per_k

@@ -14,19 +14,20 @@ from typing import Any
 
 from coldphase.errors import BadInputError
 from postproc.choices import (EVO_LOSSES, EVO_REFERENCES, FRICTION_TEMPERATURES, HOT_MAPS, UA_HEAT_FLOWS,
-                              WALL_TEMPERATURES)
+                              WALL_CHOICES)
 
 
 @dataclass(frozen=True)
 class ModelOptions:
-    """The defaults are the paper's form; ``None`` overrides take the engine file's value."""
+    """The defaults are the paper's form, but for eq. 10's wall temperature (the walls where the run
+    knows them: they lead the coolant); ``None`` overrides take the engine file's value."""
 
     viscosity_exponent: float | None = None  # eq. 2's i
     ua_w_per_k: float | None = None  # eq. 10's UA
     evo_reference: str = "engine"  # hot EVO: the engine file's evo_hot_deg, or the hot phase's measured
     friction_temperature: str = "sump"  # eq. 2's oil temperature: the sump or the film estimate
     evo_loss: str = "linear"  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
-    wall_temperature: str = "coolant"  # eq. 10's: the coolant, a head thermocouple, the wall node's estimate
+    wall_temperature: str = "auto"  # eq. 10's: the coolant, a head thermocouple, the wall node, or the best read
     viscous_fraction: float | None = None  # share of hot friction that scales with viscosity (fit-motoring's)
     hot_map: str = "engine"  # the engine file's fuel map, or "data": fitted on the hot phase (models/data_map.py)
     ua_heat_flow: str = "cycle"  # eq. 10's UA at the cycle's heat flow (needs the engine file's ua_fuel_g_per_s)
@@ -44,7 +45,7 @@ class ModelOptions:
         for what, value, allowed in (("EVO reference", self.evo_reference, EVO_REFERENCES),
                                      ("friction temperature", self.friction_temperature, FRICTION_TEMPERATURES),
                                      ("EVO loss", self.evo_loss, EVO_LOSSES),
-                                     ("wall temperature", self.wall_temperature, WALL_TEMPERATURES),
+                                     ("wall temperature", self.wall_temperature, WALL_CHOICES),
                                      ("hot map", self.hot_map, HOT_MAPS),
                                      ("UA heat flow", self.ua_heat_flow, UA_HEAT_FLOWS)):
             if value not in allowed:

@@ -21,7 +21,7 @@ from coldphase.errors import DataError
 from postproc import names
 from postproc.choices import EVO_LOSSES, FRICTION_TEMPERATURES
 from postproc.engine_file import EngineData, load_engine
-from postproc.models.cold_phase import ModelInputs, PhaseInputs, run_model, wall_temperatures
+from postproc.models.cold_phase import ModelInputs, PhaseInputs, run_model, wall_temperatures, with_walls_chosen
 from postproc.models.data_map import DataMap, fit_hot_map
 from postproc.pipeline.stabilised import Stabilised, joined, stabilised
 from postproc.models.options import ModelOptions
@@ -86,6 +86,7 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
                          phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
     engine = _measured_evo(engine, inputs.hot)
+    options = with_walls_chosen(options, inputs.cold, inputs.hot)
     engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path,
                                 lambda: stabilised(cold_file, found.cold_phase, found.cycle, inputs.hot, engine, density))
     with _naming_file(cold_path):

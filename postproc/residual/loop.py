@@ -83,6 +83,9 @@ def close_loop(a: Analysis, min_gain: float = ADD_BAR, max_rms_pct: float = MAX_
     added = [_effect(a, by_name[n], signatures[n], fit) for n in fit.chosen]
     outcomes += [_outcome(by_name[n], fit, min_gain) for n in signatures]
     notes = [f"{o.candidate.name}: {o.reason}" for o in outcomes if o.candidate.name in fit.forced]
+    if fit.chosen:  # a candidate the run cannot test leaves its fuel to whichever look-alike was tested
+        notes += [f"{o.candidate.name} could not be tested ({o.reason}): {', '.join(fit.chosen)} may stand in part "
+                  f"for it" for o in outcomes if o.status == "not recorded"]
     held = held_off_lockup(a, pair)
     if held is not None:  # where the fit did not choose it, the part inside the row on the held-off rows
         effect, note = held

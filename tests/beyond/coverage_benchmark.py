@@ -1,6 +1,6 @@
 """Coverage of the share intervals over seeds: how often [lo, hi] holds the simulator's true share.
 
-    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall coolant|head|estimate]   (in the repo's .venv)
+    python tests/beyond/coverage_benchmark.py [--seeds 20] [--rich] [--wall auto|coolant|head|estimate]   (in the repo's .venv)
 
 --rich: the simulated engine with every richer physics option on, analysed with its own
 engine file, the film temperature and the polytropic EVO loss. Per-distance rows (Fig. 8) are
@@ -59,7 +59,7 @@ def one(seed: int, rich: bool, wall: str, root: str) -> dict[str, tuple[float, f
     return out
 
 
-def coverage(seeds: range, rich: bool, wall: str = "coolant", workers: int = 2,
+def coverage(seeds: range, rich: bool, wall: str = "auto", workers: int = 2,
              verbose: bool = False) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as root:
         (Path(root) / "engine_rich.toml").write_text(characterization_toml(physics=PHYSICS))
@@ -85,8 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=20)
     p.add_argument("--rich", action="store_true")
-    p.add_argument("--wall", choices=("coolant", "head", "estimate"), default="coolant",
-                   help="eq. 10's wall temperature (head: with a head thermocouple on TC_Ch2)")
+    p.add_argument("--wall", choices=("auto", "coolant", "head", "estimate"), default="auto",
+                   help="eq. 10's wall temperature (head: with a head thermocouple on TC_Ch2; auto, the "
+                        "report's default: the wall node of the engine file)")
     p.add_argument("--verbose", action="store_true", help="every seed's (lo, share, hi, truth)")
     args = p.parse_args(argv)
     cov = coverage(range(1, args.seeds + 1), args.rich, args.wall, verbose=args.verbose)

@@ -48,7 +48,9 @@ def test_every_share_within_a_point_of_the_truth_where_the_paper_form_misses(sim
 
 def test_with_the_richer_physics_off_results_equal_the_paper_form(sim_run, analysis_of, paper_engine):
     path = sim_run()
-    ours, paper = analysis_of(path).shares_pct(), analysis_of(path, engine_path=paper_engine).shares_pct()
+    # On the coolant: the paper-form file has no wall node, which the default would otherwise use
+    ours = analysis_of(path, wall_temperature="coolant").shares_pct()
+    paper = analysis_of(path, engine_path=paper_engine).shares_pct()
     for key in (*EFFECTS, "model_total", "operating_points"):
         assert ours[key] == pytest.approx(paper[key], abs=0.01), key
 

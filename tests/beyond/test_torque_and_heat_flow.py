@@ -56,7 +56,7 @@ def test_ua_moves_with_the_cycles_fuel_flow_to_the_power_of_woschnis_exponent():
     assert hardware.heat_flow_factor(cold, hot, engine, "cycle") == pytest.approx(0.5 ** 0.8)
     assert hardware.heat_flow_factor(cold, hot, engine, "fuel") == pytest.approx(0.5)
     assert hardware.heat_flow_factor(cold, hot, engine, "dyno") == pytest.approx(1.0)
-    options = ModelOptions()
+    options = ModelOptions(wall_temperature="coolant")
     assert hardware.moves_ua(engine, options)
     assert not hardware.moves_ua(engine, replace(options, wall_temperature="head"))
     assert not hardware.moves_ua(SimpleNamespace(ua_fuel_g_per_s=None), options)

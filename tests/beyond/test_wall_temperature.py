@@ -4,8 +4,8 @@ With eq. 10 on the coolant (the paper) the hardware share reads ~0.9 point below
 truth. The simulated lab can keep its dyno head thermocouple on TC_Ch2 for the drive
 (``head_thermocouple``): on the head the share lands within 0.25 point. Without one, the wall
 node fitted on the dyno warm-up (engine file ``[heat.wall]``) estimates the walls from coolant,
-oil and fuel: within 0.5 point. Wiring the thermocouple changes nothing unless it is chosen,
-and choosing what the run or the engine file lacks is one line and exit 5.
+oil and fuel: within 0.5 point. By default eq. 10 takes the best of these the run has, and
+choosing what the run or the engine file lacks is one line and exit 5.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run,
     run = sim_run(head_thermocouple=True, physics=physics)
     kw = options_for(physics)
     truth = truth_of(run)["share_pct"]["engine_hardware"]
-    on_coolant = analysis_of(run, **kw).shares_pct()["engine_hardware"]
+    on_coolant = analysis_of(run, wall_temperature="coolant", **kw).shares_pct()["engine_hardware"]
     on_head = analysis_of(run, wall_temperature="head", **kw)
     assert truth - on_coolant > 0.6  # the paper's form: the walls lead the coolant
     assert on_head.shares_pct()["engine_hardware"] == pytest.approx(truth, abs=0.25)
@@ -43,10 +43,15 @@ def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run,
     assert "engine hardware with wall temperature = coolant (side by side)" in rows
 
 
-def test_a_wired_thermocouple_changes_nothing_unless_chosen(sim_run, analysis_of):
-    plain = analysis_of(sim_run()).shares_pct()
-    wired = analysis_of(sim_run(head_thermocouple=True)).shares_pct()
-    assert {e: wired[e] for e in EFFECTS} == {e: plain[e] for e in EFFECTS}
+def test_by_default_eq_10_takes_the_head_then_the_wall_node_then_the_coolant(sim_run, analysis_of, tmp_path):
+    plain, wired = sim_run(), sim_run(head_thermocouple=True)
+    no_node = tmp_path / "no_wall.toml"
+    no_node.write_text(characterization_toml().split("[heat.wall]")[0])
+    for run, engine, walls in ((wired, None, "head"), (plain, None, "estimate"), (plain, no_node, "coolant")):
+        default = analysis_of(run, engine_path=engine)
+        chosen = analysis_of(run, engine_path=engine, wall_temperature=walls)
+        assert default.model.options.wall_temperature == walls
+        assert {e: default.shares_pct()[e] for e in EFFECTS} == {e: chosen.shares_pct()[e] for e in EFFECTS}
 
 
 def test_the_head_without_a_head_thermocouple_is_one_line_and_exit_5(sim_run, tmp_path):
@@ -65,7 +70,7 @@ def test_the_wall_estimate_brings_the_hardware_share_near_the_truth(sim_run, ana
     run = sim_run(physics=physics, ambient_degc=ambient_degc)
     kw = options_for(physics)
     truth = truth_of(run)["share_pct"]["engine_hardware"]
-    on_coolant = analysis_of(run, **kw).shares_pct()["engine_hardware"]
+    on_coolant = analysis_of(run, wall_temperature="coolant", **kw).shares_pct()["engine_hardware"]
     estimated = analysis_of(run, wall_temperature="estimate", **kw)
     share = estimated.shares_pct()["engine_hardware"]
     assert abs(share - truth) < 0.5 < truth - on_coolant
@@ -77,10 +82,11 @@ def test_the_engine_files_wall_node_is_what_fit_friction_finds_on_the_dyno(tmp_p
     dyno = tmp_path / "dyno.mcap"
     write_run(simulate(SimConfig(cycle="dyno")), dyno)
     fit = fit_friction(dyno)
-    assert fit.wall_channel == "TC_Ch2" and fit.wall_node_rms_k < 0.5  # one node follows the head within 0.5 K
+    assert fit.wall_channel == "TC_Ch2" and fit.wall_node_rms_k < 0.1  # one node follows the head within 0.1 K
     node = load_engine().wall_node
-    assert (fit.wall_node.heat_k_per_kj, fit.wall_node.to_coolant_per_s, fit.wall_node.to_oil_per_s) == \
-        pytest.approx((node.heat_k_per_kj, node.to_coolant_per_s, node.to_oil_per_s), rel=0.01)
+    fields = ("heat_k_per_kj", "to_coolant_per_s", "to_oil_per_s", "cold_draw_per_s", "hot_wall_degc")
+    assert [getattr(fit.wall_node, f) for f in fields] == pytest.approx([getattr(node, f) for f in fields], rel=0.01)
+    assert node.cold_draw_per_s > 0.1 * node.to_coolant_per_s  # eq. 10's draw of the cold walls is no rounding error
 
 
 def test_the_estimate_without_a_wall_node_is_one_line_and_exit_5(sim_run, tmp_path):

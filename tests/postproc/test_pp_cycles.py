@@ -87,9 +87,10 @@ def test_the_report_follows_the_cycle(wltc, analysis_of, tmp_path):
 
 
 def _within_the_truth(a, truth: dict) -> None:
-    """As on FTP-75 at 25 degC: the map-read effects within half a point, the hardware share (eq. 10 on the
-    coolant, 0.85 pt low at 25 degC) within its interval."""
-    for effect in ("lubricant", "catalyst_ignition", "catalyst_evvt"):
+    """Issue 17's bar: every paper effect within half a point of the truth, eq. 10 on the wall node (the
+    default where the engine file has one; on the coolant the hardware share reads 0.5-1.1 pt low)."""
+    assert a.model.options.wall_temperature == "estimate"
+    for effect in EFFECTS:
         assert a.shares_pct()[effect] == pytest.approx(truth["share_pct"][effect], abs=0.5), effect
     lo, hi = a.intervals_pct["engine_hardware"]
     assert lo <= truth["share_pct"]["engine_hardware"] <= hi
@@ -100,7 +101,6 @@ def test_ftp75_at_minus_7_degc_follows_the_truth(runs_dir, analysis_of, truth_of
     a, truth = analysis_of(path), truth_of(path)
     assert a.driven_cycle.name == "ftp75"
     _within_the_truth(a, truth)
-    assert a.shares_pct()["engine_hardware"] == pytest.approx(truth["share_pct"]["engine_hardware"], abs=1.0)
     assert truth["increase_pct"] > 25.0  # far colder than the 25 degC start
 
 

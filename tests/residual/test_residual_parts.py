@@ -95,14 +95,19 @@ def test_lockup_map_is_read_off_the_hot_phase():
     assert lockup[3] == pytest.approx(30.0, abs=0.2) and lockup[4] == pytest.approx(36.0, abs=0.2)
 
 
-def test_a_missing_signal_takes_its_candidate_out_and_the_residual_stays_unexplained(matrix_analysis):
+def test_a_missing_signal_takes_its_candidate_out_and_says_what_may_stand_for_it(matrix_analysis):
+    """Without LambdaAct the enrichment cannot be tested: its fuel stays unexplained, or a look-alike
+    (transmission drag also fades as the engine warms) takes part of it, and the loop says so."""
     a = matrix_analysis("seed1_25C", "cold_enrichment")
     blind = replace(a, cold=a.cold.drop(columns="LambdaAct"), hot=a.hot.drop(columns="LambdaAct"))
     result = close_loop(blind)
     outcome = {o.candidate.name: o for o in result.outcomes}["cold_enrichment"]
     assert outcome.status == "not recorded" and "LambdaAct" in outcome.reason
-    assert result.added == [] and result.unexplained
-    assert result.shape and "0-" in result.shape[1]
+    if result.added:
+        assert any(n.startswith("cold_enrichment could not be tested") and "may stand in part for it" in n
+                   for n in result.notes)
+    else:
+        assert result.unexplained and result.shape and "0-" in result.shape[1]
 
 
 def test_no_ecu_fuel_means_no_residual_in_one_sentence(matrix_analysis):

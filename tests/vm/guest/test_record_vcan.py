@@ -162,6 +162,10 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
         # a few thousand frames of the drive prove the separate process, order and bytes as well as 20,000
         n_sim = _simulate_for_a_while(out, until_bytes=50_000, wait_s=480)
         assert n_sim > 2_000
+        # The FD set's EMS_1 frames count from 0: after a silence longer than the checker's restart
+        # window (0.5 s at --time-scale 2) that is a restarted ECU, within it frames lost. The silence
+        # is the test's to make, not the simulator's exit time (CI once sent the set within 0.5 s).
+        time.sleep(1.5)
         bus = can.Bus(interface="socketcan", channel=CHANNEL, fd=True)
         try:
             for message in fd_frames:
@@ -180,7 +184,8 @@ def test_simulated_us06_fd_frames_and_outages_on_vcan0(tmp_path):
     n_fd = len(fd_frames)
     assert_same_frames(run.frames.take(slice(0, n_sim)), us06.take(slice(0, n_sim)))
     assert_same_frames(run.frames.take(slice(n_sim, n_sim + n_fd)), as_batch(fd_frames))
-    assert all(m["frames_lost"] == m["checksum_failures"] == 0 for m in run.quality["messages"].values())
+    lossy = {k: m for k, m in run.quality["messages"].items() if m["frames_lost"] or m["checksum_failures"]}
+    assert not lossy, lossy
 
     # 2. kernel receive times on the Unix epoch, taken during this test (not the sender's clock)
     stamps = run.frames.timestamp_ns
