@@ -85,8 +85,7 @@ def analyse(run_path: str | Path, engine_path: str | Path | None = None, *, hot_
     cold_ecu, hot_ecu = ecu_fuel(cold, density, DT_S), ecu_fuel(hot, density, DT_S)
     inputs = ModelInputs(phase_inputs(cold, engine, cold_ecu, bags.cold_g),
                          phase_inputs(hot, engine, hot_ecu, bags.hot_g), bags.hot_g, DT_S)
-    engine = _measured_evo(engine, inputs.hot)
-    options = with_walls_chosen(options, inputs.cold, inputs.hot)
+    engine, options = _measured_evo(engine, inputs.hot), with_walls_chosen(options, inputs.cold, inputs.hot)
     engine, data_map = _hot_map(options, engine, inputs, hot_ecu, hot_path,
                                 lambda: stabilised(cold_file, found.cold_phase, found.cycle, inputs.hot, engine, density))
     with _naming_file(cold_path):
