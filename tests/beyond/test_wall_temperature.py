@@ -22,6 +22,7 @@ from daq.sim.simulator import SimConfig, simulate
 from postproc.engine_file import load_engine
 from postproc.fits.fit_friction import fit_friction
 from postproc.models.cold_phase import EFFECTS
+from postproc.report.summary import summary
 
 @pytest.mark.parametrize("physics", [(), PHYSICS], ids=["paper physics", "rich physics"])
 def test_the_head_thermocouple_brings_the_hardware_share_onto_the_truth(sim_run, analysis_of, truth_of, options_for,
@@ -51,6 +52,7 @@ def test_by_default_eq_10_takes_the_head_then_the_wall_node_then_the_coolant(sim
         default = analysis_of(run, engine_path=engine)
         chosen = analysis_of(run, engine_path=engine, wall_temperature=walls)
         assert default.model.options.wall_temperature == walls
+        assert summary(default)["model"]["options"]["wall_temperature"] == walls  # the report says which
         assert {e: default.shares_pct()[e] for e in EFFECTS} == {e: chosen.shares_pct()[e] for e in EFFECTS}
 
 
