@@ -8,7 +8,8 @@ from __future__ import annotations
 
 FRICTION_TEMPERATURES = ("sump", "film")  # which oil temperature eq. 2 takes (engine_file.film_degc)
 WALL_TEMPERATURES = ("coolant", "head", "estimate")  # eq. 10's: the paper's, a head thermocouple, the wall node
-# "auto": the walls where the run knows them (the head, else the wall node), else the coolant
+# "auto": the first of these the run has: the walls measured, the walls estimated, the paper's coolant
+WALL_PREFERENCE = ("head", "estimate", "coolant")
 WALL_CHOICES = ("auto", *WALL_TEMPERATURES)
 EVO_LOSSES = ("linear", "polytropic")  # early EVO: the paper's 1 - d_evvt/180, or the polytropic work lost
 HOT_MAPS = ("engine", "data")  # the hot fuel map: the engine file's [fuel_map], or fitted on the hot phase's running

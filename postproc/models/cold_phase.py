@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from coldphase.errors import DataError
-from postproc.choices import WALL_TEMPERATURES
+from postproc.choices import WALL_PREFERENCE, WALL_TEMPERATURES
 from postproc.engine_file import EngineData
 from postproc.models import catalyst, evo, hardware, hot_map, lubricant, operating_points
 from postproc.models.options import ModelOptions
@@ -83,7 +83,7 @@ def with_walls_chosen(options: ModelOptions, cold: PhaseInputs, hot: PhaseInputs
     if options.wall_temperature != "auto":
         return options
     known = wall_temperatures(cold, hot)
-    return replace(options, wall_temperature=next(w for w in ("head", "estimate", "coolant") if w in known))
+    return replace(options, wall_temperature=next(w for w in WALL_PREFERENCE if w in known))
 
 
 def _check_walls(cold: PhaseInputs, hot: PhaseInputs, wall_temperature: str) -> None:
