@@ -2,10 +2,13 @@
 
 For the data in ``<repo>/../shared/data/external`` (or ``$COLDPHASE_EXTERNAL_DATA``; README there):
 
-1. the engine file from the lab's ``engine.json`` (postproc/lab_engine.py; the oil's datasheet
-   from ``engine.json`` or the data's README);
-2. ``postproc fit-friction dyno_warmup.mf4 --channels docs/channels/dyno-bench.toml`` for i,
-   its sigma and UA, written into the engine file;
+1. the engine file from the lab's ``engine.json`` (``python -m postproc.lab_engine``; the oil's
+   datasheet and the TCU's lock-up rule from ``engine.json`` or the data's README);
+2. ``postproc fit-friction dyno_warmup.mf4 --channels docs/channels/dyno-bench.toml --write-engine``
+   writes every reading of the fit (i, its sigma, UA, the dyno's fuel flow, the ridge readings)
+   into the engine file: the README's lab workflow, as subprocesses; ``--engine-variant`` then
+   keeps a deliberately thin copy of it (``ua-i``: i and UA only; ``disp-fuel-ua``: displacement,
+   fuel and UA only) to measure coverage with what a lab may hand over;
 3. ``postproc report`` and ``postproc residual`` on each ``ext_NN.mf4`` (subprocesses, as a
    user runs them), read back from summary.json and ``--json``;
 4. per run: each share against the truth's one-at-a-time share, its interval and whether the
@@ -20,7 +23,8 @@ lock-up held off in cold gearbox oil (cold_lockup), an inhibited lock-up where p
 (tcc_inhibit) and the two drivers' differences (driver_trace_difference_g); that sum is its truth.
 The one-at-a-time shares do not add up (interaction_g), so no row can be closer than that allows.
 
-    python benchmarks/bench_external.py [--runs ext_01,ext_03] [--json OUT] [--keep DIR] [-- REPORT_OPTIONS...]
+    python benchmarks/bench_external.py [--runs ext_01,ext_03] [--engine-variant full|ua-i|disp-fuel-ua]
+        [--json OUT] [--keep DIR] [-- REPORT_OPTIONS...]
 
 e.g. ``-- --evo-loss polytropic --friction-temperature film``. Exit 0 whatever the numbers
 (it measures); 5 when the data are missing.
@@ -94,33 +98,74 @@ class Setup:
     notes: list[str] = field(default_factory=list)
 
 
-def make_engine(data: Path, work: Path) -> Setup:
-    """engine.json -> engine file; fit-friction on the dyno warm-up through the bench's channel map; i, sigma
-    and UA written in (as a lab pastes them), even when the fit sits on a bound (then said so)."""
-    sys.path.insert(0, str(ROOT))
-    from postproc.lab_engine import convert_file
+def _lab_cli(*args: str | Path) -> subprocess.CompletedProcess:
+    """``python -m postproc.lab_engine ...`` as a user runs it."""
+    return subprocess.run([sys.executable, "-m", "postproc.lab_engine", *map(str, args)], capture_output=True,
+                          text=True, cwd=ROOT)
 
+
+def lab_commands(data: Path, work: Path) -> tuple[list[str | Path], list[str | Path]]:
+    """The README's first two lab-workflow commands (convert, fit), with what the data's README declares: the
+    converter's arguments and fit-friction's (the third, report, is ``run_one``'s)."""
     lab = json.loads((data / "engine.json").read_text())
-    oil = oil_datasheet(data, lab)
-    kw = {"oil_nu40": oil[0], "oil_nu100": oil[1]} if oil else {}
-    lockup = lockup_calibration(data, lab)
-    if lockup is not None:
-        kw["lockup_min_oil_degc"] = lockup
-    first = convert_file(data / "engine.json", work / "engine_placeholders.toml", **kw)
-    fit_json = work / "fit.json"
-    fit = _cli("fit-friction", data / "dyno_warmup.mf4", "--engine", first, "--channels", BENCH_MAP,
-               "--json", fit_json, "--quiet", "--force")
-    if not fit_json.exists():
+    convert: list[str | Path] = [data / "engine.json", "--out", work / "lab.toml"]
+    if (oil := oil_datasheet(data, lab)) is not None:
+        convert += ["--oil-nu40", f"{oil[0]:g}", "--oil-nu100", f"{oil[1]:g}"]
+    if (lockup := lockup_calibration(data, lab)) is not None:
+        convert += ["--lockup-min-oil-degc", f"{lockup:g}"]
+    fit: list[str | Path] = ["fit-friction", data / "dyno_warmup.mf4", "--engine", work / "lab.toml", "--channels",
+                             BENCH_MAP, "--write-engine", work / "engine.toml", "--json", work / "fit.json",
+                             "--quiet", "--force"]
+    return convert, fit
+
+
+def make_engine(data: Path, work: Path, variant: str = "full") -> Setup:
+    """engine.json -> engine file, then fit-friction on the dyno warm-up through the bench's channel map writing
+    its readings in (``--write-engine``; on a bound too, marked there): the README's commands, as subprocesses.
+    A thin ``variant`` then keeps only what such a file has (``thin_engine``)."""
+    convert, fit_args = lab_commands(data, work)
+    converted = _lab_cli(*convert)
+    if converted.returncode != 0:
+        raise SystemExit(f"bench_external: lab_engine failed: {converted.stderr.strip()}")
+    fit = _cli(*fit_args)
+    if not (work / "engine.toml").exists():
         raise SystemExit(f"bench_external: fit-friction failed: {fit.stderr.strip()}")
-    result = json.loads(fit_json.read_text())
-    engine = convert_file(data / "engine.json", work / "engine.toml", **kw,
-                          viscosity_exponent=result["viscosity_exponent"],
-                          viscosity_exponent_sigma=max(result["viscosity_exponent_sigma"], 1e-4),
-                          ua_w_per_k=result["ua_w_per_k"], alternatives=result.get("alternatives"),
-                          ua_fuel_g_per_s=result.get("hot_fuel_g_s"))
+    result = json.loads((work / "fit.json").read_text())
+    engine = work / "engine.toml" if variant == "full" else thin_engine(work / "engine.toml", variant)
+    oil = oil_datasheet(data, json.loads((data / "engine.json").read_text()))
     notes = [] if oil else ["no oil datasheet found: the paper's SAE 5W40"]
-    notes += [] if lockup is not None else ["no lock-up calibration found: a cold lock-up rule reads as tcc_inhibit"]
+    notes += [] if "--lockup-min-oil-degc" in convert else \
+        ["no lock-up calibration found: a cold lock-up rule reads as tcc_inhibit"]
+    notes.append(f"engine variant {variant}: {VARIANTS[variant]}")
     return Setup(engine, result, fit.returncode, oil, notes)
+
+
+# What a thin engine file keeps: (table, key) pairs, a key of None keeping the whole table.
+VARIANTS = {"full": "every reading fit-friction wrote and the lab's whole characterization",
+            "ua-i": "the lab's characterization with i and UA only (no sigma of i, no UA operating point, no ridge "
+                    "readings, no wall node)",
+            "disp-fuel-ua": "[engine], [fuel] and [heat] ua_w_per_k only"}
+UA_I_DROPPED = (("friction", "viscosity_exponent_sigma"), ("friction", "dyno_alternatives"),
+                ("heat", "ua_fuel_g_per_s"), ("heat", "wall"))
+
+
+def thin_engine(full: Path, variant: str) -> Path:
+    """A deliberately thin copy of the full engine file: coverage measured with what a lab may hand over."""
+    import tomlkit
+
+    doc = tomlkit.parse(full.read_text())
+    if variant == "ua-i":
+        for table, key in UA_I_DROPPED:
+            if key in doc.get(table, {}):
+                del doc[table][key]
+    elif variant == "disp-fuel-ua":
+        ua = doc["heat"]["ua_w_per_k"]
+        for table in [t for t in doc if t not in ("engine", "fuel")]:
+            del doc[table]
+        doc["heat"] = {"ua_w_per_k": ua}
+    out = full.with_name(f"engine-{variant}.toml")
+    out.write_text(f"# bench_external.py --engine-variant {variant}: {VARIANTS[variant]}\n" + tomlkit.dumps(doc))
+    return out
 
 
 def _truth_op(truth: dict) -> float:
@@ -130,10 +175,15 @@ def _truth_op(truth: dict) -> float:
         + 100.0 * truth.get("driver_trace_difference_g", 0.0) / hot_g
 
 
+def report_command(run: Path, engine: Path, out: Path, options: list[str]) -> list[str | Path]:
+    """The README's third lab-workflow command: the report of one run with the engine file."""
+    return ["report", run, "--engine", engine, "--out", out, "--quiet", "--force", *options]
+
+
 def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
     """Report and residual on one run, compared with its truth."""
     out = work / run.stem
-    rep = _cli("report", run, "--engine", engine, "--out", out, "--quiet", "--force", *options)
+    rep = _cli(*report_command(run, engine, out, options))
     res_json = work / f"{run.stem}.residual.json"
     res = _cli("residual", run, "--engine", engine, "--json", res_json, "--quiet", "--force", *options)
     truth = json.loads(run.with_name(run.stem + ".truth.json").read_text())
@@ -278,6 +328,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", help="comma-separated run names (default: every ext_NN.mf4)")
     p.add_argument("--json", type=Path, help="write the results as JSON")
     p.add_argument("--keep", type=Path, help="keep the engine file, reports and residual JSON here")
+    p.add_argument("--engine-variant", choices=sorted(VARIANTS), default="full",
+                   help="full (default), or a deliberately thin engine file: ua-i (i and UA only), disp-fuel-ua "
+                        "(displacement, fuel and UA only)")
     args = p.parse_args(own)
     data = data_dir()
     if not (data / "engine.json").exists():
@@ -290,11 +343,12 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = args.keep or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
-        setup = make_engine(data, work)
+        setup = make_engine(data, work, args.engine_variant)
         results = [run_one(run, setup.engine, work, options) for run in runs]
         summary = print_report(setup, results, options)
     if args.json:
-        args.json.write_text(json.dumps({"fit": setup.fit, "options": options, "runs": results,
+        args.json.write_text(json.dumps({"fit": setup.fit, "engine_variant": args.engine_variant,
+                                         "options": options, "runs": results,
                                          "summary": summary}, indent=1, default=str))
     return 0
 

@@ -2,6 +2,7 @@
 
     python -m postproc.lab_engine engine.json --out engine.toml [--oil-nu40 46 --oil-nu100 8.8]
         [--evo-hot-deg D] [--viscosity-exponent I --viscosity-exponent-sigma S --ua W_PER_K]
+        [--lockup-min-oil-degc T]
 
 The lab's layout (one JSON object): ``displacement_m3``, ``lhv_j_per_kg``, ``fuel``,
 ``idle_speed_hot_rpm``, ``test_conditions`` (coolant and oil of the map), ``fuel_map``
@@ -11,8 +12,9 @@ subtracted) and ``spark_retard_efficiency`` (fuel(MBT) / fuel(retarded) against 
 
 What the layout does not hold comes from the command line, or is a documented placeholder
 the report's later steps replace: i and UA from ``postproc fit-friction`` (fit with the
-placeholder file, then written in with ``--viscosity-exponent/--ua``), the warm EVO from
-the lab's cam timing (or the hot phase's measured ExhValveOpen, ``--evo-reference hot``).
+placeholder file: ``--write-engine ENGINE.toml`` writes them and every other reading of the fit
+into a copy of it; or by hand with ``--viscosity-exponent/--ua``), the warm EVO from the lab's cam
+timing (or the hot phase's measured ExhValveOpen, ``--evo-reference hot``).
 """
 
 from __future__ import annotations
@@ -75,8 +77,6 @@ class Additions:
     viscosity_exponent: float | None = None
     viscosity_exponent_sigma: float | None = None
     ua_w_per_k: float | None = None
-    alternatives: tuple[dict, ...] = ()  # fit-friction's fits the warm-up does not rule out
-    ua_fuel_g_per_s: float | None = None
     lockup_min_oil_degc: float | None = None
 
 
@@ -84,7 +84,7 @@ def engine_toml(lab: dict[str, Any], added: Additions = Additions(), name: str =
     """The engine file's text for the lab's characterization ``lab``."""
     oil_nu40, oil_nu100, evo_hot_deg = added.oil_nu40, added.oil_nu100, added.evo_hot_deg
     viscosity_exponent, viscosity_exponent_sigma = added.viscosity_exponent, added.viscosity_exponent_sigma
-    ua_w_per_k, ua_fuel_g_per_s = added.ua_w_per_k, added.ua_fuel_g_per_s
+    ua_w_per_k = added.ua_w_per_k
     lockup_min_oil_degc = added.lockup_min_oil_degc
     fmap = _get(lab, "fuel_map")
     speed = np.asarray(_get(fmap, "speed_rpm"), float)
@@ -124,11 +124,6 @@ def engine_toml(lab: dict[str, Any], added: Additions = Additions(), name: str =
               + ("  # PLACEHOLDER: the lab's cam timing, or report --evo-reference hot" if evo_hot_deg is None else ""),
               "", "[heat]", f"ua_w_per_k = {PLACEHOLDER_UA_W_PER_K if ua_w_per_k is None else ua_w_per_k:.6g}"
               + ("  # PLACEHOLDER until postproc fit-friction" if ua_w_per_k is None else "")]
-    if ua_fuel_g_per_s is not None:
-        lines.append(f"ua_fuel_g_per_s = {ua_fuel_g_per_s:.6g}  # the dyno's fuel flow where UA was fitted")
-    for alt in added.alternatives:  # fit-friction's fits the warm-up does not rule out (postproc/fits/dyno_ridge.py)
-        lines += ["", "[[friction.dyno_alternatives]]",
-                  *[f"{k} = {float(alt[k]):.6g}" for k in ("film_coolant_weight", "viscosity_exponent", "ua_w_per_k")]]
     if lockup_min_oil_degc is not None:  # the TCU's calibration: lock-up waits for warmer gearbox oil
         lines += ["", "[transmission]", f"lockup_min_oil_degc = {lockup_min_oil_degc:.6g}"]
     return "\n".join(lines) + "\n"
@@ -145,8 +140,7 @@ def convert_file(src: Path, out: Path, **options: Any) -> Path:
         raise BadInputError(f"lab engine file {src}: not readable JSON: {error}") from None
     if not isinstance(lab, dict):
         raise BadInputError(f"lab engine file {src}: not a JSON object")
-    fields: dict[str, Any] = {**options, "alternatives": tuple(options.get("alternatives") or ())}
-    added = Additions(**fields)
+    added = Additions(**options)
     out.write_text(engine_toml(lab, added, name=str(lab.get("description", src.stem))[:60]))
     load_engine(out)
     return out
