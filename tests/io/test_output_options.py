@@ -20,6 +20,8 @@ CASES = {
     "postproc residual --json": ("postproc.cli", ["residual", "{run}", "--json", "{out}"], "residual.json"),
     "postproc residual --csv": ("postproc.cli", ["residual", "{run}", "--csv", "{out}"], "residual.csv"),
     "postproc fit-friction --json": ("postproc.cli", ["fit-friction", "{run}", "--json", "{out}"], "fit.json"),
+    "postproc fit-friction --write-engine": ("postproc.cli", ["fit-friction", "{run}", "--write-engine", "{out}"],
+                                             "engine.toml"),
     "postproc fit-motoring --json": ("postproc.cli", ["fit-motoring", "{run}", "--json", "{out}"], "fit.json"),
     "daq recover --out": ("daq.cli", ["recover", "{run}", "--out", "{out}"], "rebuilt.mcap"),
     "daq calibrate --save": ("daq.cli", ["calibrate", "--a2l", str(A2L), "--xcp", "udp", "--save", "{out}"],
