@@ -86,6 +86,14 @@ class EngineParams:
     # Amplitudes of the cold-start effects raised_idle and cold_enrichment (daq/sim/vehicle/effects.py).
     idle_raise_cold_rpm: float = 380.0
     cold_enrich_factor: float = 0.10
+    # gearbox_oil_drag: the gearbox's spin loss at 80 degC ATF, growing with the ATF's viscosity to this power
+    # (a fluid and an exponent of the simulator's own, not the residual loop's candidate's).
+    gearbox_drag_warm_nm: float = 2.5
+    gearbox_drag_exponent: float = 0.6
+    # post_injection (outside the residual loop's library): a late injection after the main one while the
+    # catalyst heats, this share of the main fuel, for this long after a cold start (its end ramped).
+    post_injection_fraction: float = 0.05
+    post_injection_s: float = 90.0
     # ECU's injector-based fuel estimate: reads low, as real ones do.
     injector_estimate_bias: float = -0.032
     injector_estimate_noise: float = 0.004

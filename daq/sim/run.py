@@ -22,7 +22,7 @@ MOTORING_CYCLE = "motoring"  # daq.sim.procedures.motoring: fuel cut, conditione
 # Per-step fuel with effects added in this order (the paper's, then the optional effects); the last
 # one is what the car burns.
 TRUTH_STAGES = ("hot_map", "lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware",
-                "alternator_recharge", "exhaust_heater", "cold_enrichment")
+                "alternator_recharge", "gearbox_oil_drag", "exhaust_heater", "post_injection", "cold_enrichment")
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from coldphase.dbc_option import add_dbc_option
 from coldphase.errors import BadInputError, DataError, DiskFullError
 from coldphase.output_options import add_force, refuse_existing
 from postproc.model_options import add_model_options, model_options
-from postproc.residual.thresholds import ADD_BAR, MAX_FINAL_PCT, MAX_RMS_PCT, LoopOptions
+from postproc.residual.thresholds import ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_RMS_PCT, LoopOptions
 
 if TYPE_CHECKING:
     from postproc.residual.result import ResidualResult
@@ -47,6 +47,12 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                         f"(default {MAX_RMS_PCT:g})")
     p.add_argument("--max-final", type=float, default=MAX_FINAL_PCT, metavar="PT",
                    help=f"end-of-phase residual left above which it is unexplained (default {MAX_FINAL_PCT:g})")
+    p.add_argument("--max-absorbed", type=float, default=MAX_ABSORBED_PCT, metavar="PT",
+                   help="points of the cold excess the model's fitted readings may take beyond the central reading "
+                        f"before an effect outside the library is suspected (default {MAX_ABSORBED_PCT:g})")
+    p.add_argument("--max-drift", type=float, default=MAX_DRIFT, metavar="X",
+                   help="drift of what is left (its cumulative's largest excursion in units of its noise) above "
+                        f"which an effect outside the library is suspected (default {MAX_DRIFT:g})")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the result (summary.json's 'residual')")
     p.add_argument("--csv", type=Path, metavar="FILE", help="also write the residual curves per row")
     add_force(p, "--json and --csv")
@@ -57,7 +63,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 def _check(args: argparse.Namespace) -> None:
     if not 0.0 < args.min_gain < 1.0:
         raise BadInputError("--min-gain must be between 0 and 1 (a share of the out-of-sample error)")
-    for name in ("max_rms", "max_final"):
+    for name in ("max_rms", "max_final", "max_absorbed", "max_drift"):
         if not getattr(args, name) > 0.0:
             raise BadInputError(f"--{name.replace('_', '-')} must be positive (points of the hot bag)")
 
@@ -68,10 +74,11 @@ def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
           f"end of phase {before.final_pct:+.2f} -> {after.final_pct:+.2f} pt")
     print(f"  of which Table 1's operating-points row {r.operating_points_pct:+.2f} pt (the joint fit reads it as the "
           "model's)")
-    if r.added:
-        top = sorted(r.reading.items(), key=lambda kv: -kv[1])[:3]
-        print("  its reading, fitted with the effects: " + ", ".join(f"{k} {v:.2f}" for k, v in top if v > 1e-3)
-              + "; rows then " + ", ".join(f"{k} {v:+.2f}" for k, v in r.reading_shares_pct.items()) + " pt")
+    top = sorted(r.reading.items(), key=lambda kv: -kv[1])[:3]
+    print("  its reading, fitted with the effects: " + ", ".join(f"{k} {v:.2f}" for k, v in top if v > 1e-3)
+          + "; rows then " + ", ".join(f"{k} {v:+.2f}" for k, v in r.reading_shares_pct.items()) + " pt")
+    print(f"  the readings took {r.absorbed_pct:+.2f} pt beyond the central one (bar {r.max_absorbed_pct:g}); what is "
+          f"left drifts {r.drift:.2f} x its noise (bar {r.max_drift:g})")
     for note in r.notes:
         print(f"  evidence: {note}")
     for e in r.added:
@@ -81,7 +88,9 @@ def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
         if o.status != "added":
             print(f"  - {o.candidate.name}: {o.status}: {o.reason}")
     print("unexplained residual:" if r.unexplained else "explained: what is left is within the tolerances "
-          f"({r.max_rms_pct:g} pt RMS, {r.max_final_pct:g} pt at the end)")
+          f"({r.max_rms_pct:g} pt RMS, {r.max_final_pct:g} pt at the end) and the readings within their bar")
+    for sentence in r.absorbed_where:
+        print(f"  the readings moved: {sentence}")
     for sentence in r.shape:
         print(f"  {sentence}")
     print("Table 1 with the loop's effects:")
@@ -101,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
     refuse_existing([args.json, args.csv], args.force)
     config = AnalysisConfig(engine_path=args.engine, hot_path=args.hot, channel_map=channels.map_at(args.channels),
                             dbc=dbcs.checked(args.dbc),
-                            options=model_options(args), loop=LoopOptions(args.min_gain, args.max_rms, args.max_final))
+                            options=model_options(args), loop=LoopOptions(args.min_gain, args.max_rms, args.max_final,
+                                                                     args.max_absorbed, args.max_drift))
     with progress_bar(not args.quiet) as report:
         outcome = analyse(args.run, config, progress=report)
         result = outcome.residual

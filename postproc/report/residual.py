@@ -23,7 +23,8 @@ def _key(r: ResidualResult) -> str:
     added = ", ".join(e.candidate.label for e in r.added) or "nothing"
     items = [("residual RMS", f"{before.rms_pct:.2f} &rarr; {after.rms_pct:.2f} pt"),
              ("end of phase", f"{before.final_pct:+.2f} &rarr; {after.final_pct:+.2f} pt"),
-             ("added", escape(added)), ("verdict", "unexplained residual" if r.unexplained else "explained")]
+             ("added", escape(added)), ("readings took", f"{r.absorbed_pct:+.2f} pt"),
+             ("verdict", "unexplained residual" if r.unexplained else "explained")]
     return '<div class="key">' + "".join(f"<div>{k}<b>{v}</b></div>" for k, v in items) + "</div>"
 
 
@@ -45,9 +46,7 @@ def _candidates(r: ResidualResult) -> str:
 
 
 def _evidence(r: ResidualResult) -> str:
-    if not r.added:
-        return ""
-    items = "".join(f"<li>{escape(n)}</li>" for n in r.notes)
+    items = "".join(f"<li>{escape(n)}</li>" for n in r.notes + [f"the readings moved: {s}" for s in r.absorbed_where])
     shares = ", ".join(f"{escape(k)} {v:+.2f}" for k, v in r.reading_shares_pct.items())
     return (f"<p>Table 1's rows under the model's reading fitted with the effects: {shares} pt.</p>"
             + (f"<ul>{items}</ul>" if items else ""))
@@ -78,7 +77,9 @@ def section(o: Outcome) -> str:
     shape = "".join(f"<li>{escape(s)}</li>" for s in r.shape)
     verdict = (f"<p><b>The residual is not explained.</b></p><ul>{shape}</ul>" if r.unexplained else
                f"<p>What is left is within the tolerances ({r.max_rms_pct:g} pt RMS, {r.max_final_pct:g} pt at the end "
-               "of the phase): the paper's model's own accuracy and the bags'.</p>")
+               "of the phase): the paper's model's own accuracy and the bags'; the model's readings took "
+               f"{r.absorbed_pct:+.2f} pt, within the {r.max_absorbed_pct:g} pt runs without an effect outside the "
+               f"library need, and what is left drifts {r.drift:.2f} x its noise (bar {r.max_drift:g}).</p>")
     return f"""{head}
 {_key(r)}
 {verdict}

@@ -54,6 +54,8 @@ class JointFit:
     forced: tuple[str, ...]
     evidence_pct: dict[str, float]  # forced -> pt its signals show at its least physical coefficient
     cv_error: dict[tuple[str, ...], float]  # every subset -> held-out RMS, g per bin
+    design: Design | None = None  # the binned columns, for the profile of a coefficient (residual/separable.py)
+    profiled: tuple[str, ...] = ()  # in because the bins reject its absence, though it gains less than the bar
 
 
 def scenario_rows_g_s(a: LoopFacts) -> dict[str, np.ndarray]:
@@ -71,7 +73,7 @@ def reading_shares_pct(a: LoopFacts, weights: dict[str, float]) -> dict[str, flo
             for k in KEYS}
 
 
-def _solve(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: int) -> np.ndarray:
+def solve(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: int) -> np.ndarray:
     row = np.zeros((1, x.shape[1]))
     row[0, :n_mix] = SUM_WEIGHT
     return lsq_linear(np.vstack([x, row]), np.concatenate([y, [SUM_WEIGHT]]), bounds=(low, high),
@@ -83,18 +85,18 @@ def _cv(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: 
     err = []
     for k in np.unique(folds):
         test = folds == k
-        err.append((y[test] - x[test] @ _solve(x[~test], y[~test], low, high, n_mix)) ** 2)
+        err.append((y[test] - x[test] @ solve(x[~test], y[~test], low, high, n_mix)) ** 2)
     return float(np.sqrt(np.mean(np.concatenate(err))))
 
 
 def _jackknife(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: int) -> np.ndarray:
     blocks = np.arange(y.size) * JACKKNIFE_BLOCKS // y.size
-    leave_out = np.array([_solve(x[blocks != b], y[blocks != b], low, high, n_mix) for b in range(JACKKNIFE_BLOCKS)])
+    leave_out = np.array([solve(x[blocks != b], y[blocks != b], low, high, n_mix) for b in range(JACKKNIFE_BLOCKS)])
     n = JACKKNIFE_BLOCKS
     return np.sqrt((n - 1) / n * np.sum((leave_out - leave_out.mean(axis=0)) ** 2, axis=0))
 
 
-class _Design:
+class Design:
     """The binned columns: the model's readings, then the candidates of a subset with their bounds."""
 
     def __init__(self, a: LoopFacts, signatures: dict[str, np.ndarray], by_name: dict[str, Candidate]) -> None:
@@ -131,13 +133,14 @@ class _Design:
 
 
 def joint_fit(a: LoopFacts, signatures: dict[str, np.ndarray], by_name: dict[str, Candidate],
-              add_bar: float) -> JointFit:
-    """Candidates and the model's own readings fitted together; every subset scored out of sample."""
-    d = _Design(a, signatures, by_name)
+              add_bar: float, profiled: tuple[str, ...] = ()) -> JointFit:
+    """Candidates and the model's own readings fitted together; every subset scored out of sample. ``profiled``:
+    candidates whose absence the bins reject (residual/separable.py), in from the start beside the forced ones."""
+    d = Design(a, signatures, by_name)
     in_play = tuple(signatures)
     forced = tuple(n for n in in_play if n in d.evidence)
     cv = {s: _cv(*d(s)) for k in range(len(in_play) + 1) for s in itertools.combinations(in_play, k)}
-    chosen = forced
+    chosen = tuple(n for n in in_play if n in forced or n in profiled)
     while True:  # grow from the forced set: the best superset by one, if it clears the bar
         bigger = [s for s in cv if len(s) == len(chosen) + 1 and set(chosen) <= set(s)]
         if not bigger or cv[min(bigger, key=cv.__getitem__)] > (1.0 - add_bar) * cv[chosen]:
@@ -148,9 +151,10 @@ def joint_fit(a: LoopFacts, signatures: dict[str, np.ndarray], by_name: dict[str
         with_n = tuple(m for m in in_play if m in chosen or m == n)
         without = tuple(m for m in with_n if m != n)
         gains[n] = 1.0 - cv[with_n] / cv[without] if cv[without] > 0 else 0.0
-    c = _solve(*d(chosen))
+    c = solve(*d(chosen))
     n_mix = len(d.names)
-    sigma = np.hypot(_jackknife(*d(chosen)), c - _solve(*d(chosen, free_model=False)))
+    sigma = np.hypot(_jackknife(*d(chosen)), c - solve(*d(chosen, free_model=False)))
     return JointFit(chosen, {n: float(c[n_mix + j]) for j, n in enumerate(chosen)},
                     {n: float(sigma[n_mix + j]) for j, n in enumerate(chosen)},
-                    dict(zip(d.names, c[:n_mix].tolist())), gains, forced, d.evidence, cv)
+                    dict(zip(d.names, c[:n_mix].tolist())), gains, forced, d.evidence, cv, d,
+                    tuple(n for n in profiled if n in chosen))

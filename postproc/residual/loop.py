@@ -18,7 +18,8 @@ from postproc.residual.curve import operating_points_g_s, residual_of
 from postproc.residual.held_off import held_off_lockup
 from postproc.residual.joint import CHOSEN, JointFit, joint_fit, reading_shares_pct, scenario_rows_g_s
 from postproc.residual.result import AddedEffect, CandidateOutcome, ResidualResult
-from postproc.residual.shape import describe
+from postproc.residual.separable import profile
+from postproc.residual.shape import describe, moved_spans
 from postproc.residual.facts import LoopFacts
 from postproc.residual.thresholds import LoopOptions
 
@@ -48,6 +49,10 @@ def _outcome(c: Candidate, fit: JointFit, add_bar: float) -> CandidateOutcome:
     if c.name in fit.forced:
         return CandidateOutcome(c, "added", f"its own signals show it: at its least physical coefficient it moves "
                                             f"the curve by {fit.evidence_pct[c.name]:.2f} pt (in every subset)")
+    if c.name in fit.profiled:
+        return CandidateOutcome(c, "added", f"the bins reject its absence (held at its lower bound, their squared "
+                                            f"error rises beyond chi-square 95 %), though it removes only "
+                                            f"{gain * 100:.0f} % of the held-out error (the bar {add_bar * 100:.0f} %)")
     if c.name in fit.chosen:
         return CandidateOutcome(c, "added", f"removes {gain * 100:.0f} % of the held-out error the others leave "
                                             f"(needs {add_bar * 100:.0f} %)")
@@ -55,10 +60,15 @@ def _outcome(c: Candidate, fit: JointFit, add_bar: float) -> CandidateOutcome:
                                             f"leaves (needs {add_bar * 100:.0f} %), fitted with the model's readings")
 
 
+def _reading_move_g_s(a: LoopFacts, weights: dict[str, float]) -> np.ndarray:
+    """The joint fit's reading of the model minus Table 1's central one (both with their operating points), per row."""
+    rows = scenario_rows_g_s(a)
+    return sum(w * rows[n] for n, w in weights.items()) - rows[CHOSEN]
+
+
 def _model_shift_g_s(a: LoopFacts, weights: dict[str, float]) -> np.ndarray:
     """The joint fit's reading of the model (with its operating-points row) minus the paper's rows, per row."""
-    rows = scenario_rows_g_s(a)
-    return sum(w * rows[n] for n, w in weights.items()) - rows[CHOSEN] + operating_points_g_s(a)
+    return _reading_move_g_s(a, weights) + operating_points_g_s(a)
 
 
 def _effect(a: LoopFacts, c: Candidate, signature: np.ndarray, fit: JointFit) -> AddedEffect:
@@ -83,9 +93,18 @@ def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[C
     signatures, outcomes = candidate_signatures(pair, a.bags.hot_g, library)
     by_name = {c.name: c for c in library}
     fit = joint_fit(a, signatures, by_name, min_gain)
+    # the bins reject its absence though it gains too little out of sample: in, by its profile (not a shift of the
+    # operating points, whose fuel the model's operating-points row holds, so its absence is never rejected)
+    rejected_absent = tuple(n for n in signatures if n not in fit.chosen and not by_name[n].in_operating_points
+                            and profile(a, fit, n).separable)
+    if rejected_absent:
+        fit = joint_fit(a, signatures, by_name, min_gain, profiled=rejected_absent)
     added = [_effect(a, by_name[n], signatures[n], fit) for n in fit.chosen]
+    added = [e if e.candidate.name in fit.forced else
+             replace(e, separability=profile(a, fit, e.candidate.name, e.in_row_pct)) for e in added]
     outcomes += [_outcome(by_name[n], fit, min_gain) for n in signatures]
     notes = [f"{o.candidate.name}: {o.reason}" for o in outcomes if o.candidate.name in fit.forced]
+    notes += [e.separability.sentence(e.candidate.name) for e in added if e.separability is not None]
     if fit.chosen:  # a candidate the run cannot test leaves its fuel to whichever look-alike was tested
         notes += [f"{o.candidate.name} could not be tested ({o.reason}): {', '.join(fit.chosen)} may stand in part "
                   f"for it" for o in outcomes if o.status == "not recorded"]
@@ -99,11 +118,18 @@ def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[C
         notes.append(f"{effect.candidate.name}: {note}")
     order = {c.name: i for i, c in enumerate(library)}
     outcomes.sort(key=lambda o: order[o.candidate.name])
-    moved = bool(added)  # nothing added, nothing changed: Table 1's reading stands
-    shift = _model_shift_g_s(a, fit.weights) if moved else np.zeros_like(residual.flow_g_s)
-    reading = fit.weights if moved else {CHOSEN: 1.0}
-    result = ResidualResult(residual=residual, operating_points_g_s=operating_points_g_s(a), model_shift_g_s=shift,
-                            added=added, outcomes=outcomes, gains=fit.gains, min_gain=min_gain,
-                            max_rms_pct=loop.max_rms_pct, max_final_pct=loop.max_final_pct, reading=reading,
-                            reading_shares_pct=reading_shares_pct(a, reading), notes=notes)
+    # one rule with or without a candidate: the readings are always the fitted ones (issue 30)
+    result = ResidualResult(residual=residual, operating_points_g_s=operating_points_g_s(a),
+                            model_shift_g_s=_model_shift_g_s(a, fit.weights), added=added, outcomes=outcomes,
+                            gains=fit.gains, min_gain=min_gain, max_rms_pct=loop.max_rms_pct,
+                            max_final_pct=loop.max_final_pct, max_absorbed_pct=loop.max_absorbed_pct,
+                            max_drift=loop.max_drift,
+                            reading=fit.weights, reading_shares_pct=reading_shares_pct(a, fit.weights),
+                            central_shares_pct=reading_shares_pct(a, {CHOSEN: 1.0}), notes=notes)
+    if result.outside_library:  # what entered without signals of its own that show its fuel may stand for it
+        notes = notes + [result.absorbed_sentence()] + [
+            f"{e.candidate.name} entered without signals that show its fuel by themselves: it may stand in part for "
+            f"the effect outside the library" for e in added if e.candidate.name not in fit.forced]
+        result = replace(result, notes=notes,
+                         absorbed_where=moved_spans(a, _reading_move_g_s(a, fit.weights)))
     return replace(result, shape=describe(a, result)) if result.unexplained else result

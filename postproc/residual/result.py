@@ -2,8 +2,10 @@
 
 "Before" is the paper's model as the report's Table 1 has it (Fig. 7: the operating-points row is
 not in it), "after" the model under the reading the joint fit chose (``joint``: its open readings
-with their operating-points rows) with the effects it let in; nothing added, nothing changed. Shares are in
-points of the hot bag, the unit of Table 1.
+with their operating-points rows, fitted whether or not a candidate enters) with the effects it let in.
+One verdict for every run: unexplained when what is left exceeds the tolerances, or when the readings
+had to move further from Table 1's central one than runs without an effect outside the library need
+(``absorbed_pct``). Shares are in points of the hot bag, the unit of Table 1.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import pandas as pd
 from postproc.residual.candidates import Candidate
 from postproc.residual.curve import Residual
 from postproc.residual.bins import bin_grams, bin_starts
+from postproc.residual.separable import Separability
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -27,6 +30,18 @@ class AddedEffect:
     share_pct: float  # of the hot bag: the points it adds to the cold-phase penalty
     share_sigma_pct: float
     in_row_pct: float = 0.0  # of share_pct, what is already in the operating-points row (a lock-up held off)
+    separability: Separability | None = None  # its profile, for one without direct evidence (residual/separable.py)
+
+    def pair_entry(self) -> dict:
+        """summary.json's interval and, where the data cannot tell it from a look-alike, the pair's sum."""
+        s = self.separability
+        if s is None:
+            return {}
+        out: dict = {"share_interval_pct": [round(v, 4) for v in s.share_interval_pct], "separable": s.separable}
+        if not s.separable and s.joint_interval_pct is not None and s.joint_pct is not None:
+            out |= {"not_separable_from": s.partner, "joint_share_pct": round(s.joint_pct, 4),
+                    "joint_interval_pct": [round(v, 4) for v in s.joint_interval_pct]}
+        return out
 
     @property
     def reading(self) -> str:
@@ -65,8 +80,12 @@ class ResidualResult:
     min_gain: float
     max_rms_pct: float
     max_final_pct: float
+    max_absorbed_pct: float = float("inf")
+    max_drift: float = float("inf")
     reading: dict[str, float] = field(default_factory=dict)  # scenario -> weight in the model's reading
     reading_shares_pct: dict[str, float] = field(default_factory=dict)  # Table 1's rows under that reading
+    central_shares_pct: dict[str, float] = field(default_factory=dict)  # the same rows under Table 1's own reading
+    absorbed_where: list[str] = field(default_factory=list)  # when and at which operating points the readings moved
     notes: list[str] = field(default_factory=list)  # direct evidence (joint.py, loop.py)
     shape: list[str] = field(default_factory=list)  # sentences on what is left, when something is
 
@@ -88,10 +107,56 @@ class ResidualResult:
         return float(self.residual.cumulative_pct(self.operating_points_g_s)[-1])
 
     @property
-    def unexplained(self) -> bool:
-        """Something is left that the paper's model and the added effects do not account for."""
+    def absorbed_terms_pct(self) -> dict[str, float]:
+        """Each row of Table 1 under the fitted reading minus under the central one, points of the hot bag."""
+        return {k: v - self.central_shares_pct.get(k, v) for k, v in self.reading_shares_pct.items()}
+
+    @property
+    def absorbed_pct(self) -> float:
+        """Points of the cold excess the model's readings took beyond the central reading."""
+        return float(sum(self.absorbed_terms_pct.values()))
+
+    @property
+    def absorbed(self) -> bool:
+        """The readings moved further than runs without an effect outside the library need."""
+        return abs(self.absorbed_pct) > self.max_absorbed_pct
+
+    @property
+    def drift(self) -> float:
+        """How far what is left strays from noise: the largest excursion of its cumulative over the bins, in units
+        of the bins' own scatter times the square root of their number (a CUSUM; the scatter from bin-to-bin
+        differences, which a slow shape does not inflate). Noise stays near 1 or below; a shape the model's readings
+        and the effects cannot follow (an effect outside the library) drives it up."""
+        bins = bin_grams(self.after_g_s, self.residual.dt_s)
+        scatter = float(np.std(np.diff(bins))) / np.sqrt(2.0) if bins.size > 2 else 0.0
+        return float(np.abs(np.cumsum(bins)).max() / (scatter * np.sqrt(bins.size))) if scatter > 0 else 0.0
+
+    @property
+    def left_over(self) -> bool:
         after = self.after
         return after.rms_pct > self.max_rms_pct or abs(after.final_pct) > self.max_final_pct
+
+    @property
+    def outside_library(self) -> bool:
+        """What the readings took or what is left is more than runs without an effect outside the library show."""
+        return self.absorbed or self.drift > self.max_drift
+
+    @property
+    def unexplained(self) -> bool:
+        """Something is left that the model's fitted reading and the added effects do not account for, or the
+        reading had to move too far to account for it: the same rule whether a candidate entered or not."""
+        return self.left_over or self.outside_library
+
+    def absorbed_sentence(self) -> str:
+        """The user's warning when the readings took more than the bar or what is left drifts: how much the readings
+        took, by which terms, and why the loop says so."""
+        ranked = sorted(self.absorbed_terms_pct.items(), key=lambda kv: -abs(kv[1]))
+        terms = ", ".join(f"{k} {v:+.2f}" for k, v in ranked if abs(v) >= 0.05) or "no single term"
+        why = [f"beyond the {self.max_absorbed_pct:g} pt runs without one need"] if self.absorbed else []
+        why += [f"what is left drifts {self.drift:.2f} x its noise (bar {self.max_drift:g})"] * (
+            self.drift > self.max_drift)
+        return (f"{self.absorbed_pct:+.2f} pt absorbed by the model's readings: an effect outside the library may be "
+                f"present ({'; '.join(why)}; taken by {terms})")
 
     def curves(self) -> pd.DataFrame:
         """Per row: cumulative residual before and after (% of the hot bag), the move of the model's reading,
@@ -120,13 +185,17 @@ class ResidualResult:
             "rms_before_pct": round(before.rms_pct, 4), "rms_after_pct": round(after.rms_pct, 4),
             "final_error_before_pct": round(before.final_pct, 4), "final_error_after_pct": round(after.final_pct, 4),
             "added_effects": [e.candidate.name for e in self.added],
-            "unexplained": self.unexplained,
+            "unexplained": self.unexplained, "verdict": "unexplained" if self.unexplained else "explained",
+            "absorbed_pct": round(self.absorbed_pct, 4), "outside_library_flagged": self.outside_library,
+            "drift": round(self.drift, 4),
+            "absorbed_terms_pct": {k: round(v, 4) for k, v in self.absorbed_terms_pct.items()},
+            "absorbed_where": self.absorbed_where,
             "operating_points_pct": round(self.operating_points_pct, 4),
             "effects": [{"name": e.candidate.name, "coefficient": round(e.coefficient, 5),
                          "sigma": round(e.sigma, 5), "coefficient_is": e.candidate.coefficient,
                          "reading": e.reading, "share_pct": round(e.share_pct, 4),
                          "share_sigma_pct": round(e.share_sigma_pct, 4),
-                         "in_operating_points_pct": round(e.in_row_pct, 4)}
+                         "in_operating_points_pct": round(e.in_row_pct, 4)} | e.pair_entry()
                         for e in self.added],
             "candidates": {o.candidate.name: {"status": o.status, "reason": o.reason,
                                               "gain": None if o.candidate.name not in self.gains

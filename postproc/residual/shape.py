@@ -69,6 +69,13 @@ def _span_sentence(a: LoopFacts, flow_g_s: np.ndarray, first: int, last: int) ->
             + f"; {per_class[main] / grams * 100:.0f} % of it {LOAD_CLASSES[main]}.")
 
 
+def moved_spans(a: LoopFacts, moved_g_s: np.ndarray) -> list[str]:
+    """When and at which operating points the model's readings moved from the central one (the largest spans)."""
+    bins_pct = bin_grams(moved_g_s, a.dt_s) / a.bags.hot_g * 100.0
+    sentences = [_span_sentence(a, moved_g_s, first, last) for first, last, _ in spans(bins_pct)]
+    return [s.replace("the measured curve", "the model's reading", 1) for s in sentences]
+
+
 def describe(a: LoopFacts, result: ResidualResult) -> list[str]:
     """Sentences on the residual left after the loop: the overall figures, then its largest spans."""
     after = result.after
@@ -76,7 +83,9 @@ def describe(a: LoopFacts, result: ResidualResult) -> list[str]:
     head = (f"After adding {', '.join(added)}, a residual is left" if added
             else "No candidate of the library explains the residual") + (
         f": {after.rms_pct:.2f} pt RMS over the phase, {after.final_pct:+.2f} pt at its end (tolerances "
-        f"{result.max_rms_pct:g} and {result.max_final_pct:g} pt).")
+        f"{result.max_rms_pct:g} and {result.max_final_pct:g} pt)") + (
+        f", and the model's readings took {result.absorbed_pct:+.2f} pt (bar {result.max_absorbed_pct:g} pt)."
+        if result.outside_library else ".")
     flow = result.after_g_s
     bins_pct = bin_grams(flow, a.dt_s) / a.bags.hot_g * 100.0
     return [head] + [_span_sentence(a, flow, first, last) for first, last, _ in spans(bins_pct)]

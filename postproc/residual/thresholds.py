@@ -9,6 +9,10 @@ ADD_BAR = 0.2  # share of the held-out error one more effect must remove to ente
 #                benchmarks/calibrate_joint_bar.py); never set on the external set, which only validates it
 MAX_RMS_PCT = 1.0  # a residual inside both is within the paper's model's own accuracy and the bags'
 MAX_FINAL_PCT = 1.5
+MAX_DRIFT = 1.3  # residual/result.py's drift of what is left (a CUSUM in units of its noise), same calibration
+MAX_ABSORBED_PCT = 2.0  # pt of the cold excess the model's readings may move beyond the central one before the loop
+#                        says an effect outside the library may be present: above what runs without such an effect
+#                        need (benchmarks/calibrate_absorbed_bar.py); never set on the external set
 
 
 @dataclass(frozen=True)
@@ -18,3 +22,5 @@ class LoopOptions:
     min_gain: float = ADD_BAR
     max_rms_pct: float = MAX_RMS_PCT
     max_final_pct: float = MAX_FINAL_PCT
+    max_absorbed_pct: float = MAX_ABSORBED_PCT
+    max_drift: float = MAX_DRIFT

@@ -16,6 +16,12 @@ CONFIGS = {"seed1_25C": (1, 25.0), "seed2_25C": (2, 25.0), "seed1_10C": (1, 10.0
 IN_LIBRARY = ("cold_enrichment", "alternator_recharge", "tcc_inhibit", "raised_idle")
 OUTSIDE = "exhaust_heater"
 EFFECTS = ("none",) + IN_LIBRARY + (OUTSIDE,)
+# Gearbox oil drag beside the two effects with direct evidence, and the simulator's late post-injection (outside
+# the library; tests/residual/test_residual_beside.py); the full matrix is benchmarks/bench_residual_matrix.py.
+BESIDE = {"drag_alternator_10C": (1, 10.0, ("alternator_recharge", "gearbox_oil_drag")),
+          "drag_enrichment_-7C": (1, -7.0, ("cold_enrichment", "gearbox_oil_drag")),
+          "post_injection_10C": (1, 10.0, ("post_injection",)),
+          "post_injection_-7C": (1, -7.0, ("post_injection",))}
 
 
 def one_run(path: Path, seed: int, ambient_degc: float, effect: str) -> dict:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import pytest
-from tests.helpers.residual_matrix import build
+from tests.helpers.residual_matrix import BESIDE, build
 
 from postproc.run import analyse
 from postproc.residual.facts import LoopFacts
@@ -39,3 +39,25 @@ def matrix_facts(matrix_analysis) -> Callable[[str, str], LoopFacts]:
         return loop_facts(o.analysis, o.derived)
 
     return get
+
+
+def _beside_run(path, seed: int, ambient_degc: float, effects: tuple[str, ...]) -> dict:
+    from daq.sim.output import write_run
+    from daq.sim.simulator import SimConfig, simulate
+    from postproc.run import analyse
+
+    run = simulate(SimConfig(ambient_degc=ambient_degc, seed=seed, effects=effects))
+    write_run(run, path)
+    return {"loop": analyse(path).residual.summary(), "truth": run.truth["share_pct"]}
+
+
+@pytest.fixture(scope="session")
+def beside(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
+    """name -> {"loop": summary.json's residual entry, "truth": the true shares}, two at a time."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    folder = tmp_path_factory.mktemp("residual_beside")
+    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = {k: pool.submit(_beside_run, folder / f"{k}.mcap", *v) for k, v in BESIDE.items()}
+        return {k: f.result() for k, f in futures.items()}

@@ -26,7 +26,7 @@ def test_joint_solve_reads_the_model_as_a_mixture_and_recovers_the_effect_on_top
     y = readings @ np.array([0.3, 0.7]) + 1.2 * effect + RNG.normal(0.0, 0.01, 60)
     x = np.column_stack([readings, effect])
     low, high = np.array([0.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.5])
-    c = joint._solve(x, y, low, high, n_mix=2)
+    c = joint.solve(x, y, low, high, n_mix=2)
     assert c[:2].sum() == pytest.approx(1.0, abs=1e-3)
     assert c[:2] == pytest.approx([0.3, 0.7], abs=0.03) and c[2] == pytest.approx(1.2, abs=0.03)
     # out of sample the effect earns its place; a column of noise does not

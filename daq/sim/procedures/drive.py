@@ -82,7 +82,7 @@ class ChassisDyno:
             wheel_n = self.powertrain.wheel_force_n(op)
             motion = self.body.advance(DT_S, wheel_n, request.force_n, request.stopped)
             ign = ignition(car.engine, op, t_key, self.heating_s, s.coolant_degc)
-            burned = fuel(car.engine, op, ign, wanted.lambda_target, s.metal_degc)
+            burned = fuel(car.engine, op, ign, wanted.lambda_target, s.metal_degc, wanted.post_injection_fraction)
             tc_loss_w, gear_loss_w = self.powertrain.gearbox_losses_w(op)
             heat = HeatInput(speed_mps=motion.v_mid_mps, wall_heat_w=burned.wall_w, friction_heat_w=burned.friction_w,
                              trans_heat_w=tc_loss_w + gear_loss_w, engine_on=True)

@@ -46,8 +46,10 @@ def ignition(engine: Engine, op: OperatingPoint, t_since_key_on_s: float, heatin
                     engine.eta_spark(retard + engine.mbt_cold_shift_deg(coolant_degc)), engine.evo_kept(evo_advance))
 
 
-def fuel(engine: Engine, op: OperatingPoint, ign: Ignition, lambda_target: float, metal_degc: float) -> Fuel:
-    """Fuel stage by stage (module docstring of vehicle/engine.py); nothing burns in fuel cut."""
+def fuel(engine: Engine, op: OperatingPoint, ign: Ignition, lambda_target: float, metal_degc: float,
+         post_injection: float = 0.0) -> Fuel:
+    """Fuel stage by stage (module docstring of vehicle/engine.py); nothing burns in fuel cut. ``post_injection``
+    is a share of the main fuel injected late, burned in the exhaust: fuel without torque (effects.PostInjection)."""
     omega = op.omega
     stages = dict.fromkeys(TRUTH_STAGES, 0.0)
     brake_w, friction_w, alt_w = op.engine_nm * omega, op.friction_nm * omega, op.alternator_nm * omega
@@ -64,8 +66,11 @@ def fuel(engine: Engine, op: OperatingPoint, ign: Ignition, lambda_target: float
     wall_extra_w = engine.wall_extra_w(metal_degc, wall_ref_w)
     stages["engine_hardware"] = stages["catalyst_evvt"] + wall_extra_w
     stages["alternator_recharge"] = base_w / kept + wall_extra_w
-    stages["exhaust_heater"] = engine.burned_w(n, tau_e, tau_f, op.alternator_nm + op.hidden_nm) / kept + wall_extra_w
-    fuel_w = stages["exhaust_heater"] / lambda_target
+    loads_nm = op.alternator_nm + op.drag_nm
+    stages["gearbox_oil_drag"] = engine.burned_w(n, tau_e, tau_f, loads_nm) / kept + wall_extra_w
+    stages["exhaust_heater"] = engine.burned_w(n, tau_e, tau_f, loads_nm + op.hidden_nm) / kept + wall_extra_w
+    stages["post_injection"] = stages["exhaust_heater"] * (1.0 + post_injection)
+    fuel_w = stages["post_injection"] / lambda_target
     stages["cold_enrichment"] = fuel_w
     wall_w = wall_ref_w + wall_extra_w
     return Fuel(stages, fuel_w, brake_w, friction_w, alt_w, wall_w, fuel_w - (brake_w + friction_w + alt_w) - wall_w)

@@ -2,9 +2,10 @@
 
 Each effect changes one thing the ECU or the gearbox does while the engine is cold,
 and shows up in recorded signals the way it would on a real car (LambdaAct, the
-alternator current, TCU_TccState, engine speed at idle), so the residual loop has
-something physical to find; ``exhaust_heater`` shows in none, so the loop has
-something it must not explain away.
+alternator current, TCU_TccState, engine speed at idle, the gearbox oil's temperature), so the
+residual loop has something physical to find; ``exhaust_heater`` and ``post_injection`` show in
+none (the loop's library has no candidate for either, on purpose), so the loop has something it
+must not explain away.
 """
 
 from __future__ import annotations
@@ -47,6 +48,12 @@ class Effect:
         return False
 
     def hidden_crank_load_w(self, ctx: EffectContext) -> float:
+        return 0.0
+
+    def gearbox_drag_nm(self, ctx: EffectContext) -> float:
+        return 0.0
+
+    def post_injection_fraction(self, ctx: EffectContext) -> float:
         return 0.0
 
 
@@ -109,8 +116,54 @@ class ExhaustHeater(Effect):
         return self.heater_w / self.generator_efficiency * on
 
 
+def atf_viscosity_mm2_s(t_degc: float) -> float:
+    """The simulated gearbox's ATF (34 mm2/s at 40 degC, 7.0 at 100 degC), ASTM D341 through those two points:
+    a fluid of the simulator's own, so the loop's candidate (its own Dexron-VI-class fluid) is not the truth."""
+    t_k = min(max(t_degc, -40.0), 150.0) + 273.15
+    return 10.0 ** (10.0 ** (_WALTHER_A - _WALTHER_B * math.log10(t_k))) - 0.7
+
+
+def _walther(nu40: float, nu100: float) -> tuple[float, float]:
+    z40, z100 = (math.log10(math.log10(nu + 0.7)) for nu in (nu40, nu100))
+    b = (z40 - z100) / (math.log10(373.15) - math.log10(313.15))
+    return z40 + b * math.log10(313.15), b
+
+
+_WALTHER_A, _WALTHER_B = _walther(34.0, 7.0)
+
+
+class GearboxOilDrag(Effect):
+    name = "gearbox_oil_drag"
+    description = "the gearbox's spin loss (churning, open clutches) grows with the cold ATF's viscosity"
+
+    def __init__(self, warm_nm: float = 2.5, exponent: float = 0.6) -> None:
+        self.warm_nm, self.exponent = warm_nm, exponent
+
+    def gearbox_drag_nm(self, ctx: EffectContext) -> float:
+        """Drag at the gearbox input, carried by the crank: warm_nm at 80 degC ATF, times (nu / nu_80)^exponent."""
+        return self.warm_nm * (atf_viscosity_mm2_s(ctx.trans_oil_degc) / atf_viscosity_mm2_s(80.0)) ** self.exponent
+
+
+class PostInjection(Effect):
+    """Outside the residual loop's library on purpose: no recorded signal shows the late injection."""
+
+    name = "post_injection"
+    description = ("a late injection after the main one while the catalyst heats after a cold start: fuel the "
+                   "injectors (and InjFuelMassFlow) count, burned in the exhaust, no torque, no signal of its own")
+    max_key_on_coolant_degc, ramp_s = 40.0, 10.0
+
+    def __init__(self, fraction: float = 0.05, on_s: float = 90.0) -> None:
+        self.fraction, self.on_s = fraction, on_s
+
+    def post_injection_fraction(self, ctx: EffectContext) -> float:
+        if ctx.coolant_at_key_on_degc > self.max_key_on_coolant_degc:
+            return 0.0
+        return self.fraction * _ramp(ctx.t_since_key_on_s, self.on_s, self.on_s - self.ramp_s)
+
+
 EFFECTS: dict[str, type[Effect]] = {
-    cls.name: cls for cls in (ColdEnrichment, AlternatorRecharge, TccInhibit, RaisedIdle, ExhaustHeater)
+    cls.name: cls for cls in (ColdEnrichment, AlternatorRecharge, TccInhibit, RaisedIdle, GearboxOilDrag,
+                              ExhaustHeater, PostInjection)
 }
 
 
@@ -122,7 +175,10 @@ def make_effects(names: list[str] | tuple[str, ...], engine: EngineParams | None
         raise BadInputError(f"unknown effect {unknown[0]!r}; known: {', '.join(sorted(EFFECTS))}")
     engine = engine or EngineParams()
     calibrated = {RaisedIdle.name: lambda: RaisedIdle(engine.idle_raise_cold_rpm),
-                  ColdEnrichment.name: lambda: ColdEnrichment(engine.cold_enrich_factor)}
+                  ColdEnrichment.name: lambda: ColdEnrichment(engine.cold_enrich_factor),
+                  GearboxOilDrag.name: lambda: GearboxOilDrag(engine.gearbox_drag_warm_nm,
+                                                              engine.gearbox_drag_exponent),
+                  PostInjection.name: lambda: PostInjection(engine.post_injection_fraction, engine.post_injection_s)}
     return [calibrated[n]() if n in calibrated else EFFECTS[n]() for n in names]
 
 
@@ -135,6 +191,8 @@ class Demands:
     alternator_extra_a: float
     hidden_crank_w: float  # a crank load no recorded signal shows (ExhaustHeater)
     lockup_inhibited: bool
+    gearbox_drag_nm: float = 0.0  # the gearbox's spin loss at its input (GearboxOilDrag)
+    post_injection_fraction: float = 0.0  # of the main fuel, burned in the exhaust (PostInjection)
 
 
 def demands(effects: list[Effect], ctx: EffectContext, base_idle_rpm: float) -> Demands:
@@ -146,4 +204,6 @@ def demands(effects: list[Effect], ctx: EffectContext, base_idle_rpm: float) -> 
         alternator_extra_a=sum(e.extra_alternator_current_a(ctx) for e in effects),
         hidden_crank_w=sum(e.hidden_crank_load_w(ctx) for e in effects),
         lockup_inhibited=any(e.lockup_inhibited(ctx) for e in effects),
+        gearbox_drag_nm=sum(e.gearbox_drag_nm(ctx) for e in effects),
+        post_injection_fraction=sum(e.post_injection_fraction(ctx) for e in effects),
     )

@@ -26,6 +26,7 @@ class OperatingPoint:
     friction_nm: float
     alternator_nm: float  # the extra alternator current's load
     hidden_nm: float      # the crank load no recorded signal shows
+    drag_nm: float        # the gearbox's spin loss, carried by the crank (gearbox_oil_drag)
     full_load_nm: float
     locked: bool
     fuel_cut: bool
@@ -51,19 +52,21 @@ class Powertrain:
         omega = rad_per_s(n_e)
         tau_alt = ep.system_voltage_v * demands.alternator_extra_a / ep.alternator_efficiency / omega
         tau_hidden = demands.hidden_crank_w / omega
+        tau_drag = demands.gearbox_drag_nm
         tau_f = eng.friction_nm(n_e, s.oil_degc, s.metal_degc)
         full = eng.full_load_nm(n_e)
         if tau_e > full:
             tau_e = full
             tau_t = full if locked else tr.pump_torque_nm(n_e, n_t)[1] * full / max(tau_e, 1e-9)
-        drag = -(tau_f + tau_alt + tau_hidden)
+        drag = -(tau_f + tau_alt + tau_hidden + tau_drag)
         fuel_cut = False
         if locked and tau_e < drag * 0.6 and n_e > ep.fuel_cut_min_rpm:
             fuel_cut = True
             tau_e = tau_t = drag
         elif tau_e < drag * 0.6:
             tau_e = tau_t = max(tau_e, drag * 0.6)  # the driver lifts off; brakes do the rest
-        return OperatingPoint(gear, n_e, n_t, tau_e, tau_t, tau_f, tau_alt, tau_hidden, full, locked, fuel_cut)
+        return OperatingPoint(gear, n_e, n_t, tau_e, tau_t, tau_f, tau_alt, tau_hidden, tau_drag, full, locked,
+                              fuel_cut)
 
     def _speed_and_torque(self, locked: bool, n_t: float, tau_t_needed: float,
                           idle_rpm: float) -> tuple[float, float, float]:
@@ -84,12 +87,12 @@ class Powertrain:
         return self.transmission.wheel_force_n(op.turbine_nm) if (op.locked or op.turbine_nm != 0.0) else 0.0
 
     def gearbox_losses_w(self, op: OperatingPoint) -> tuple[float, float]:
-        """(converter slip, gear mesh) heat into the gearbox oil."""
+        """(converter slip, gear mesh and spin loss) heat into the gearbox oil."""
         vp = self.vehicle
         tau_e, tau_t, n_t = op.engine_nm, op.turbine_nm, op.turbine_rpm
         if not op.locked:
             tc_loss_w = max(tau_e * op.omega - tau_t * rad_per_s(n_t), 0.0)
         else:
             tc_loss_w = tau_e * rad_per_s(vp.tcc_locked_slip_rpm) if tau_e > 0 else 0.0
-        gear_loss_w = abs(tau_t * rad_per_s(n_t)) * (1.0 - vp.gear_efficiency)
+        gear_loss_w = abs(tau_t * rad_per_s(n_t)) * (1.0 - vp.gear_efficiency) + op.drag_nm * op.omega
         return tc_loss_w, gear_loss_w

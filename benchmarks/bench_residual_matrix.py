@@ -1,0 +1,121 @@
+"""The residual loop on the simulator's matrix: gearbox oil drag x alternator x enrichment x ambient, and an
+effect outside the library; found / missed / false / flagged, and the flag's bars calibrated.
+
+    python benchmarks/bench_residual_matrix.py [--seeds 1,2,3] [--ambients -7,10,25] [--keep DIR] [--workers 1]
+
+Every combination of ``gearbox_oil_drag``, ``alternator_recharge`` and ``cold_enrichment`` (none included)
+and ``post_injection`` alone (outside the library: no candidate describes it, no signal shows it) on FTP-75s
+(``daq simulate --effects``), analysed as ``postproc residual`` does. Per run: what was added, missed and
+falsely added, drag named not separable with a joint interval holding the pair's truth, and whether the loop
+flags an effect outside the library. The runs without an effect outside the library are the calibration of
+the flag's bars (``thresholds.MAX_DRIFT``, ``thresholds.MAX_ABSORBED_PCT``): their largest drift and
+absorbed share are printed beside the bars. ``--keep DIR`` keeps (and reuses) the simulated runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import multiprocessing
+import sys
+import tempfile
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+LIBRARY_EFFECTS = ("cold_enrichment", "alternator_recharge", "gearbox_oil_drag")
+OUTSIDE = "post_injection"
+TRUTH_ROWS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware", "operating_points")
+
+
+def combos() -> list[tuple[str, ...]]:
+    on_off = itertools.product((False, True), repeat=len(LIBRARY_EFFECTS))
+    return [tuple(e for e, on in zip(LIBRARY_EFFECTS, flags) if on) for flags in on_off] + [(OUTSIDE,)]
+
+
+def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...]) -> dict:
+    """Simulate (unless kept), analyse, and compare the loop's findings with the truth."""
+    warnings.filterwarnings("ignore")
+    from daq.sim.output import write_run
+    from daq.sim.simulator import SimConfig, simulate
+    from postproc.run import analyse
+
+    path = folder / f"n_s{seed}_{ambient:g}_{'+'.join(effects) or 'none'}.mcap"
+    truth_path = path.with_name(path.stem + ".truth.json")
+    if not truth_path.exists():
+        write_run(simulate(SimConfig(ambient_degc=ambient, seed=seed, effects=effects)), path)
+    truth = json.loads(truth_path.read_text())["share_pct"]
+    r = analyse(path).residual
+    s = r.summary()
+    present = {e for e in effects if e != OUTSIDE}
+    added = set(s["added_effects"])
+    named = {e["name"]: e for e in s["effects"]}
+    joint_holds = {}
+    for name, e in named.items():
+        if "joint_interval_pct" in e and name in present:
+            partner = e["not_separable_from"]
+            pair_truth = truth.get(name, 0.0) + truth.get(partner, 0.0)
+            joint_holds[name] = e["joint_interval_pct"][0] <= pair_truth <= e["joint_interval_pct"][1]
+    return {"seed": seed, "ambient": ambient, "effects": list(effects), "added": sorted(added),
+            "missed": sorted(present - added), "false": sorted(added - present), "joint_holds": joint_holds,
+            "shares": {n: (named[n]["share_pct"], truth.get(n), named[n].get("share_interval_pct"))
+                       for n in added & present},
+            "flagged": s["outside_library_flagged"], "unexplained": s["unexplained"], "drift": s["drift"],
+            "absorbed": s["absorbed_pct"], "outside_truth": truth.get(OUTSIDE, 0.0)}
+
+
+def _line(row: dict) -> str:
+    shares = ", ".join(f"{n} {v[0]:+.2f} (truth {v[1]:+.2f}" + (f", [{v[2][0]:+.2f}, {v[2][1]:+.2f}]" if v[2] else "")
+                       + ")" for n, v in row["shares"].items())
+    return (f"s{row['seed']} {row['ambient']:+4.0f} {'+'.join(row['effects']) or 'none':55s} added {shares or '-'}; "
+            f"missed {','.join(row['missed']) or '-'}; false {','.join(row['false']) or '-'}; "
+            f"drift {row['drift']:.2f}, absorbed {row['absorbed']:+.2f}{' FLAGGED' if row['flagged'] else ''}")
+
+
+def summarise(rows: list[dict]) -> dict:
+    from postproc.residual.thresholds import MAX_ABSORBED_PCT, MAX_DRIFT
+
+    without = [r for r in rows if OUTSIDE not in r["effects"]]
+    outside = [r for r in rows if OUTSIDE in r["effects"]]
+    present = sum(len(set(r["effects"]) - {OUTSIDE}) for r in rows)
+    found = sum(len(set(r["effects"]) & set(r["added"])) for r in rows)
+    drag = [r for r in rows if "gearbox_oil_drag" in r["effects"]]
+    drag_ok = sum("gearbox_oil_drag" in r["added"] or r["joint_holds"].get("gearbox_oil_drag", False) for r in drag)
+    return {"found": f"{found}/{present}", "false": sum(len(r["false"]) for r in rows),
+            "false_with_outside": sum(len(r["false"]) for r in outside),
+            "drag_found_or_not_separable": f"{drag_ok}/{len(drag)}",
+            "flagged_outside": f"{sum(r['flagged'] for r in outside)}/{len(outside)}",
+            "flagged_without": f"{sum(r['flagged'] for r in without)}/{len(without)}",
+            "max_drift_without": max(r["drift"] for r in without), "bar_drift": MAX_DRIFT,
+            "max_abs_absorbed_without": max(abs(r["absorbed"]) for r in without), "bar_absorbed": MAX_ABSORBED_PCT,
+            "outside_truth_pt": [round(r["outside_truth"], 2) for r in outside]}
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", default="1,2,3")
+    p.add_argument("--ambients", default="-7,10,25")
+    p.add_argument("--keep", type=Path, help="keep (and reuse) the simulated runs here")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--json", type=Path, help="write every run's row and the summary")
+    args = p.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = args.keep or Path(tmp)
+        folder.mkdir(parents=True, exist_ok=True)
+        jobs = [(folder, int(s), float(t), c) for s in args.seeds.split(",") for t in args.ambients.split(",")
+                for c in combos()]
+        with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            rows = []
+            for row in pool.map(one, *zip(*jobs)):
+                print(_line(row), flush=True)
+                rows.append(row)
+    summary = summarise(rows)
+    print("summary: " + "; ".join(f"{k} {v}" for k, v in summary.items()))
+    if args.json:
+        args.json.write_text(json.dumps({"runs": rows, "summary": summary}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,51 @@
+"""Gearbox oil drag beside an alternator and an enrichment, and an effect outside the library (issue 30).
+
+Drag has no signal that shows its fuel by itself; beside the two effects that have one (V x I, lambda) their
+evidence range lets them take its fuel. It must be found with an interval holding its truth, or named not
+separable with a joint interval holding the pair's. The simulator's late post-injection (catalyst heating's
+fuel without torque, no signal of its own, no candidate) must be flagged, with how far the readings moved.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.helpers.residual_matrix import BESIDE
+
+from postproc.residual.candidates import LIBRARY
+
+DRAG = "gearbox_oil_drag"
+
+
+@pytest.mark.parametrize("name", ("drag_alternator_10C", "drag_enrichment_-7C"))
+def test_drag_beside_an_effect_with_evidence_is_found_or_named_with_an_interval_holding_it(beside, name):
+    run = beside[name]
+    loop, truth = run["loop"], run["truth"]
+    assert truth[DRAG] > 2.0  # the simulator's drag is there, and large
+    assert set(loop["added_effects"]) == set(BESIDE[name][2])  # both, nothing else
+    (drag,) = [e for e in loop["effects"] if e["name"] == DRAG]
+    if drag["separable"]:
+        lo, hi = drag["share_interval_pct"]
+        assert lo <= truth[DRAG] <= hi
+        assert drag["share_pct"] == pytest.approx(truth[DRAG], abs=1.5)
+    else:
+        lo, hi = drag["joint_interval_pct"]
+        assert lo <= truth[DRAG] + truth[drag["not_separable_from"]] <= hi
+    assert loop["outside_library_flagged"] is False
+
+
+@pytest.mark.parametrize("name", ("post_injection_10C", "post_injection_-7C"))
+def test_an_effect_outside_the_library_is_flagged_with_how_far_the_readings_moved(beside, name):
+    run = beside[name]
+    loop = run["loop"]
+    assert run["truth"]["post_injection"] >= 1.0
+    assert loop["outside_library_flagged"] is True and loop["verdict"] == "unexplained"
+    (note,) = [n for n in loop["notes"] if "absorbed by the model's readings" in n]
+    assert note.startswith(f"{loop['absorbed_pct']:+.2f} pt absorbed by the model's readings: an effect outside the "
+                           "library may be present")
+    assert sum(loop["absorbed_terms_pct"].values()) == pytest.approx(loop["absorbed_pct"], abs=1e-3)
+    assert loop["absorbed_where"] and all(" s (" in s and "rpm" in s for s in loop["absorbed_where"])
+
+
+def test_the_outside_effect_is_no_candidate():
+    assert "post_injection" not in {c.name for c in LIBRARY}
