@@ -173,7 +173,8 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
                        "false": sorted(a for a in added if a not in present and a not in BASE_RULES),
                        "absent": sorted(set(CANDIDATE_TRUTH) - present) + list(ABSENT_EVERYWHERE),
                        "rms_before": residual.get("rms_before_pct"), "rms_after": residual.get("rms_after_pct"),
-                       "unexplained": residual.get("unexplained")}
+                       "unexplained": residual.get("unexplained"), "absorbed": residual.get("absorbed_pct"),
+                       "flagged": bool(residual.get("outside_library_flagged"))}
     row["residual"]["shares"] = {k: {"share": v, "truth": rows[k]["truth"], "error": v - rows[k]["truth"]}
                                   for k, v in residual.get("shares_under_reading_pct", {}).items() if k in rows}
     return row
@@ -210,7 +211,7 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
     for note in setup.notes:
         print(f"note: {note}")
     errors, covered, cases, op_errors = [], 0, 0, []
-    present_n = found_n = false_n = absent_n = shares_ok = shares_n = thirds_ok = thirds_n = 0
+    present_n = found_n = false_n = absent_n = shares_ok = shares_n = thirds_ok = thirds_n = flagged_n = 0
     rows_met = rows_cases = 0
     for row in results:
         print(f"{row['run']} ({row['ambient_degC']} degC; effects: {', '.join(row['effects_on']) or 'none'})")
@@ -238,7 +239,8 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
         found_txt = ", ".join(f"{k} {v['share']:+.2f} (truth {v['truth']:+.2f})" if v["share"] is not None and
                               v["truth"] is not None else k for k, v in res["found"].items()) or "nothing"
         print(f"  residual: RMS {res['rms_before']:.2f} -> {res['rms_after']:.2f} pt; added {found_txt}; "
-              f"missed {', '.join(res['missed']) or '-'}; false {', '.join(res['false']) or '-'}")
+              f"missed {', '.join(res['missed']) or '-'}; false {', '.join(res['false']) or '-'}; readings took "
+              f"{res['absorbed'] or 0.0:+.2f} pt{'; FLAGGED: an effect outside the library' if res['flagged'] else ''}")
         if res["added"]:
             print("  the model's reading fitted with them: " + ", ".join(
                 f"{k} {v['share']:+.2f} (err {v['error']:+.2f})" for k, v in res["shares"].items()))
@@ -253,6 +255,7 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
         found_n += len(set(res["present"]) & set(res["added"]))
         false_n += len(res["false"])
         absent_n += len(res["absent"])
+        flagged_n += res["flagged"]
     summary = {"worst_abs_error_pt": max(errors, default=float("nan")),
                "mean_abs_error_pt": sum(errors) / len(errors) if errors else float("nan"),
                "worst_operating_points_error_pt": max(op_errors, default=float("nan")),
@@ -260,13 +263,15 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                "coverage": f"{covered}/{cases}", "coverage_fraction": covered / cases if cases else float("nan"),
                "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}",
                "found_shares_within_1pt_or_25pct": f"{shares_ok}/{shares_n}",
-               "rms_to_a_third_where_all_found": f"{thirds_ok}/{thirds_n}"}
+               "rms_to_a_third_where_all_found": f"{thirds_ok}/{thirds_n}",
+               "flagged_outside_library": f"{flagged_n}/{len(results)}"}
     print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
           f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
           f"within 1 pt or not separable with the joint interval holding the truth {rows_met}/{rows_cases}; "
           f"intervals hold the truth {covered}/{cases}; effects found {found_n}/{present_n}; "
           f"false adds {false_n}/{absent_n}; found shares within 1 pt or 25 % {shares_ok}/{shares_n}; "
-          f"RMS to a third where all present were found {thirds_ok}/{thirds_n}")
+          f"RMS to a third where all present were found {thirds_ok}/{thirds_n}; flagged as holding an effect outside "
+          f"the library {flagged_n}/{len(results)}")
     return summary
 
 
