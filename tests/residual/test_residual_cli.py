@@ -40,7 +40,8 @@ def test_report_has_the_residual_section_and_summary_entry(matrix, matrix_analys
     assert KEYS <= set(entry) and entry == run["loop"]
     page = (tmp_path / "report.html").read_text()
     section = page[page.index("<h2>Residual"):page.index("<h2>Cold against hot")]
-    assert "The residual is not explained." in section and "0-60 s" in section
+    assert "The residual is not explained." in section and re.search(r"<li>0-\d+ s \(", section)
+    assert "absorbed by the model&#x27;s readings: an effect outside the library may be present" in section
     assert section.count('src="data:image/png;base64,') == 1
 
 
