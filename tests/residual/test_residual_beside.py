@@ -8,6 +8,7 @@ fuel without torque, no signal of its own, no candidate) must be flagged, with h
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from tests.helpers.residual_matrix import BESIDE
@@ -49,3 +50,18 @@ def test_an_effect_outside_the_library_is_flagged_with_how_far_the_readings_move
 
 def test_the_outside_effect_is_no_candidate():
     assert "post_injection" not in {c.name for c in LIBRARY}
+
+
+def test_the_post_injection_shows_in_no_recorded_signal_but_the_fuel():
+    """Same drive, same operating points, temperatures, lambda, spark, currents: only the fuel (which the injectors
+    and so InjFuelMassFlow count) is larger, in the first 90 s after the cold start."""
+    from daq.sim.simulator import SimConfig, simulate
+
+    base, post = (simulate(SimConfig(effects=e)).columns for e in ((), ("post_injection",)))
+    for name in ("engine_rpm", "torque_nm", "lambda_act", "alternator_a", "coolant_degc", "oil_degc", "trans_oil_degc",
+                 "tcc_state", "ign_act_deg", "evo_deg", "cat_heat", "speed_mps"):
+        assert np.array_equal(base[name], post[name]), name
+    extra = post["fuel_g_s"] - base["fuel_g_s"]
+    cold = base["segment"] == 0
+    late = cold & (base["t_since_key_on_s"] > 90.0)
+    assert extra[cold & ~late].sum() > 0 and np.all(extra[late] == 0.0) and np.all(extra >= 0.0)
