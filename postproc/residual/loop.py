@@ -9,7 +9,7 @@ described when it exceeds the tolerances.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -84,27 +84,53 @@ def _effect(a: LoopFacts, c: Candidate, signature: np.ndarray, fit: JointFit) ->
                        in_row_pct=in_row_pct)
 
 
+@dataclass(frozen=True)
+class _Run:
+    """What every assembly of one run's result shares: its facts, the candidates in play and the bars."""
+
+    a: LoopFacts
+    signatures: dict[str, np.ndarray]
+    by_name: dict[str, Candidate]
+    untested: list[CandidateOutcome]  # "not recorded" and "no signal"
+    loop: LoopOptions
+    library: tuple[Candidate, ...]
+
+
+def _with_profiled(r: _Run, fit: JointFit) -> JointFit:
+    """The bins reject its absence though it gains too little out of sample: in, by its profile (not a shift of the
+    operating points, whose fuel the model's operating-points row holds, so its absence is never rejected)."""
+    rejected_absent = tuple(n for n in r.signatures if n not in fit.chosen and not r.by_name[n].in_operating_points
+                            and profile(r.a, fit, n).separable)
+    if not rejected_absent:
+        return fit
+    return joint_fit(r.a, r.signatures, r.by_name, r.loop.min_gain, profiled=rejected_absent)
+
+
 def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[Candidate, ...] = LIBRARY
                ) -> ResidualResult:
     """Find, explain and close the residual of one analysed run, from its facts (which it only reads)."""
-    min_gain = loop.min_gain
-    residual = residual_of(a)
+    signatures, untested = candidate_signatures(PhasePair(a), a.bags.hot_g, library)
+    r = _Run(a, signatures, {c.name: c for c in library}, untested, loop, library)
+    first = joint_fit(a, signatures, r.by_name, loop.min_gain)
+    fit = _with_profiled(r, first)
+    result = _assemble(r, fit)
+    if fit.profiled and result.outside_library:  # the profile's test holds where what is left is noise, not here
+        result = _assemble(r, first, withdrawn=fit.profiled)
+    return replace(result, shape=describe(a, result)) if result.unexplained else result
+
+
+def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> ResidualResult:
+    """The result of one joint fit: the effects it chose, the evidence, the verdict and its notes."""
+    a, by_name, min_gain = r.a, r.by_name, r.loop.min_gain
     pair = PhasePair(a)
-    signatures, outcomes = candidate_signatures(pair, a.bags.hot_g, library)
-    by_name = {c.name: c for c in library}
-    fit = joint_fit(a, signatures, by_name, min_gain)
-    # the bins reject its absence though it gains too little out of sample: in, by its profile (not a shift of the
-    # operating points, whose fuel the model's operating-points row holds, so its absence is never rejected)
-    rejected_absent = tuple(n for n in signatures if n not in fit.chosen and not by_name[n].in_operating_points
-                            and profile(a, fit, n).separable)
-    if rejected_absent:
-        fit = joint_fit(a, signatures, by_name, min_gain, profiled=rejected_absent)
-    added = [_effect(a, by_name[n], signatures[n], fit) for n in fit.chosen]
+    added = [_effect(a, by_name[n], r.signatures[n], fit) for n in fit.chosen]
     added = [e if e.candidate.name in fit.forced else
              replace(e, separability=profile(a, fit, e.candidate.name, e.in_row_pct)) for e in added]
-    outcomes += [_outcome(by_name[n], fit, min_gain) for n in signatures]
+    outcomes = r.untested + [_outcome(by_name[n], fit, min_gain) for n in r.signatures]
     notes = [f"{o.candidate.name}: {o.reason}" for o in outcomes if o.candidate.name in fit.forced]
     notes += [e.separability.sentence(e.candidate.name) for e in added if e.separability is not None]
+    notes += [f"{n}: its profile rejects its absence, but what is left drifts beyond noise, which that test "
+              f"assumes: not added" for n in withdrawn]
     if fit.chosen:  # a candidate the run cannot test leaves its fuel to whichever look-alike was tested
         notes += [f"{o.candidate.name} could not be tested ({o.reason}): {', '.join(fit.chosen)} may stand in part "
                   f"for it" for o in outcomes if o.status == "not recorded"]
@@ -116,20 +142,19 @@ def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[C
         outcomes = [o for o in outcomes if o.candidate.name != effect.candidate.name]
         outcomes.append(CandidateOutcome(effect.candidate, "added", note))
         notes.append(f"{effect.candidate.name}: {note}")
-    order = {c.name: i for i, c in enumerate(library)}
+    order = {c.name: i for i, c in enumerate(r.library)}
     outcomes.sort(key=lambda o: order[o.candidate.name])
     # one rule with or without a candidate: the readings are always the fitted ones (issue 30)
-    result = ResidualResult(residual=residual, operating_points_g_s=operating_points_g_s(a),
+    result = ResidualResult(residual=residual_of(a), operating_points_g_s=operating_points_g_s(a),
                             model_shift_g_s=_model_shift_g_s(a, fit.weights), added=added, outcomes=outcomes,
-                            gains=fit.gains, min_gain=min_gain, max_rms_pct=loop.max_rms_pct,
-                            max_final_pct=loop.max_final_pct, max_absorbed_pct=loop.max_absorbed_pct,
-                            max_drift=loop.max_drift,
+                            gains=fit.gains, min_gain=min_gain, max_rms_pct=r.loop.max_rms_pct,
+                            max_final_pct=r.loop.max_final_pct, max_absorbed_pct=r.loop.max_absorbed_pct,
+                            max_drift=r.loop.max_drift,
                             reading=fit.weights, reading_shares_pct=reading_shares_pct(a, fit.weights),
                             central_shares_pct=reading_shares_pct(a, {CHOSEN: 1.0}), notes=notes)
-    if result.outside_library:  # what entered without signals of its own that show its fuel may stand for it
-        notes = notes + [result.absorbed_sentence()] + [
-            f"{e.candidate.name} entered without signals that show its fuel by themselves: it may stand in part for "
-            f"the effect outside the library" for e in added if e.candidate.name not in fit.forced]
-        result = replace(result, notes=notes,
-                         absorbed_where=moved_spans(a, _reading_move_g_s(a, fit.weights)))
-    return replace(result, shape=describe(a, result)) if result.unexplained else result
+    if not result.outside_library:
+        return result
+    notes = notes + [result.absorbed_sentence()] + [  # what entered without signals of its own may stand for it
+        f"{e.candidate.name} entered without signals that show its fuel by themselves: it may stand in part for "
+        f"the effect outside the library" for e in added if e.candidate.name not in fit.forced]
+    return replace(result, notes=notes, absorbed_where=moved_spans(a, _reading_move_g_s(a, fit.weights)))
