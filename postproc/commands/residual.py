@@ -63,9 +63,11 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 def _check(args: argparse.Namespace) -> None:
     if not 0.0 < args.min_gain < 1.0:
         raise BadInputError("--min-gain must be between 0 and 1 (a share of the out-of-sample error)")
-    for name in ("max_rms", "max_final", "max_absorbed", "max_drift"):
+    for name in ("max_rms", "max_final", "max_absorbed"):
         if not getattr(args, name) > 0.0:
             raise BadInputError(f"--{name.replace('_', '-')} must be positive (points of the hot bag)")
+    if not args.max_drift > 0.0:
+        raise BadInputError("--max-drift must be positive (a multiple of the noise of what is left)")
 
 
 def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
