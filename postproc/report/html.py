@@ -46,6 +46,17 @@ def _with_interval(row: TableRow, intervals: dict[str, tuple[float, float]]) -> 
     return f"share interval [{lo:.2f}, {hi:.2f}] pt" + (f"; {row.note}" if row.note else "")
 
 
+def _lacks(o: Outcome) -> str:
+    """What the engine file lacks and what each lack costs in each share's 95 % interval (results/shares.py)."""
+    lacks = o.derived.lacks_pct
+    if not lacks:
+        return ""
+    rows = [[escape(lack), escape(", ".join(f"{EFFECT_LABELS.get(k, k.replace('_', ' '))} {v:+.2f} pt"
+                                             for k, v in costs.items()) or "none")] for lack, costs in lacks.items()]
+    return ("<h3>What the engine file lacks, and what it costs the intervals</h3>"
+            + _table(["what the engine file lacks", "width it adds to each 95 % interval"], rows))
+
+
 def _key_numbers(o: Outcome) -> str:
     s = o.derived.shares_pct
     items = [("measured (bags)", f"+{s['measured']:.1f} %"), ("model total", f"+{s['model_total']:.1f} %")]
@@ -168,6 +179,7 @@ above, in the paper's order, on the hot phase's measured operating
 points at the same time in phase; the increase is against the hot bag. The part of the measured excess that comes
 from the cold phase running at other operating points is not in the paper's model: it is its own row below the
 model total (hot map along the cold phase's points minus along the hot phase's), not added to it.</p>
+{_lacks(o)}
 {_per_phase(o)}
 <h2>Increase over the cold phase (the paper's Fig. 7)</h2>
 {_img(figures["increase_over_time"], "cumulative increase per effect over time")}

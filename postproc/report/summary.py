@@ -67,6 +67,9 @@ def summary(o: Outcome) -> dict[str, Any]:
         "table1": _rows(d.table, o),
         "table1_beyond_paper": _rows(d.beyond_rows, o),
         "interval_pct": {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in d.intervals_pct.items()},
+        "interval_levels_pct": {level: {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in iv.items()}
+                                for level, iv in d.interval_levels_pct.items()},
+        "interval_lacks_pct": d.lacks_pct,  # what the engine file lacks -> the pt of each interval's width it costs
         "alternatives_pct": a.alternatives,
         "joint_pct": d.joint_pct,
         "closure": d.closure.as_dict(),

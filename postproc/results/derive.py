@@ -19,15 +19,18 @@ def derive(a: Analysis) -> Derived:
     s = shares.shares_pct(a)
     effect_g = shares.effect_g(a)
     c = shares.closure(a, s)
-    joint = shares.joint_pct(a)
-    intervals = shares.intervals_at(a, -1, a.bags.hot_g, measured_pct=s["measured"],
-                                    closing_hardware_pct=shares.closing_gap_pct(c))
+    closing_pct = shares.closing_estimate(c)
+    closing = None if closing_pct is None else (closing_pct, s["measured"])
+    intervals = shares.intervals_at(a, -1, a.bags.hot_g, closing=closing)
+    joint = shares.joint_pct(a, intervals)
     ends = distances.distance_ends(a)
     return Derived(effect_g=effect_g, shares_pct=s, closure=c, joint_pct=joint, intervals_pct=intervals,
+                   interval_levels_pct=shares.interval_levels(a, closing),
+                   lacks_pct=shares.lack_costs(a, intervals, closing),
                    flows=shares.flows(a), curves=shares.curves(a), coolant_start_degc=distances.coolant_start_degc(a),
                    phase_ends_km=distances.phase_ends_km(a), hot_simulation_g=float(a.model.hot_raw_g_s.sum() * a.dt_s),
                    distance_ends=ends,
-                   per_distance=distances.per_distance(a, ends, c), per_phase=distances.per_phase(a),
+                   per_distance=distances.per_distance(a, ends, closing is not None), per_phase=distances.per_phase(a),
                    table=table.table(a, effect_g, joint), beyond_rows=table.beyond_rows(a))
 
 

@@ -11,9 +11,8 @@ import numpy as np
 from postproc import names
 from postproc.models.cold_phase import EFFECTS
 from postproc.results.analysis import DISTANCES_KM, FURTHER_EVERY_KM, NEAR_KM, Analysis
-from postproc.results.closure import Closure
 from postproc.results.intervals import share_intervals
-from postproc.results.shares import intervals_at, measured_curve_pct
+from postproc.results.shares import intervals_at, measured_curve_pct, scenario_weights
 
 
 def phase_ends(a: Analysis) -> tuple[tuple[str, int, int], ...]:
@@ -54,14 +53,14 @@ def _stretch_entry(a: Analysis, row: int, hot_g: float, d: float) -> dict[str, f
     return entry
 
 
-def per_distance(a: Analysis, ends: tuple[tuple[float, str], ...], closure: Closure) -> tuple[dict[str, float], ...]:
+def per_distance(a: Analysis, ends: tuple[tuple[float, str], ...], closes: bool) -> tuple[dict[str, float], ...]:
     """Each effect's excess over the first d km of the cold test, % of the hot test's fuel over the
-    same stretch (the adjusted hot simulation), at the distances ``ends`` names."""
+    same stretch (the adjusted hot simulation), at the distances ``ends`` names; ``closes``: the bags'
+    closure is an estimate of the hardware term (shares.closing_estimate), so is the measured curve's."""
     distance = a.cold["distance_km"].to_numpy()
     hot_cum_g = np.cumsum(a.model.hot_g_s) * a.dt_s
     measured = measured_curve_pct(a)
     op = a.model.operating_points_g_s
-    closes = closure.bound != "upper"  # as the intervals: a closure on its upper bound is no estimate
     out = []
     for d, _ in ends:
         row = min(int(np.searchsorted(distance, d - 1e-9)), distance.size - 1)
@@ -73,9 +72,8 @@ def per_distance(a: Analysis, ends: tuple[tuple[float, str], ...], closure: Clos
             if op is not None and closes:  # the hardware term closing the model on the measured curve so far
                 others = entry["total_pct"] - entry["engine_hardware_pct"] + float(
                     np.sum(op[:row + 1]) * a.dt_s / hot_g * 100.0)
-                closing = max(entry["measured_pct"] - others, 0.0)
-        for e, (lo, hi) in intervals_at(a, row, hot_g, measured_pct=entry.get("measured_pct"),
-                                        closing_hardware_pct=closing).items():
+                closing = (max(entry["measured_pct"] - others, 0.0), entry["measured_pct"])
+        for e, (lo, hi) in intervals_at(a, row, hot_g, closing=closing).items():
             if e in EFFECTS:
                 entry[f"{e}_lo_pct"], entry[f"{e}_hi_pct"] = lo, hi
         out.append(entry)
@@ -99,15 +97,14 @@ def per_phase(a: Analysis) -> tuple[dict[str, float | str], ...]:
         for e in EFFECTS:
             entry[f"{e}_pct"] = float(a.model.effect_g_s[e][lo:hi].sum() * a.dt_s / hot_g * 100.0)
         entry["total_pct"] = sum(float(entry[f"{e}_pct"]) for e in EFFECTS)
-        for e, (s_lo, s_hi) in _intervals_between(a, (lo, hi), hot_g, float(entry["measured_pct"])).items():
+        for e, (s_lo, s_hi) in _intervals_between(a, (lo, hi), hot_g).items():
             if e in EFFECTS:
                 entry[f"{e}_lo_pct"], entry[f"{e}_hi_pct"] = s_lo, s_hi
         out.append(entry)
     return tuple(out)
 
 
-def _intervals_between(a: Analysis, rows: tuple[int, int], hot_g: float,
-                       measured_pct: float) -> dict[str, tuple[float, float]]:
+def _intervals_between(a: Analysis, rows: tuple[int, int], hot_g: float) -> dict[str, tuple[float, float]]:
     """The intervals over rows [first, end) of the cold test, % of ``hot_g`` (every scenario over that stretch)."""
     if not a.scenarios:
         return {}
@@ -115,4 +112,4 @@ def _intervals_between(a: Analysis, rows: tuple[int, int], hot_g: float,
     stretch = {name: {k: float((v[hi - 1] - (v[lo - 1] if lo else 0.0)) / hot_g * 100.0) for k, v in curves.items()}
                for name, curves in a.scenarios.items()}
     sampling = {} if a.sampling_g is None else {"operating_points": float(a.sampling_g[hi - 1] / hot_g * 100.0)}
-    return share_intervals(stretch, measured_pct, None, sampling)
+    return share_intervals(stretch, scenario_weights(a), sampling)

@@ -38,12 +38,13 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from scipy.special import ndtri
 
 from postproc.engine_file import EngineData, FuelMap
 from postproc.models.cold_phase import EFFECTS, ModelInputs, PhaseInputs, run_model, wall_temperatures
 from postproc.models.hot_map import hot_fuel_g_s
 from postproc.models.options import ModelOptions
-from postproc.results import structural
+from postproc.results import structural, weighted
 
 Z95 = 1.96
 BAG_NOISE_PCT = 0.3
@@ -132,22 +133,26 @@ def sampling_halfwidth_g(cold: PhaseInputs, hot: PhaseInputs, fuel_map: FuelMap,
     return np.hypot(*changes_g)
 
 
-def share_intervals(scenarios: dict[str, dict[str, float]], measured_pct: float,
-                    closing_hardware_pct: float | None,
-                    halfwidths_pt: dict[str, float] | None = None) -> dict[str, tuple[float, float]]:
-    """[lo, hi] per share, % of the hot bag (module docstring); ``halfwidths_pt``: a share's
-    least half-width from an error no scenario shows (the operating points' row sampling)."""
+def share_intervals(scenarios: dict[str, dict[str, float]], weights: dict[str, float] | None = None,
+                    halfwidths_pt: dict[str, float] | None = None, *, level: float = 0.95,
+                    leave_out: str | None = None, closing: tuple[float, float] | None = None
+                    ) -> dict[str, tuple[float, float]]:
+    """[lo, hi] per share at ``level``, % of the hot bag, from the scenarios weighted (results/weighted.py;
+    ``weights``: reading -> weight, alike without); ``halfwidths_pt``: a share's least half-width at 95 %
+    from an error no scenario shows (the operating points' row sampling); ``leave_out``: a lack left out."""
     out = {}
-    relative = Z95 * BAG_NOISE_PCT / 100.0
-    increase_sigma_pct = BAG_NOISE_PCT * np.sqrt(2.0) * (1.0 + measured_pct / 100.0)
     for key in KEYS:
-        values = [s[key] for s in scenarios.values()]
-        floor = max(RESOLUTION_FRACTION * abs(scenarios["chosen"][key]), FLOOR_PT, (halfwidths_pt or {}).get(key, 0.0))
-        lo, hi = min(min(values), scenarios["chosen"][key] - floor), max(max(values), scenarios["chosen"][key] + floor)
-        if key == "engine_hardware":
-            lo, hi = lo * (1.0 - relative), hi * (1.0 + relative)
-            if closing_hardware_pct is not None:
-                lo = min(lo, max(closing_hardware_pct - Z95 * increase_sigma_pct, 0.0))
-                hi = max(hi, closing_hardware_pct + Z95 * increase_sigma_pct)
+        values = {name: s[key] for name, s in scenarios.items()}
+        chosen = values["chosen"]
+        floor = max(RESOLUTION_FRACTION * abs(chosen), FLOOR_PT, (halfwidths_pt or {}).get(key, 0.0))
+        # eq. 10 is not scaled to the hot bag, so the hardware share moves with its noise (module docstring)
+        relative = BAG_NOISE_PCT / 100.0 if key == "engine_hardware" else 0.0
+        lo, hi = weighted.interval(values, weights or {}, floor_pt=floor, relative=relative, level=level,
+                                   leave_out=leave_out)
+        if key == "engine_hardware" and closing is not None:  # the bags' own estimate, with their noise
+            closing_pct, measured_pct = closing
+            z = float(ndtri(0.5 * (1.0 + level)))
+            sigma = BAG_NOISE_PCT * np.sqrt(2.0) * (1.0 + measured_pct / 100.0)
+            lo, hi = min(lo, max(closing_pct - z * sigma, 0.0)), max(hi, closing_pct + z * sigma)
         out[key] = (float(lo), float(hi))
     return out

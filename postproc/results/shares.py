@@ -11,10 +11,10 @@ import pandas as pd
 
 from postproc.models.cold_phase import EFFECTS
 from postproc.pipeline.measured import measured_increase_curve_pct
-from postproc.results import structural
+from postproc.results import structural, weighted
 from postproc.results.analysis import Analysis
-from postproc.results.closure import Closure, bag_closing_ua
-from postproc.results.intervals import share_intervals, shares_at
+from postproc.results.closure import LARGE_FACTOR, Closure, bag_closing_ua
+from postproc.results.intervals import KEYS, share_intervals, shares_at
 
 
 def effect_g(a: Analysis) -> dict[str, float]:
@@ -38,23 +38,54 @@ def closure(a: Analysis, shares: dict[str, float]) -> Closure:
     return bag_closing_ua(shares, per_ua, ua)
 
 
-def joint_pct(a: Analysis) -> dict[str, dict]:
+def joint_pct(a: Analysis, intervals_pct: dict[str, tuple[float, float]]) -> dict[str, dict]:
     """Effects the data cannot separate, with their sum and its interval (results/structural.py)."""
-    return structural.joint(shares_at(a.scenarios, -1, a.bags.hot_g)) if a.scenarios else {}
+    return structural.joint(shares_at(a.scenarios, -1, a.bags.hot_g), scenario_weights(a),
+                            intervals_pct) if a.scenarios else {}
 
 
-def closing_gap_pct(c: Closure) -> float | None:
-    """The hardware term that closes the bags, where the closure is an estimate (not on its upper bound)."""
-    return None if c.bound == "upper" or not np.isfinite(c.unbounded_ua_w_per_k) else max(c.gap_pct, 0.0)
+def scenario_weights(a: Analysis) -> dict[str, float]:
+    """Each reading's weight on the run's measured curve (results/weighted.py), alike without one."""
+    totals = {name: np.sum([v[k] for k in KEYS if k in v], axis=0) / a.bags.hot_g * 100.0
+              for name, v in a.scenarios.items()}
+    return weighted.curve_weights(totals, measured_curve_pct(a))
 
 
-def intervals_at(a: Analysis, row: int, hot_g: float, *, measured_pct: float | None,
-                 closing_hardware_pct: float | None) -> dict[str, tuple[float, float]]:
+def closing_estimate(c: Closure) -> float | None:
+    """The hardware term that closes the bags, where the closure is an estimate of it: within its bounds and
+    not so large that an effect the model lacks is being booked as wall heat (results/closure.py)."""
+    if c.bound is not None or not np.isfinite(c.unbounded_ua_w_per_k) \
+            or c.unbounded_ua_w_per_k > LARGE_FACTOR * c.engine_file_ua_w_per_k:
+        return None
+    return max(c.gap_pct, 0.0)
+
+
+def intervals_at(a: Analysis, row: int, hot_g: float, *, level: float = 0.95, leave_out: str | None = None,
+                 closing: tuple[float, float] | None = None) -> dict[str, tuple[float, float]]:
     """The intervals over the phase up to the end of ``row``, % of ``hot_g`` (the hot fuel over that stretch)."""
     if not a.scenarios:
         return {}
     sampling = {} if a.sampling_g is None else {"operating_points": float(a.sampling_g[row] / hot_g * 100.0)}
-    return share_intervals(shares_at(a.scenarios, row, hot_g), measured_pct or 0.0, closing_hardware_pct, sampling)
+    return share_intervals(shares_at(a.scenarios, row, hot_g), scenario_weights(a), sampling, level=level,
+                           leave_out=leave_out, closing=closing)
+
+
+def interval_levels(a: Analysis, closing: tuple[float, float] | None) -> dict[str, dict[str, tuple[float, float]]]:
+    """The whole phase's intervals at every nominal level of weighted.LEVELS ("50", "80", "95" %)."""
+    return {f"{level * 100:.0f}": intervals_at(a, -1, a.bags.hot_g, level=level, closing=closing)
+            for level in weighted.LEVELS}
+
+
+def lack_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]],
+               closing: tuple[float, float] | None) -> dict[str, dict[str, float]]:
+    """What the engine file lacks -> each share's 95 % interval width it costs, pt (with it less without it)."""
+    lacks = sorted({k for name in a.scenarios if (k := weighted.kind(name)) in weighted.LACKS})
+    out = {}
+    for lack in lacks:
+        without = intervals_at(a, -1, a.bags.hot_g, leave_out=lack, closing=closing)
+        costs = {k: round((hi - lo) - (without[k][1] - without[k][0]), 4) for k, (lo, hi) in intervals_pct.items()}
+        out[weighted.LACKS[lack]] = {k: v for k, v in costs.items() if abs(v) >= 0.005}
+    return out
 
 
 def flows(a: Analysis) -> pd.DataFrame:

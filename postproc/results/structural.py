@@ -17,6 +17,11 @@ each one consistent with the same data:
   assumption, so the row is also taken with none (a torque meter) and with all of it;
 - the expansion: where the engine file gives no compression ratio and polytropic exponent, the
   polytropic EVO loss at the corners of a spark-ignition engine's range (EXPANSION_CORNERS);
+- the warm-up's readings: where the engine file has i but no ``[[friction.dyno_alternatives]]``, a warm-up's
+  i is one reading of a ridge it cannot resolve, so the class's band of i (engine_defaults.py) is left open;
+- UA's operating point: where the engine file does not give the dyno's fuel flow at which UA was fitted
+  (``ua_fuel_g_per_s``), the cycle's heat-flow move of UA is taken from a dyno point at the hot phase's
+  light and heavy running (UA_POINT_QUANTILES of its fuel flow), a lack the report names;
 - the cold MBT: where no cold MBT sweep was made (the engine file gives no
   ``mbt_cold_shift_deg_per_k``), the true MBT of a cold chamber may be earlier than the ECU's
   hot table by up to MBT_SHIFT_PRIOR_DEG_PER_K per K of coolant below the warm value.
@@ -30,14 +35,21 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
+from postproc import engine_defaults as defaults
 from postproc.engine_file import EngineData
 from postproc.models import hardware
 from postproc.models.cold_phase import ModelInputs, ModelResult, run_model
+from postproc.models.hot_map import hot_fuel_g_s
 from postproc.models.options import ModelOptions
+from postproc.results import weighted
 
 MBT_SHIFT_PRIOR_DEG_PER_K = 0.1  # cold MBT earlier by a few degrees at 20-40 degC coolant (literature range)
 EXPANSION_CORNERS = ((9.0, 1.25), (13.0, 1.38))  # compression ratio and polytropic exponent of SI engines
 PAIRS = (("lubricant", "engine_hardware"),)
+Z95 = 1.96
+UA_POINT_QUANTILES = (0.1, 0.9)  # a dyno warm-up's steady point: anywhere between the cycle's light and heavy running
 
 
 def scenarios(inputs: ModelInputs, engine: EngineData, options: ModelOptions) -> dict[str, ModelResult]:
@@ -66,28 +78,50 @@ def scenarios(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
         for r, k in EXPANSION_CORNERS:
             e = engine.changed(("valves.compression_ratio", r), ("valves.expansion_polytropic", k))
             out[f"polytropic EVO, r={r:g}, k={k:g}"] = run_model(inputs, e, replace(options, evo_loss="polytropic"))
+    out |= _unknown_ua_point(inputs, engine, options)
+    if not engine.friction.dyno_alternatives and defaults.I_SENTENCE not in engine.provenance.fallbacks:
+        for i in (defaults.VISCOSITY_EXPONENT - Z95 * defaults.VISCOSITY_EXPONENT_SIGMA,
+                  defaults.VISCOSITY_EXPONENT + Z95 * defaults.VISCOSITY_EXPONENT_SIGMA):
+            out[f"class i={i:.3f} (no dyno readings)"] = run_model(inputs, engine,
+                                                                   replace(options, viscosity_exponent=i))
     if not engine.provenance.mbt_cold_shift_measured:
         e = engine.changed(("spark.mbt_cold_shift_deg_per_k", MBT_SHIFT_PRIOR_DEG_PER_K))
         out[f"cold MBT {MBT_SHIFT_PRIOR_DEG_PER_K:g} deg/K earlier"] = run_model(inputs, e, options)
     return out
 
 
-def joint(scenario_shares: dict[str, dict[str, float]], floor_pt: float = 0.02) -> dict[str, dict]:
-    """Per pair of effects whose scenarios trade one against the other: their sum, its interval, and
-    whether the data separate them (the sum's interval narrower than the wider one apart: not separable)."""
+def _unknown_ua_point(inputs: ModelInputs, engine: EngineData, options: ModelOptions) -> dict[str, ModelResult]:
+    """Where the file does not say at which fuel flow UA was measured: UA moved to the cycle's heat flow from a
+    dyno point anywhere in the hot phase's own running (its fuel flow's UA_POINT_QUANTILES)."""
+    if engine.heat.ua_fuel_g_per_s or options.ua_heat_flow == "dyno" or options.wall_temperature != "coolant" \
+            or engine.fuel.fuel_map is None:
+        return {}
+    hot = inputs.hot
+    fuel = hot_fuel_g_s(engine.fuel.fuel_map, hot.speed_rpm, hot.torque_nm, hot.fuelled_fraction)
+    fuel = fuel[np.isfinite(fuel) & (fuel > 0)]
+    if fuel.size == 0:
+        return {}
+    return {f"UA fitted at {f:.3g} g/s (its operating point unknown)": run_model(
+        inputs, engine.changed(("heat.ua_fuel_g_per_s", float(f))), options)
+        for f in np.quantile(fuel, UA_POINT_QUANTILES)}
+
+
+def joint(scenario_shares: dict[str, dict[str, float]], weights: dict[str, float] | None = None,
+          intervals_pct: dict[str, tuple[float, float]] | None = None, floor_pt: float = 0.02) -> dict[str, dict]:
+    """Per pair of effects whose scenarios trade one against the other: their sum, its interval (weighted as
+    each share's, results/weighted.py), and whether the data separate them (the sum's interval narrower than
+    the wider of the two apart, ``intervals_pct``: not separable)."""
     out = {}
     chosen = scenario_shares["chosen"]
     for a, b in PAIRS:
-        sums = [s[a] + s[b] for s in scenario_shares.values()]
-        width = max(sums) - min(sums)
-        apart = max(max(s[k] for s in scenario_shares.values()) - min(s[k] for s in scenario_shares.values())
-                    for k in (a, b))
-        out[f"{a}+{b}"] = {"share": round(chosen[a] + chosen[b], 4),
-                           "interval": [round(min(min(sums), chosen[a] + chosen[b] - floor_pt), 4),
-                                        round(max(max(sums), chosen[a] + chosen[b] + floor_pt), 4)],
-                           "separable": bool(width >= apart),
-                           "note": "the data do not separate these two: read their sum" if width < apart else
-                           "separable: each share's own interval holds"}
+        sums = {name: s[a] + s[b] for name, s in scenario_shares.items()}
+        lo, hi = weighted.interval(sums, weights or {}, floor_pt=floor_pt)
+        apart = max(intervals_pct[k][1] - intervals_pct[k][0] for k in (a, b)) if intervals_pct else 0.0
+        separable = hi - lo >= apart
+        out[f"{a}+{b}"] = {"share": round(chosen[a] + chosen[b], 4), "interval": [round(lo, 4), round(hi, 4)],
+                           "separable": bool(separable),
+                           "note": "separable: each share's own interval holds" if separable else
+                           "the data do not separate these two: read their sum"}
     return out
 
 

@@ -1,0 +1,106 @@
+"""A share's interval from its scenarios weighted by how well the run supports them, not their envelope.
+
+An envelope of every scenario not ruled out is as wide as the worst of them, however badly it fits.
+Here each scenario is one of three kinds (``kind``):
+
+- a reading: an alternative the data weigh against the others (the other friction temperature, EVO
+  loss and wall temperature, the dyno's film readings, UA's heat-flow readings, what EMS_EngTorqueAct
+  holds, the order of evaluation). Its weight is its likelihood on the run's measured curve (the
+  cold-hot increase along the phase, shares.measured_curve_pct): exp(-rms^2 / 2 s^2) with s the chosen
+  reading's RMS, one effective degree of freedom, because the model's own error, not the bags' noise,
+  sets that residual and it is correlated along the whole phase (a weight that believed every 100 ms
+  row would pick whichever reading fills an unmodelled effect's fuel). Without a measured curve, alike.
+- noise: the ends of an input measured with an error (i at +-1.96 sigma, the data map's slopes) or an
+  upper estimate of one (the map's resolution): a sigma each, max |end - chosen| / 1.96, in quadrature.
+- a lack: what the engine file lacks, a class's range (engine_defaults.py, structural.py), taken as
+  uniform over [chosen, its ends] (a sigma of range / sqrt(12) about its middle); each named, with what
+  it costs (``lack_costs``: the interval's width with it less without it).
+
+The share's distribution is the mixture of the readings, each a normal about its share moved by the
+lacks' middles, with the noise and lack sigmas in quadrature; the interval is that mixture's central
+``level`` (LEVELS: 50, 80 and 95 %).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import ndtr, ndtri
+
+Z95 = 1.96
+LEVELS = (0.50, 0.80, 0.95)
+NOISE_PREFIXES = ("i=", "map, ", "data map")
+# A lack's scenarios start with its prefix; the sentence names it in the report (the engine file's own words).
+LACKS = {"assumed FMEP": "no [friction] fmep_hot_bar (the class's FMEP)",
+         "assumed spark loss": "no [spark] sweep (the class's retard loss)",
+         "polytropic EVO": "no [valves] compression_ratio and expansion_polytropic (the expansion)",
+         "cold MBT": "no [spark] mbt_cold_shift_deg_per_k (a cold MBT sweep)",
+         "UA fitted at": "no [heat] ua_fuel_g_per_s (UA's operating point)",
+         "class i=": "no [[friction.dyno_alternatives]] (the warm-up's readings of i)"}
+
+
+def kind(name: str) -> str:
+    """"reading", "noise" or the lack's prefix (a key of LACKS)."""
+    lack = next((p for p in LACKS if name.startswith(p)), None)
+    if lack is not None:
+        return lack
+    return "noise" if name.startswith(NOISE_PREFIXES) else "reading"
+
+
+def curve_weights(totals: dict[str, np.ndarray], measured: np.ndarray | None) -> dict[str, float]:
+    """Reading name -> weight (sum 1) from its total curve's RMS against the measured curve (module docstring)."""
+    readings = [n for n in totals if kind(n) == "reading"]
+    if measured is None or "chosen" not in totals:
+        return {n: 1.0 / len(readings) for n in readings}
+    rms = {n: float(np.sqrt(np.nanmean((measured - totals[n]) ** 2))) for n in readings}
+    scale = max(rms["chosen"], 1e-9)
+    best = min(rms.values())
+    raw = {n: float(np.exp(-0.5 * (r * r - best * best) / (scale * scale))) for n, r in rms.items()}
+    total = sum(raw.values())
+    return {n: v / total for n, v in raw.items()}
+
+
+def _parts(values: dict[str, float], leave_out: str | None) -> tuple[dict[str, float], float, float]:
+    """Readings' shares, the lacks' summed shift of the middle and the sigma of noise and lacks (no floor)."""
+    chosen = values["chosen"]
+    readings, shift, var = {}, 0.0, 0.0
+    groups: dict[str, list[float]] = {}
+    for name, v in values.items():
+        k = kind(name)
+        if k == "reading":
+            readings[name] = v
+        elif k != leave_out:
+            group = next(p for p in NOISE_PREFIXES if name.startswith(p)) if k == "noise" else k
+            groups.setdefault(group, []).append(v)
+    for k, vs in groups.items():
+        if k in NOISE_PREFIXES:
+            var += (max(abs(v - chosen) for v in vs) / Z95) ** 2
+        else:
+            lo, hi = min(min(vs), chosen), max(max(vs), chosen)
+            shift += 0.5 * (lo + hi) - chosen
+            var += (hi - lo) ** 2 / 12.0
+    return readings, shift, var
+
+
+def interval(values: dict[str, float], weights: dict[str, float], *, floor_pt: float, relative: float = 0.0,
+             level: float = 0.95, leave_out: str | None = None) -> tuple[float, float]:
+    """[lo, hi] of one share at ``level`` from every scenario's value (``values``, with "chosen");
+    ``floor_pt``: the least half-width at 95 % of an error no scenario shows; ``relative``: a sigma in
+    proportion to the share (the bags' noise); ``leave_out``: a lack to leave out (its cost)."""
+    readings, shift, var = _parts(values, leave_out)
+    var += (floor_pt / Z95) ** 2 + (relative * values["chosen"]) ** 2
+    names = list(readings)
+    w = np.array([weights.get(n, 0.0) for n in names])
+    w = w / w.sum() if w.sum() > 0 else np.full(len(names), 1.0 / len(names))
+    mu = np.array([readings[n] for n in names]) + shift
+    sigma = float(np.sqrt(var))
+    return _quantile(mu, w, sigma, 0.5 * (1.0 - level)), _quantile(mu, w, sigma, 0.5 * (1.0 + level))
+
+
+def _quantile(mu: np.ndarray, w: np.ndarray, sigma: float, p: float) -> float:
+    """The p quantile of the mixture sum w N(mu, sigma^2), by bisection (scipy has no mixture quantile)."""
+    z = float(ndtri(p))
+    lo, hi = float(mu.min() + z * sigma) - 1e-9, float(mu.max() + z * sigma) + 1e-9
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if float((w * ndtr((mid - mu) / sigma)).sum()) < p else (lo, mid)
+    return 0.5 * (lo + hi)
