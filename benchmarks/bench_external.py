@@ -143,6 +143,7 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
         return row
     summary = json.loads((out / "summary.json").read_text())
     shares, intervals = summary["increase_pct"], summary["interval_pct"]
+    levels = summary.get("interval_levels_pct") or {"95": intervals}
     m = truth["mechanisms_one_at_a_time"]
     rows = {}
     for key, parts in PAPER_ROWS.items():
@@ -150,12 +151,14 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
                      "interval": intervals[key]}
     rows["operating_points"] = {"share": shares["operating_points"], "truth": _truth_op(truth),
                                 "interval": intervals["operating_points"]}
-    for r in rows.values():
+    for key, r in rows.items():
+        r["levels"] = {lvl: iv[key] for lvl, iv in levels.items()}
         r["error"] = r["share"] - r["truth"]
         r["covered"] = r["interval"][0] <= r["truth"] <= r["interval"][1]
     joint = summary.get("joint_pct") or {}
     row |= {"rows": rows, "measured": shares["measured"], "model_total": shares["model_total"],
-            "true_total": truth.get("true_extra_fuel_pct_of_phase3"), "joint": joint}
+            "true_total": truth.get("true_extra_fuel_pct_of_phase3"), "joint": joint,
+            "lacks": summary.get("interval_lacks_pct") or {}}
     residual = json.loads(res_json.read_text()) if res_json.exists() else None
     if residual is None:
         row["residual_error"] = res.stderr.strip()
@@ -201,6 +204,30 @@ def _fmt_row(name: str, r: dict) -> str:
             f"[{lo:+6.2f}, {hi:+6.2f}]  {'holds' if r['covered'] else 'MISSES'}")
 
 
+def calibration(results: list[dict]) -> dict[str, dict]:
+    """Nominal level -> observed coverage of the truth over share x run cases, and each share's mean width."""
+    out: dict[str, dict] = {}
+    rows = [(name, r) for row in results if "rows" in row for name, r in row["rows"].items()]
+    for level in sorted({lvl for _, r in rows for lvl in r["levels"]}, key=float):
+        held = [r["levels"][level][0] <= r["truth"] <= r["levels"][level][1] for _, r in rows if level in r["levels"]]
+        widths: dict[str, list[float]] = {}
+        for name, r in rows:
+            if level in r["levels"]:
+                widths.setdefault(name, []).append(r["levels"][level][1] - r["levels"][level][0])
+        out[level] = {"held": f"{sum(held)}/{len(held)}", "fraction": sum(held) / len(held) if held else float("nan"),
+                      "mean_width_pt": {k: sum(v) / len(v) for k, v in widths.items()}}
+    return out
+
+
+def print_calibration(table: dict[str, dict]) -> None:
+    """The calibration table: nominal level against observed coverage, and the mean width of each share."""
+    names = next(iter(table.values()))["mean_width_pt"] if table else {}
+    print("calibration: nominal %  held (observed)  mean width pt: " + "  ".join(f"{k[:17]:>17s}" for k in names))
+    for level, t in table.items():
+        print(f"  {level:>6s} %  {t['held']:>7s} ({t['fraction'] * 100:5.1f} %)                "
+              + "  ".join(f"{t['mean_width_pt'].get(k, float('nan')):17.2f}" for k in names))
+
+
 def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
     f = setup.fit
     print(f"engine: {setup.engine.name} (oil datasheet {setup.oil or 'none'}); fit-friction exit {setup.fit_rc}: "
@@ -229,6 +256,8 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
             lo, hi = j["interval"]
             print(f"  joint {name}: {j['share']:+.2f} truth {truth:+.2f} [{lo:+.2f}, {hi:+.2f}] "
                   f"{'holds' if lo <= truth <= hi else 'MISSES'}; {j['note']}")
+        for lack, costs in (row.get("lacks") or {}).items():
+            print(f"  lacks {lack}: " + (", ".join(f"{k} {v:+.2f} pt" for k, v in costs.items()) or "costs nothing"))
         met, n = paper_rows_met(row)
         rows_met, rows_cases = rows_met + met, rows_cases + n
         res = row.get("residual")
@@ -261,6 +290,12 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}",
                "found_shares_within_1pt_or_25pct": f"{shares_ok}/{shares_n}",
                "rms_to_a_third_where_all_found": f"{thirds_ok}/{thirds_n}"}
+    within = [abs(r["error"]) for row in results if "rows" in row for k, r in row["rows"].items() if k in PAPER_ROWS]
+    summary["paper_shares_within_0.5_1pt"] = (f"{sum(e <= 0.5 for e in within)}/{sum(e <= 1.0 for e in within)}"
+                                              f"/{len(within)}")
+    summary["calibration"] = calibration(results)
+    print_calibration(summary["calibration"])
+    print(f"paper shares within 0.5 / 1 pt of their truth: {summary['paper_shares_within_0.5_1pt']}")
     print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
           f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
           f"within 1 pt or not separable with the joint interval holding the truth {rows_met}/{rows_cases}; "

@@ -1,7 +1,8 @@
 """An interval for every share: what the bags, the fitted i and the modelling choices leave open.
 
 A share is one number only if every input and every modelling choice were certain.
-Each interval here is the envelope of the shares under:
+Each interval here is the central part of the shares' weighted distribution (results/weighted.py: the
+readings weighted by their fit to the measured curve, the noise and the lacks in quadrature) under:
 
 - the viscosity exponent i at +- 1.96 sigma (engine file ``viscosity_exponent_sigma``),
   clipped to the documented range I_RANGE;
@@ -145,10 +146,10 @@ def share_intervals(scenarios: dict[str, dict[str, float]], weights: dict[str, f
         values = {name: s[key] for name, s in scenarios.items()}
         chosen = values["chosen"]
         floor = max(RESOLUTION_FRACTION * abs(chosen), FLOOR_PT, (halfwidths_pt or {}).get(key, 0.0))
-        # eq. 10 is not scaled to the hot bag, so the hardware share moves with its noise (module docstring)
-        relative = BAG_NOISE_PCT / 100.0 if key == "engine_hardware" else 0.0
-        lo, hi = weighted.interval(values, weights or {}, floor_pt=floor, relative=relative, level=level,
-                                   leave_out=leave_out)
+        lo, hi = weighted.interval(values, weights or {}, floor_pt=floor, level=level, leave_out=leave_out)
+        if key == "engine_hardware":  # eq. 10 is not scaled to the hot bag: every reading moves with 1/hot bag
+            relative = float(ndtri(0.5 * (1.0 + level))) * BAG_NOISE_PCT / 100.0
+            lo, hi = lo * (1.0 - relative), hi * (1.0 + relative)
         if key == "engine_hardware" and closing is not None:  # the bags' own estimate, with their noise
             closing_pct, measured_pct = closing
             z = float(ndtri(0.5 * (1.0 + level)))

@@ -17,8 +17,10 @@ each one consistent with the same data:
   assumption, so the row is also taken with none (a torque meter) and with all of it;
 - the expansion: where the engine file gives no compression ratio and polytropic exponent, the
   polytropic EVO loss at the corners of a spark-ignition engine's range (EXPANSION_CORNERS);
-- the warm-up's readings: where the engine file has i but no ``[[friction.dyno_alternatives]]``, a warm-up's
-  i is one reading of a ridge it cannot resolve, so the class's band of i (engine_defaults.py) is left open;
+- the warm-up's readings: where the engine file has i but no ``[[friction.dyno_alternatives]]`` and eq. 10's
+  walls are the coolant, the i of a warm-up fitted on the coolant is one reading of a ridge it cannot resolve
+  (fits/dyno_ridge.py), so the class's band of i (engine_defaults.py) is left open (a wall node or a head
+  thermocouple resolves it);
 - UA's operating point: where the engine file does not give the dyno's fuel flow at which UA was fitted
   (``ua_fuel_g_per_s``), the cycle's heat-flow move of UA is taken from a dyno point at the hot phase's
   light and heavy running (UA_POINT_QUANTILES of its fuel flow), a lack the report names;
@@ -79,7 +81,8 @@ def scenarios(inputs: ModelInputs, engine: EngineData, options: ModelOptions) ->
             e = engine.changed(("valves.compression_ratio", r), ("valves.expansion_polytropic", k))
             out[f"polytropic EVO, r={r:g}, k={k:g}"] = run_model(inputs, e, replace(options, evo_loss="polytropic"))
     out |= _unknown_ua_point(inputs, engine, options)
-    if not engine.friction.dyno_alternatives and defaults.I_SENTENCE not in engine.provenance.fallbacks:
+    if not engine.friction.dyno_alternatives and defaults.I_SENTENCE not in engine.provenance.fallbacks \
+            and options.wall_temperature == "coolant":
         for i in (defaults.VISCOSITY_EXPONENT - Z95 * defaults.VISCOSITY_EXPONENT_SIGMA,
                   defaults.VISCOSITY_EXPONENT + Z95 * defaults.VISCOSITY_EXPONENT_SIGMA):
             out[f"class i={i:.3f} (no dyno readings)"] = run_model(inputs, engine,

@@ -54,7 +54,8 @@ def test_a_lab_engine_file_names_each_fallback_and_its_intervals_hold_the_truth(
         assert lo <= truth[share] <= hi, share
     widths = {k: (np.diff(lab.derived.intervals_pct[k])[0], np.diff(full.derived.intervals_pct[k])[0])
               for k in SHARES}
-    assert widths["lubricant"][0] > 1.3 * widths["lubricant"][1]  # the assumed FMEP and i
+    # the assumed FMEP and i: in quadrature with the other terms since the intervals are weighted (issue 30)
+    assert widths["lubricant"][0] > 1.1 * widths["lubricant"][1]
     assert widths["catalyst_ignition"][0] > 5 * widths["catalyst_ignition"][1]  # the assumed spark curve
     # the hot EVO from the hot phase: the EVVT share as with the engine file's
     evvt = full.derived.shares_pct["catalyst_evvt"]
