@@ -90,3 +90,13 @@ def test_the_loop_names_the_alternator_its_own_signals_show_and_closes_the_resid
     found = res["found"]["alternator_recharge"]
     assert abs(found["share"] - found["truth"]) <= max(1.0, 0.25 * found["truth"])
     assert res["rms_after"] <= res["rms_before"] / 3.0
+
+
+def test_the_calibration_table_holds_the_truth_at_95_percent_and_its_levels_nest(result):
+    """Issue 30: 95 % intervals hold the truth in >= 90 % of share x run cases; the bench prints the table."""
+    table = result["summary"]["calibration"]
+    assert set(table) == {"50", "80", "95"}
+    assert table["95"]["fraction"] >= 0.9
+    assert table["50"]["fraction"] <= table["80"]["fraction"] <= table["95"]["fraction"]
+    for share, width in table["95"]["mean_width_pt"].items():
+        assert table["50"]["mean_width_pt"][share] < table["80"]["mean_width_pt"][share] < width, share
