@@ -150,6 +150,8 @@ def share_intervals(scenarios: dict[str, dict[str, float]], weights: dict[str, f
         if key == "engine_hardware":  # eq. 10 is not scaled to the hot bag: every reading moves with 1/hot bag
             relative = float(ndtri(0.5 * (1.0 + level))) * BAG_NOISE_PCT / 100.0
             lo, hi = lo * (1.0 - relative), hi * (1.0 + relative)
+        if key in EFFECTS:  # a paper effect costs fuel: below zero only where a scenario itself is
+            lo = max(lo, min(0.0, min(values.values())))
         if key == "engine_hardware" and closing is not None:  # the bags' own estimate, with their noise
             closing_pct, measured_pct = closing
             z = float(ndtri(0.5 * (1.0 + level)))
