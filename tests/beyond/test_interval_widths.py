@@ -67,3 +67,21 @@ def test_a_thin_engine_file_names_what_it_lacks_and_pays_for_it_in_width(sim_run
              for name, o in (("full", full), ("thin", lean))}
     assert cost > 0.0 and width["thin"] > width["full"]
     assert not any("expansion" in k for k in summary(full)["interval_lacks_pct"])
+
+
+def test_catalyst_intervals_hold_on_an_engine_with_a_weaker_evo_advance_and_a_stronger_retard(
+        sim_run, analysis_of, truth_of, tmp_path):
+    """Issue 30: the EVVT row on another catalyst-heating calibration (5 instead of 12 deg of EVO advance,
+    32 instead of 23 deg of retard) than the one the simulated engine's file was characterised on."""
+    from daq.sim.output import write_run
+    from daq.sim.simulator import SimConfig, simulate
+
+    path = tmp_path / "other_catalyst_heating.mcap"
+    write_run(simulate(SimConfig(ambient_degc=-7.0, calibration=(("cat_heat_evo_advance_deg", 5.0),
+                                                                  ("cat_heat_retard_deg", 32.0)))), path)
+    o, true = analysis_of(path), truth_of(path)["share_pct"]
+    base = analysis_of(sim_run(ambient_degc=-7.0)).derived.shares_pct
+    assert o.derived.shares_pct["catalyst_evvt"] < 0.7 * base["catalyst_evvt"]  # the weaker advance shows
+    for key in ("catalyst_ignition", "catalyst_evvt"):
+        lo, hi = o.derived.intervals_pct[key]
+        assert lo <= true[key] <= hi, (key, lo, true[key], hi)
