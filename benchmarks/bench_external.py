@@ -219,6 +219,17 @@ def calibration(results: list[dict]) -> dict[str, dict]:
     return out
 
 
+def interval_summary(results: list[dict]) -> dict:
+    """Issue 30's figures, printed after the summary line: the calibration table and the paper shares
+    within 0.5 / 1 pt of their truth."""
+    within = [abs(r["error"]) for row in results if "rows" in row for k, r in row["rows"].items() if k in PAPER_ROWS]
+    out = {"paper_shares_within_0.5_1pt": f"{sum(e <= 0.5 for e in within)}/{sum(e <= 1.0 for e in within)}"
+                                          f"/{len(within)}", "calibration": calibration(results)}
+    print_calibration(out["calibration"])
+    print(f"paper shares within 0.5 / 1 pt of their truth: {out['paper_shares_within_0.5_1pt']}")
+    return out
+
+
 def print_calibration(table: dict[str, dict]) -> None:
     """The calibration table: nominal level against observed coverage, and the mean width of each share."""
     names = next(iter(table.values()))["mean_width_pt"] if table else {}
@@ -290,12 +301,6 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                "found": f"{found_n}/{present_n}", "false_adds": f"{false_n}/{absent_n}",
                "found_shares_within_1pt_or_25pct": f"{shares_ok}/{shares_n}",
                "rms_to_a_third_where_all_found": f"{thirds_ok}/{thirds_n}"}
-    within = [abs(r["error"]) for row in results if "rows" in row for k, r in row["rows"].items() if k in PAPER_ROWS]
-    summary["paper_shares_within_0.5_1pt"] = (f"{sum(e <= 0.5 for e in within)}/{sum(e <= 1.0 for e in within)}"
-                                              f"/{len(within)}")
-    summary["calibration"] = calibration(results)
-    print_calibration(summary["calibration"])
-    print(f"paper shares within 0.5 / 1 pt of their truth: {summary['paper_shares_within_0.5_1pt']}")
     print(f"summary: worst |share - truth| {summary['worst_abs_error_pt']:.2f} pt (paper effects; mean "
           f"{summary['mean_abs_error_pt']:.2f}), operating points {summary['worst_operating_points_error_pt']:.2f} pt; "
           f"within 1 pt or not separable with the joint interval holding the truth {rows_met}/{rows_cases}; "
@@ -328,6 +333,7 @@ def main(argv: list[str] | None = None) -> int:
         setup = make_engine(data, work)
         results = [run_one(run, setup.engine, work, options) for run in runs]
         summary = print_report(setup, results, options)
+        summary |= interval_summary(results)
     if args.json:
         args.json.write_text(json.dumps({"fit": setup.fit, "options": options, "runs": results,
                                          "summary": summary}, indent=1, default=str))
