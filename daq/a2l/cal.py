@@ -16,6 +16,7 @@ Shapes as DCM counts them: a VAL_BLK of MATRIX_DIM x y is ``(y, x)`` (dimensions
 MATRIX_DIM 8 1 is 8 values), a CURVE ``(nx,)``, a MAP ``(ny, nx)``; in memory MATRIX_DIM's last
 dimension runs fastest for ROW_DIR (as ``daq/a2l/symbols.py`` reads measurements), the first for
 COLUMN_DIR. A CURVE or MAP is supported on fixed axes (FIX_AXIS: only function values in memory).
+Byte order is the parameter's BYTE_ORDER, else MOD_COMMON's: MSB_LAST (Intel) or MSB_FIRST (Motorola).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ class A2lCharacteristic:
     column_major: bool = False
     axes: tuple[np.ndarray, ...] = ()  # a CURVE's x, a MAP's x and y, physical
     segment: Segment | None = None
+    big_endian: bool = False  # BYTE_ORDER MSB_FIRST (its own, else MOD_COMMON's)
 
     @property
     def count(self) -> int:
@@ -58,7 +60,7 @@ class A2lCharacteristic:
 
     @property
     def dtype(self) -> np.dtype:
-        return np.dtype(DATATYPES[self.datatype][1])
+        return np.dtype(DATATYPES[self.datatype][1]).newbyteorder(">" if self.big_endian else "<")
 
     @property
     def size(self) -> int:

@@ -194,8 +194,27 @@ def _build(a2l: Any, name: str, row: tuple, placed: _Placed) -> A2lCharacteristi
     shape = tuple(reversed(dims)) if kind != "VALUE" else ()
     c = A2lCharacteristic(name, kind, address, placed.extension, datatype, shape, float(lower), float(upper), str(unit),
                           placed.read_only, compu, description or "", dims, layout == "COLUMN_DIR", axes)
+    c.big_endian = _big_endian(db, owner, row[10], f"{name} in {origin}")
     c.segment = segment_of(declared_segments(a2l), address, c.size)
     return c
+
+
+_BYTE_ORDERS = {"MSB_LAST": False, "MSB_FIRST": True}
+
+
+def _big_endian(db: sqlite3.Connection, owner: str, rid: int, name: str) -> bool:
+    """The parameter's BYTE_ORDER, else MOD_COMMON's, else Intel (MSB_LAST); the deprecated BIG_ENDIAN and
+    LITTLE_ENDIAN, whose meaning the standard itself warns about, are refused in one line."""
+    table = "characteristic" if owner.endswith("._characteristic_rid") else "typedef_characteristic"
+    own = f'SELECT b."byteOrder" FROM {table} t JOIN byte_order b ON b.rid = t.byte_order_id WHERE t.rid = ?'
+    module = db.execute('SELECT b."byteOrder" FROM mod_common m JOIN byte_order b ON b.rid = m.byte_order_id '
+                        "ORDER BY m.rid").fetchone()
+    order = _value(db, own, rid) or (module[0] if module else None)  # noqa: S608 (fixed table names)
+    if order is None:
+        return False
+    if order not in _BYTE_ORDERS:
+        raise BadInputError(f"{name}: BYTE_ORDER {order} is ambiguous (deprecated): give MSB_FIRST or MSB_LAST")
+    return _BYTE_ORDERS[order]
 
 
 def _conversion(a2l: Any, name: str) -> Any:

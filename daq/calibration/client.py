@@ -122,6 +122,24 @@ class CalibrationClient:
         self._call(f"SET_MTA for {c.name}", self._master.setMta, c.address, c.extension)
         return bytes(self._call(f"reading {c.name}", self._master.fetch, c.size))
 
+    def read_bytes(self, address: int, extension: int, size: int) -> bytes:
+        """``size`` bytes from the page XCP accesses (UPLOAD)."""
+        self._call(f"SET_MTA 0x{address:08X}", self._master.setMta, address, extension)
+        return bytes(self._call(f"reading 0x{address:08X}+{size}", self._master.fetch, size))
+
+    def write_bytes(self, address: int, extension: int, data: bytes) -> None:
+        """``data`` onto the page XCP accesses (DOWNLOAD, DOWNLOAD_NEXT in master block mode)."""
+        self._call(f"writing 0x{address:08X}+{len(data)}", self._master.push, address, extension, data)
+
+    def build_checksum(self, address: int, extension: int, size: int) -> tuple[str, int]:
+        """BUILD_CHECKSUM over ``size`` bytes: (the checksum type the slave reports, its value)."""
+        self._call(f"SET_MTA 0x{address:08X}", self._master.setMta, address, extension)
+        answer = self._call(f"BUILD_CHECKSUM over 0x{address:08X}+{size}", self._master.buildChecksum, size)
+        return str(answer.checksumType).split(".")[-1], int(answer.checksum)
+
+    def describe(self) -> str:
+        return f"the ECU ({self.endpoint.describe()})"
+
     def write(self, c: A2lCharacteristic, physical: Any) -> np.ndarray:
         """Write ``physical`` (checked against the A2L's limits first), read it back, compare the
         slave's checksum; returns the value read back."""

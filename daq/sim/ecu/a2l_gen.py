@@ -5,7 +5,9 @@ The A2L is generated, never hand-edited, so addresses and datatypes cannot drift
 what the slave serves (a test regenerates it and compares). It is self-contained: the
 A2ML (the subset of ASAM's XCP 1.x meta-language that our IF_DATA uses) is embedded,
 so A2L tools, pya2l included, need no ``.aml`` beside it. Run
-``python -m daq.sim.ecu.a2l_gen > dbc/ecu.a2l`` after changing the table.
+``python -m daq.sim.ecu.a2l_gen > dbc/ecu.a2l`` after changing the table, and
+``python -m daq.sim.ecu.a2l_gen --image dbc/ecu.hex`` for the calibration image beside it
+(``daq/sim/ecu/cal_image.py``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,16 @@ import sys
 from dataclasses import dataclass
 
 from daq.sim.ecu.cal_struct import INSTANCE_NAME, MEMBERS, STRUCT_NAME, STRUCT_OFFSET, STRUCT_SIZE, CalMember
-from daq.sim.ecu.calibration import CAL_BASE, CAL_PARAMETERS, CAL_SIZE, PAGE_REFERENCE, PAGE_WORKING, CalParameter
+from daq.sim.ecu.calibration import (
+    CAL_BASE,
+    CAL_PARAMETERS,
+    CAL_SIZE,
+    EPK_ADDRESS,
+    EPK_TEXT,
+    PAGE_REFERENCE,
+    PAGE_WORKING,
+    CalParameter,
+)
 from daq.sim.ecu.memory import ECU_VARIABLES, RAM_BASE, RAM_SIZE, EcuVariable
 
 A2L_NAME = "ecu"  # GET_ID type 1 answers this (A2L file name without path and extension)
@@ -329,6 +340,8 @@ def generate_a2l(variables: tuple[EcuVariable, ...] = ECU_VARIABLES,
       ALIGNMENT_FLOAT32_IEEE 1
     /end MOD_COMMON
     /begin MOD_PAR ""
+      EPK "{EPK_TEXT}"
+      ADDR_EPK 0x{EPK_ADDRESS:08X}
       /begin MEMORY_SEGMENT EcuRam "ECU RAM image"
         DATA RAM INTERN 0x{RAM_BASE:08X} 0x{RAM_SIZE:X} -1 -1 -1 -1 -1
       /end MEMORY_SEGMENT
@@ -343,6 +356,9 @@ XCP_WRITE_ACCESS_DONT_CARE /end PAGE
           /end SEGMENT
         /end IF_DATA
       /end MEMORY_SEGMENT
+      /begin MEMORY_SEGMENT EcuEpk "the EPK: the version of the calibration layout"
+        DATA FLASH INTERN 0x{EPK_ADDRESS:08X} 0x{len(EPK_TEXT):X} -1 -1 -1 -1 -1
+      /end MEMORY_SEGMENT
     /end MOD_PAR
 {_if_data_xcp()}
 {compu_methods}
@@ -353,7 +369,13 @@ XCP_WRITE_ACCESS_DONT_CARE /end PAGE
 """
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["--image"] and len(args) == 2:
+        from daq.sim.ecu.cal_image import write_image
+
+        write_image(args[1])
+        return 0
     sys.stdout.write(generate_a2l())
     return 0
 

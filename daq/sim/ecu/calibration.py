@@ -21,6 +21,10 @@ from daq.sim.params import EngineParams
 CAL_BASE = 0x0041_0000
 CAL_SIZE = 0x40
 PAGE_REFERENCE, PAGE_WORKING = 0, 1
+# The EPK: the version of this calibration layout, in flash beside it (MOD_PAR EPK / ADDR_EPK); change it with
+# the layout, so an image of the old layout is refused by the new A2L.
+EPK_ADDRESS = 0x0041_0100
+EPK_TEXT = "coldphase ECU cal 1.0"
 PAGES = {"reference": PAGE_REFERENCE, "working": PAGE_WORKING}
 _FORMATS = {"FLOAT32_IEEE": "<f", "UBYTE": "<B", "UWORD": "<H", "ULONG": "<I"}
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from daq.sim.ecu.a2l_gen import A2L_NAME, EVENTS, EventSpec
+from daq.sim.ecu.calibration import EPK_ADDRESS, EPK_TEXT
 from daq.sim.ecu.memory import EcuMemory
 from daq.sim.ecu.xcp_slave.cal_commands import MAX_BS, CalCommands
 from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
@@ -102,6 +103,9 @@ def _id_texts(a2l_text: str) -> dict[int, bytes]:
         2: f"{A2L_NAME}.a2l".encode(),
         4: a2l_text.encode("latin-1"),
     }
+
+
+EPK = EPK_TEXT.encode("latin-1")  # served read-only at EPK_ADDRESS, as the A2L's ADDR_EPK says
 
 
 class ProtocolSession:
@@ -193,6 +197,8 @@ class ProtocolSession:
             return chunk
         if self.calibration.contains(address, length):
             return self.calibration.read(address, length)
+        if EPK_ADDRESS <= address and address + length <= EPK_ADDRESS + len(EPK):
+            return EPK[address - EPK_ADDRESS:address - EPK_ADDRESS + length]
         try:
             return self.memory.read(address, length)
         except IndexError:
