@@ -33,13 +33,14 @@ def _format(path: Path) -> str:
 class CalibrationImage:
     """Addresses and bytes of one image file (``bincopy.BinFile``)."""
 
-    def __init__(self, binfile: bincopy.BinFile, path: Path) -> None:
+    def __init__(self, binfile: bincopy.BinFile, path: Path, *, read: bool = True) -> None:
         self.binfile = binfile
         self.path = path
+        self.read_from_path = read  # False: a new image (an upload), not yet on disk
 
     @classmethod
     def empty(cls, path: Path) -> "CalibrationImage":
-        return cls(bincopy.BinFile(), path)
+        return cls(bincopy.BinFile(), path, read=False)
 
     @classmethod
     def load(cls, path: Path, base: int | None = None) -> "CalibrationImage":
@@ -83,7 +84,7 @@ class CalibrationImage:
 
     def save(self, path: Path) -> str:
         """Write the image as ``path``'s suffix says; returns where a binary file starts."""
-        if path.resolve() == self.path.resolve():
+        if self.read_from_path and path.resolve() == self.path.resolve():
             raise BadInputError(f"{path}: an image is never written in place: give another --out")
         kind = _format(path)
         if kind == "binary":
