@@ -28,9 +28,14 @@ class Dataset:
     values: dict[str, np.ndarray]
 
 
-def from_memory(memory: Any) -> Dataset:
+def parameters(a2l: Any) -> dict[str, A2lCharacteristic]:
+    """Every parameter of the A2L by name, resolved once for both sides and the comparison."""
+    return {c.name: c for c in supported_parameters(a2l)}
+
+
+def from_memory(memory: Any, known: dict[str, A2lCharacteristic]) -> Dataset:
     """Every parameter an image or the ECU holds."""
-    return Dataset(memory.describe(), {c.name: memory.read(c) for c in supported_parameters(memory.a2l)})
+    return Dataset(memory.describe(), {name: memory.read(c) for name, c in known.items()})
 
 
 def from_file(path: Any) -> Dataset:
@@ -73,7 +78,8 @@ def _pair(a: Any, b: Any, unit: str) -> str:
     return f"A {number_text(a)}, B {number_text(b)}, B - A {number_text(difference)} {unit}".rstrip()
 
 
-def compare(a2l: Any, a: Dataset, b: Dataset) -> tuple[list[list[str]], int, list[str]]:
+def compare(a2l: Any, known: dict[str, A2lCharacteristic], a: Dataset,
+            b: Dataset) -> tuple[list[list[str]], int, list[str]]:
     """(the lines of each parameter that differs, parameters compared, names only one side holds), in order."""
     lines: list[list[str]] = []
     compared = 0
@@ -82,7 +88,7 @@ def compare(a2l: Any, a: Dataset, b: Dataset) -> tuple[list[list[str]], int, lis
     for name in order:
         if name in alone:
             continue
-        c = characteristic(a2l, name)
+        c = known[name] if name in known else characteristic(a2l, name)
         cells = _cells(c, a.values[name], b.values[name])
         if cells:
             lines.append(cells)

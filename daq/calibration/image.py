@@ -37,6 +37,7 @@ class CalibrationImage:
         self.binfile = binfile
         self.path = path
         self.read_from_path = read  # False: a new image (an upload), not yet on disk
+        self._spans: list[tuple[int, bytearray]] | None = None  # (address, bytes) per contiguous run
 
     @classmethod
     def empty(cls, path: Path) -> "CalibrationImage":
@@ -59,12 +60,18 @@ class CalibrationImage:
             raise BadInputError(f"{path} is not a valid {kind} image: {error}") from None
         return cls(binfile, path)
 
+    def _segments(self) -> list[tuple[int, bytearray]]:
+        """The image's contiguous runs, copied once: bincopy's slicing builds a new bytearray per call."""
+        if self._spans is None:
+            self._spans = sorted((s.minimum_address, bytearray(s.data)) for s in self.binfile.segments)
+        return self._spans
+
     def covers(self, address: int, size: int) -> bool:
         """Whether every byte of [address, address + size) is in the image."""
         end = address + size
-        for segment in sorted(self.binfile.segments, key=lambda s: s.minimum_address):
-            if segment.minimum_address <= address < segment.maximum_address:
-                address = segment.maximum_address
+        for start, data in self._segments():
+            if start <= address < start + len(data):
+                address = start + len(data)
             if address >= end:
                 return True
         return size == 0
@@ -77,10 +84,19 @@ class CalibrationImage:
         if not self.covers(address, size):
             raise BadInputError(f"{self.path.name} holds no data at 0x{address:08X}+{size}"
                                 + (f" ({what})" if what else "") + ": not an image of this A2L's data")
-        return bytes(self.binfile[address:address + size])
+        start, data = next((a, d) for a, d in self._segments() if a <= address < a + len(d))
+        if address + size <= start + len(data):
+            return bytes(data[address - start:address - start + size])
+        return bytes(self.binfile[address:address + size])  # across adjacent runs
 
     def write(self, address: int, data: bytes) -> None:
         self.binfile.add_binary(data, address, overwrite=True)
+        inside = [(a, d) for a, d in self._spans or [] if a <= address and address + len(data) <= a + len(d)]
+        if inside:  # the copy kept up to date; a write that grows the image reads the runs again
+            start, run = inside[0]
+            run[address - start:address - start + len(data)] = data
+        else:
+            self._spans = None
 
     def save(self, path: Path) -> str:
         """Write the image as ``path``'s suffix says; returns where a binary file starts."""

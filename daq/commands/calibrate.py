@@ -208,18 +208,18 @@ def _transfer(args: argparse.Namespace, client: Any, image: Any) -> None:
             print(f"uploaded {count} bytes of the working page into {args.upload_image} ({kind})", file=sys.stderr)
 
 
-def _dataset(args: argparse.Namespace, a2l: A2lDatabase, spec: str, client: Any) -> tuple[Any, Any]:
+def _dataset(args: argparse.Namespace, a2l: A2lDatabase, known: dict, spec: str, client: Any) -> tuple[Any, Any]:
     """(the dataset ``spec`` names, its memory for the EPK check or None for a parameter file)."""
     from daq.calibration.diff import from_file, from_memory
     from daq.calibration.image import CalibrationImage, is_image
     from daq.calibration.memory import ImageMemory
 
     if spec == "ecu":
-        return from_memory(client), client
+        return from_memory(client, known), client
     path = Path(spec)
     if is_image(path):
         memory = ImageMemory(a2l, CalibrationImage.load(path, args.image_base))
-        return from_memory(memory), memory
+        return from_memory(memory, known), memory
     if path.suffix.lower() in (".toml", ".dcm"):
         return from_file(path), None
     raise BadInputError(f"--diff {spec}: a dataset is an image (.hex, .s19, ..., .bin), a .toml or .dcm file, "
@@ -231,17 +231,18 @@ def _diff(args: argparse.Namespace, a2l: A2lDatabase) -> int:
     from contextlib import ExitStack
 
     from daq.calibration.client import CalibrationClient
-    from daq.calibration.diff import compare
+    from daq.calibration.diff import compare, parameters
     from daq.calibration.epk import check_epk
 
     with ExitStack() as stack:
         client = stack.enter_context(CalibrationClient(a2l, _endpoint(args))) if "ecu" in args.diff else None
         if client is not None and args.page is not None:
             client.set_page(args.page)
-        (a, memory_a), (b, memory_b) = (_dataset(args, a2l, spec, client) for spec in args.diff)
+        known = parameters(a2l)
+        (a, memory_a), (b, memory_b) = (_dataset(args, a2l, known, spec, client) for spec in args.diff)
         memories = [memory_a] + ([memory_b] if memory_b is not memory_a else [])
         check_epk(a2l, [m for m in memories if m is not None], force=args.force, quiet=args.quiet)
-    differing, compared, alone = compare(a2l, a, b)
+    differing, compared, alone = compare(a2l, known, a, b)
     for lines in differing:
         print("\n".join(lines))
     if not args.quiet:

@@ -21,18 +21,19 @@ from daq.sim.ecu.xcp_slave.errors import (
 
 
 class CalibrationPages:
-    """The calibration segment's two pages; which one the ECU and which one XCP use (segment 0)."""
+    """The calibration segment's two pages; which one the ECU and which one XCP use (segment 0). A reference
+    longer than the car's own data makes a bigger segment at the same address (a benchmark's 1 MB dataset)."""
 
     def __init__(self, reference: bytes | None = None) -> None:
         self._pages: dict[int, bytes | bytearray] = {PAGE_REFERENCE: bytes(reference or reference_image())}
+        self.size = max(CAL_SIZE, len(self._pages[PAGE_REFERENCE]))
         self._pages[PAGE_WORKING] = bytearray(self._pages[PAGE_REFERENCE])
         self.ecu_page = PAGE_WORKING
         self.xcp_page = PAGE_WORKING
         self._lock = threading.Lock()
 
-    @staticmethod
-    def contains(address: int, length: int) -> bool:
-        return CAL_BASE <= address and address + length <= CAL_BASE + CAL_SIZE
+    def contains(self, address: int, length: int) -> bool:
+        return CAL_BASE <= address and address + length <= CAL_BASE + self.size
 
     @staticmethod
     def check_page(page: int) -> None:
@@ -52,8 +53,13 @@ class CalibrationPages:
         with self._lock:
             if self.xcp_page == PAGE_REFERENCE:
                 raise XcpCommandError(ERR_WRITE_PROTECTED, "the reference page is flash")
-            trial = bytearray(self._pages[PAGE_WORKING])
             offset = address - CAL_BASE
+            if offset >= CAL_SIZE:  # past the car's own parameters (a bigger segment): no limits to check
+                working = self._pages[PAGE_WORKING]
+                if isinstance(working, bytearray):  # the working page always is (RAM)
+                    working[offset:offset + len(data)] = data
+                    return
+            trial = bytearray(self._pages[PAGE_WORKING])
             trial[offset:offset + len(data)] = data
             for p in CAL_PARAMETERS:
                 if p.address < address + len(data) and address < p.address + p.size:

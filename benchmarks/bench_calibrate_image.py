@@ -1,0 +1,126 @@
+"""Times of ``daq calibrate`` on a 1 MB ECU image with 5,000 parameters: open it (every parameter read,
+``--get all``), compare it with a copy one parameter apart (``--diff``), and download it to the simulated
+ECU's working page over UDP (``--download``: DOWNLOAD in master block mode, then BUILD_CHECKSUM).
+
+The A2L is the simulated ECU's with its calibration segment grown to 1 MB and COUNT generated
+CHARACTERISTICs in it (VALUE, VAL_BLK of 16, CURVE of 16 and MAP of 8 x 8 on fixed axes, in turn);
+the slave, its own process, is the simulated ECU with a 1 MB reference page. Each command runs in a fresh
+process (what a user's call costs), after one call has filled the A2L cache.
+Usage: python benchmarks/bench_calibrate_image.py [--count 5000] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+SEGMENT = 0x100000  # 1 MB
+FIRST = 0x200  # the generated parameters start here, past the car's own and its EPK
+_LAYOUT = "    /begin RECORD_LAYOUT RL_BENCH_U16 FNC_VALUES 1 UWORD ROW_DIR DIRECT /end RECORD_LAYOUT\n"
+_AXIS = ("        /begin AXIS_DESCR FIX_AXIS NO_INPUT_QUANTITY NO_COMPU_METHOD {n} 0 {top}\n"
+         "          FIX_AXIS_PAR_DIST 0 10 {n}\n        /end AXIS_DESCR\n")
+_KINDS = (("VALUE", 2, ""), ("VAL_BLK", 32, "      MATRIX_DIM 16\n"), ("CURVE", 32, _AXIS.format(n=16, top=150)),
+          ("MAP", 128, _AXIS.format(n=8, top=70) * 2))
+SLAVE = """
+import sys, time
+from daq.sim.ecu.a2l_gen import generate_a2l
+from daq.sim.ecu.calibration import CAL_BASE, CAL_SIZE, EPK_ADDRESS, EPK_TEXT, reference_image
+from daq.sim.ecu.memory import EcuMemory
+from daq.sim.ecu.xcp_slave import XcpSlave
+from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
+reference = bytearray(int(sys.argv[1]))
+reference[:CAL_SIZE] = reference_image()
+reference[EPK_ADDRESS - CAL_BASE:EPK_ADDRESS - CAL_BASE + len(EPK_TEXT)] = EPK_TEXT.encode()  # inside the segment
+slave = XcpSlave(EcuMemory(), generate_a2l(), CalibrationPages(bytes(reference)))
+print(slave.serve_udp("127.0.0.1", 0), flush=True)
+time.sleep(3600)
+"""
+
+
+def big_calibration_a2l(count: int) -> str:
+    """The simulated ECU's A2L, its EcuCal segment 1 MB, with ``count`` generated parameters in it."""
+    from daq.sim.ecu.a2l_gen import generate_a2l
+    from daq.sim.ecu.calibration import CAL_BASE, CAL_SIZE
+
+    parts, address = [_LAYOUT], CAL_BASE + FIRST
+    for i in range(count):
+        kind, size, extra = _KINDS[i % len(_KINDS)]
+        parts.append(f'    /begin CHARACTERISTIC Bench_{i:05d} "generated parameter {i}"\n'
+                     f"      {kind} 0x{address:08X} RL_BENCH_U16 0 NO_COMPU_METHOD 0 65535\n{extra}"
+                     f"    /end CHARACTERISTIC\n")
+        address += size
+    if address > CAL_BASE + SEGMENT:
+        raise SystemExit(f"{count} parameters do not fit in 1 MB")
+    text = generate_a2l().replace(f"0x{CAL_BASE:08X} 0x{CAL_SIZE:X}", f"0x{CAL_BASE:08X} 0x{SEGMENT:X}")
+    return text.replace("  /end MODULE", "".join(parts) + "  /end MODULE")
+
+
+def big_image(path: Path) -> None:
+    """The segment as Intel HEX: the car's own data, the EPK, zeros (every generated parameter's 0) after."""
+    import bincopy
+
+    from daq.sim.ecu.calibration import CAL_BASE, EPK_ADDRESS, EPK_TEXT, reference_image
+
+    data = bytearray(SEGMENT)
+    data[:len(reference_image())] = reference_image()
+    epk = EPK_TEXT.encode("latin-1")
+    data[EPK_ADDRESS - CAL_BASE:EPK_ADDRESS - CAL_BASE + len(epk)] = epk
+    image = bincopy.BinFile()
+    image.add_binary(bytes(data), CAL_BASE)
+    path.write_text(image.as_ihex())
+
+
+def timed(*args: str) -> tuple[float, subprocess.CompletedProcess]:
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "daq.cli", "calibrate", *args], cwd=ROOT, capture_output=True,
+                          text=True)
+    return time.perf_counter() - start, done
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--count", type=int, default=5000)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        a2l, image, changed = Path(folder) / "big.a2l", Path(folder) / "big.hex", Path(folder) / "changed.hex"
+        a2l.write_text(big_calibration_a2l(args.count), encoding="latin-1")
+        big_image(image)
+        base = ["--a2l", str(a2l)]
+        first, done = timed(*base, "--image", str(image), "--get", "Bench_00000")
+        assert done.returncode == 0, done.stderr
+        print(f"A2L with {args.count} parameters: {a2l.stat().st_size / 1e6:.1f} MB, image "
+              f"{image.stat().st_size / 1e6:.1f} MB of Intel HEX for {SEGMENT} bytes; first call (parse into the "
+              f"cache) {first:.2f} s")
+        done = timed(*base, "--image", str(image), "--set", "Bench_00004=7", "--out", str(changed))[1]
+        assert done.returncode == 0, done.stderr
+        slave = subprocess.Popen([sys.executable, "-c", SLAVE, str(SEGMENT)], cwd=ROOT, stdout=subprocess.PIPE,
+                                 text=True)
+        try:
+            xcp = ["--xcp", "udp", "--xcp-host", "127.0.0.1", "--xcp-port", slave.stdout.readline().strip()]
+            cases = {"open (--get all)": [*base, "--image", str(image), "--get", "all"],
+                     "diff (image vs image, 1 differs)": [*base, "--diff", str(image), str(changed)],
+                     "download (1 MB + BUILD_CHECKSUM)": [*base, *xcp, "--download", str(image)]}
+            for label, call in cases.items():
+                times = []
+                for _ in range(args.repeat):
+                    seconds, done = timed(*call)
+                    assert done.returncode in (0, 1), done.stderr
+                    times.append(seconds)
+                print(f"{label}: median {statistics.median(times):.2f} s wall (min {min(times):.2f}, "
+                      f"max {max(times):.2f}, {args.repeat} runs)")
+        finally:
+            slave.kill()
+            slave.wait()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
