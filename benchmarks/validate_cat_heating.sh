@@ -4,6 +4,9 @@
 # --set CatHeatEnable=0` while the car waits for the recorder; record again; compare the first
 # report's catalyst rows with the measured difference of the two cold phases
 # (`postproc report --validate-against`). Output: out/validation/{on,off}/ and the figures on stderr.
+# FROM_IMAGE=1: as the paper did it in INCA, on a dataset: catalyst heating switched off offline in the
+# ECU's image (`daq calibrate --image dbc/ecu.hex --set CatHeatEnable=0 --out heating-off.hex`), and that
+# image downloaded to the waiting car (`--download`, checked by BUILD_CHECKSUM).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$PWD/.venv/bin:$PATH"
@@ -35,7 +38,12 @@ record() {  # record NAME [daq calibrate options...]: one FTP-75, the calibratio
 }
 
 record on --get CatHeatEnable
-record off --set CatHeatEnable=0 --save "$OUT/off.dcm"
+if [ "${FROM_IMAGE:-0}" = 1 ]; then
+    daq calibrate --a2l dbc/ecu.a2l --image dbc/ecu.hex --set CatHeatEnable=0 --out "$OUT/heating-off.hex" --force
+    record off --download "$OUT/heating-off.hex" --get CatHeatEnable --save "$OUT/off.dcm"
+else
+    record off --set CatHeatEnable=0 --save "$OUT/off.dcm"
+fi
 postproc report "$OUT/off.mcap" --out "$OUT/off" --quiet --force
 postproc report "$OUT/on.mcap" --out "$OUT/on" --force --validate-against "$OUT/off.mcap"
 .venv/bin/python - "$OUT" <<'PY'

@@ -25,6 +25,7 @@ class Segment:
     address: int
     size: int
     writable: dict[int, bool] = field(default_factory=dict)
+    checksum_block: int | None = None  # the SEGMENT's CHECKSUM MAX_BLOCK_SIZE: BUILD_CHECKSUM over at most this
 
     def page(self, role: str) -> int | None:
         """The page number of ``role`` ("working" or "reference"); None when the A2L declares none."""
@@ -67,7 +68,10 @@ def _segment(name: str, address: int, size: int, fields: list[Any]) -> Segment:
     if pages and not isinstance(pages[0], list):  # one PAGE block comes unwrapped
         pages = [pages]
     writable = {int(p[0]): p[3] != READ_ONLY for p in pages if len(p) >= 4}
-    return Segment(name, int(fields[0]), address, size, writable)
+    checksum = tags.get("CHECKSUM") or []
+    limits = next((f for f in checksum if isinstance(f, dict)), {}) if isinstance(checksum, list) else {}
+    block = limits.get("MAX_BLOCK_SIZE")
+    return Segment(name, int(fields[0]), address, size, writable, int(block) if block else None)
 
 
 def segment_of(found: list[Segment], address: int, size: int) -> Segment | None:

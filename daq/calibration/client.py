@@ -129,7 +129,18 @@ class CalibrationClient:
 
     def write_bytes(self, address: int, extension: int, data: bytes) -> None:
         """``data`` onto the page XCP accesses (DOWNLOAD, DOWNLOAD_NEXT in master block mode)."""
-        self._call(f"writing 0x{address:08X}+{len(data)}", self._master.push, address, extension, data)
+        self._push(f"writing 0x{address:08X}+{len(data)}", address, extension, data)
+
+    def _push(self, what: str, address: int, extension: int, data: bytes) -> None:
+        """pyxcp's ``push``, one packet's worth at a time where its block would not fit one DOWNLOAD: pyxcp
+        0.29 announces a block of up to 255 bytes but sends what the first packet does not hold (on Ethernet,
+        MAX_CTO 255: 253 bytes) as a new DOWNLOAD instead of DOWNLOAD_NEXT, so a slave keeps only the tail."""
+        properties = self._master.slaveProperties
+        step = properties.maxCto - 2
+        if not properties.masterBlockMode or step * properties.maxBs < 255:  # CAN: its blocks are right
+            step = len(data) or 1
+        for offset in range(0, len(data), step):
+            self._call(what, self._master.push, address + offset, extension, data[offset:offset + step])
 
     def build_checksum(self, address: int, extension: int, size: int) -> tuple[str, int]:
         """BUILD_CHECKSUM over ``size`` bytes: (the checksum type the slave reports, its value)."""
@@ -155,7 +166,7 @@ class CalibrationClient:
         if len(raw) <= master.slaveProperties.maxCto - 8:
             self._call(f"writing {c.name}", master.shortDownload, c.address, c.extension, raw)
         else:
-            self._call(f"writing {c.name}", master.push, c.address, c.extension, raw)
+            self._push(f"writing {c.name}", c.address, c.extension, raw)
         back = self.read_raw(c)
         if back != raw:
             raise DeviceError(f"{c.name} reads back {c.to_physical(back)} after writing {c.to_physical(raw)}")

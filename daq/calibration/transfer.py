@@ -24,17 +24,27 @@ def _writable(client: CalibrationClient) -> list[Segment]:
     return found
 
 
+DEFAULT_CHECKSUM_BLOCK = 0xFFFF  # where the A2L declares no MAX_BLOCK_SIZE: what XCPlite declares
+
+
 def _checksum(client: CalibrationClient, segment: Segment, data: bytes) -> str:
-    """BUILD_CHECKSUM over the segment on the ECU against the same checksum over ``data``."""
-    kind, value = client.build_checksum(segment.address, 0, segment.size)
-    try:
-        expected = checksum.check(data, kind)
-    except NotImplementedError:
-        raise DeviceError(f"segment {segment.name}: the ECU's checksum {kind} cannot be computed here") from None
-    if value != int(expected):
-        raise DeviceError(f"segment {segment.name}: the ECU's {kind} 0x{value:X} is not the "
-                          f"image's 0x{int(expected):X}: the working page does not hold the image")
-    return f"{kind} 0x{int(expected):X}"
+    """BUILD_CHECKSUM over the segment on the ECU, block by block of at most the segment's MAX_BLOCK_SIZE,
+    against the same checksum over the same bytes of ``data``."""
+    step = segment.checksum_block or DEFAULT_CHECKSUM_BLOCK
+    kind = ""
+    for offset in range(0, len(data), step):
+        block = data[offset:offset + step]
+        kind, value = client.build_checksum(segment.address + offset, 0, len(block))
+        try:
+            expected = int(checksum.check(block, kind))
+        except NotImplementedError:
+            raise DeviceError(f"segment {segment.name}: the ECU's checksum {kind} cannot be computed here") from None
+        if value != expected:
+            where = f"0x{segment.address + offset:08X}+{len(block)}"
+            raise DeviceError(f"segment {segment.name}: the ECU's {kind} 0x{value:X} over {where} is not the "
+                              f"image's 0x{expected:X}: the working page does not hold the image")
+    blocks = -(-len(data) // step)
+    return f"{kind}" + (f" over {blocks} blocks" if blocks > 1 else "")
 
 
 def download(client: CalibrationClient, image: CalibrationImage, *, quiet: bool = False) -> None:
@@ -55,7 +65,7 @@ def download(client: CalibrationClient, image: CalibrationImage, *, quiet: bool 
         done = _checksum(client, segment, data)
         if not quiet:
             print(f"downloaded segment {segment.name} ({segment.size} bytes at 0x{segment.address:08X}) to the "
-                  f"working page: BUILD_CHECKSUM {done} as the image", file=sys.stderr)
+                  f"working page: BUILD_CHECKSUM {done} as the image's", file=sys.stderr)
 
 
 def upload(client: CalibrationClient, target: CalibrationImage) -> int:

@@ -82,3 +82,35 @@ def test_an_image_of_another_version_is_refused_before_a_byte_is_sent(ecu, tmp_p
     set_refused = daq("calibrate", "--a2l", str(newer), *xcp, "--set", "CatHeatEnable=0")
     assert set_refused.returncode == 3 and "EPK mismatch" in set_refused.stderr
     assert slave.calibration.values() == before
+
+
+def test_a_bigger_segment_lands_byte_for_byte(tmp_path):
+    """4 kB of varied bytes past the car's own data: more than one DOWNLOAD's 253 bytes per call (pyxcp's
+    block of 255 would lose all but its tail), checked by BUILD_CHECKSUM and uploaded back the same."""
+    import bincopy
+
+    from daq.sim.ecu.calibration import CAL_BASE, CAL_SIZE, EPK_ADDRESS, reference_image
+    from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
+
+    size = 0x1000
+    a2l = tmp_path / "ecu-4k.a2l"
+    a2l.write_text(generate_a2l().replace(f"0x{CAL_BASE:08X} 0x{CAL_SIZE:X}", f"0x{CAL_BASE:08X} 0x{size:X}"),
+                   encoding="latin-1")
+    data = bytearray(reference_image() + bytes((7 * i + 3) % 251 for i in range(size - CAL_SIZE)))
+    data[EPK_ADDRESS - CAL_BASE:EPK_ADDRESS - CAL_BASE + len(EPK_TEXT)] = EPK_TEXT.encode()
+    image = bincopy.BinFile()
+    image.add_binary(bytes(data), CAL_BASE)
+    (tmp_path / "4k.hex").write_text(image.as_ihex())
+    reference = bytearray(size)
+    reference[:CAL_SIZE] = reference_image()
+    reference[EPK_ADDRESS - CAL_BASE:EPK_ADDRESS - CAL_BASE + len(EPK_TEXT)] = EPK_TEXT.encode()
+    slave = XcpSlave(EcuMemory(), generate_a2l(), CalibrationPages(bytes(reference)))
+    xcp = ["--xcp", "udp", "--xcp-host", "127.0.0.1", "--xcp-port", str(slave.serve_udp("127.0.0.1", 0))]
+    try:
+        done = daq("calibrate", "--a2l", str(a2l), *xcp, "--download", str(tmp_path / "4k.hex"),
+                   "--upload-image", str(tmp_path / "back.bin"))
+        assert done.returncode == 0, done.stderr
+        assert slave.calibration.read(CAL_BASE, size) == bytes(data)
+        assert (tmp_path / "back.bin").read_bytes() == bytes(data)  # a binary image from its lowest address
+    finally:
+        slave.close()
