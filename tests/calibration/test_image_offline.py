@@ -7,6 +7,7 @@ and parameter files, cell by cell, exit 0 or 1; the simulated ECU's shipped imag
 from __future__ import annotations
 
 import hashlib
+import json
 from pathlib import Path
 
 import bincopy
@@ -156,3 +157,20 @@ def test_diff_of_images_and_files_cell_by_cell(tmp_path):
     same = daq("calibrate", "--a2l", str(SHIPPED_A2L), "--diff", str(off), str(tmp_path / "map.toml"))
     assert same.returncode == 0 and same.stdout == "", same.stderr
     assert "no difference in 2 parameters; 9 held by one side only" in same.stderr
+
+
+def test_simulate_starts_from_an_image_and_refuses_another_version(tmp_path):
+    off = tmp_path / "heating-off.hex"
+    assert daq("calibrate", "--a2l", str(SHIPPED_A2L), "--image", str(SHIPPED_IMAGE), "--set", "CatHeatEnable=0",
+               "--out", str(off)).returncode == 0
+    done = daq("simulate", "--cycle", "hwfet", "--calibration", str(off), "--out", str(tmp_path / "run.mcap"),
+               "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert json.loads((tmp_path / "run.truth.json").read_text())["calibration"] == {"cat_heat_enable": 0.0}
+    other = tmp_path / "other.hex"
+    image = bincopy.BinFile(str(SHIPPED_IMAGE))
+    image.add_binary(b"coldphase ECU cal 0.9", 0x00410100, overwrite=True)  # the same layout, another version
+    other.write_text(image.as_ihex())
+    refused = daq("simulate", "--cycle", "hwfet", "--calibration", str(other), "--out", str(tmp_path / "x.mcap"))
+    assert refused.returncode == 3 and refused.stderr.count("\n") == 1 and "an image of another version" \
+        in refused.stderr, refused.stderr

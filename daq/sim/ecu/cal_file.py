@@ -1,5 +1,5 @@
-"""The simulated ECU's pages at power-on, with a parameter file (``daq simulate --calibration``) on
-the working page: the reference page stays the car's own data."""
+"""The simulated ECU's pages at power-on, with a parameter file or an ECU image (``daq simulate
+--calibration``) on the working page: the reference page stays the car's own data."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 
 from coldphase.errors import BadInputError
 from daq.sim.ecu.cal_struct import INSTANCE_NAME, MEMBERS, STRUCT_OFFSET, CalMember, member
-from daq.sim.ecu.calibration import CAL_BASE, CAL_BY_NAME
+from daq.sim.ecu.calibration import CAL_BASE, CAL_BY_NAME, CAL_SIZE, EPK_ADDRESS, EPK_TEXT
 from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.xcp_slave.errors import XcpCommandError
 
@@ -31,9 +31,28 @@ def pages_from(items: list[str]) -> CalibrationPages:
     return pages
 
 
+def _write_image(pages: CalibrationPages, path: Path) -> None:
+    """An image of this ECU's data (its EPK checked) as the working page, as a download would put it."""
+    from daq.calibration.image import CalibrationImage
+
+    image = CalibrationImage.load(path)
+    held = image.read(EPK_ADDRESS, len(EPK_TEXT)) if image.covers(EPK_ADDRESS, len(EPK_TEXT)) else b""
+    if held != EPK_TEXT.encode("latin-1"):
+        raise BadInputError(f"{path}: EPK {held.decode('latin-1')!r} is not the simulated ECU's {EPK_TEXT!r}: "
+                            f"an image of another version")
+    try:
+        pages.write(CAL_BASE, image.read(CAL_BASE, CAL_SIZE, "the calibration segment EcuCal"))
+    except XcpCommandError as error:
+        raise BadInputError(f"{path}: {error}") from None
+
+
 def _write_file(pages: CalibrationPages, path: Path) -> None:
     from daq.calibration.files import read_file
+    from daq.calibration.image import is_image
 
+    if is_image(path):
+        _write_image(pages, path)
+        return
     for p in read_file(path):
         found = member(p.name)
         if found is not None and p.text is None:
