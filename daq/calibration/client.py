@@ -122,6 +122,35 @@ class CalibrationClient:
         self._call(f"SET_MTA for {c.name}", self._master.setMta, c.address, c.extension)
         return bytes(self._call(f"reading {c.name}", self._master.fetch, c.size))
 
+    def read_bytes(self, address: int, extension: int, size: int) -> bytes:
+        """``size`` bytes from the page XCP accesses (UPLOAD)."""
+        self._call(f"SET_MTA 0x{address:08X}", self._master.setMta, address, extension)
+        return bytes(self._call(f"reading 0x{address:08X}+{size}", self._master.fetch, size))
+
+    def write_bytes(self, address: int, extension: int, data: bytes) -> None:
+        """``data`` onto the page XCP accesses (DOWNLOAD, DOWNLOAD_NEXT in master block mode)."""
+        self._push(f"writing 0x{address:08X}+{len(data)}", address, extension, data)
+
+    def _push(self, what: str, address: int, extension: int, data: bytes) -> None:
+        """pyxcp's ``push``, one packet's worth at a time where its block would not fit one DOWNLOAD: pyxcp
+        0.29 announces a block of up to 255 bytes but sends what the first packet does not hold (on Ethernet,
+        MAX_CTO 255: 253 bytes) as a new DOWNLOAD instead of DOWNLOAD_NEXT, so a slave keeps only the tail."""
+        properties = self._master.slaveProperties
+        step = properties.maxCto - 2
+        if not properties.masterBlockMode or step * properties.maxBs < 255:  # CAN: its blocks are right
+            step = len(data) or 1
+        for offset in range(0, len(data), step):
+            self._call(what, self._master.push, address + offset, extension, data[offset:offset + step])
+
+    def build_checksum(self, address: int, extension: int, size: int) -> tuple[str, int]:
+        """BUILD_CHECKSUM over ``size`` bytes: (the checksum type the slave reports, its value)."""
+        self._call(f"SET_MTA 0x{address:08X}", self._master.setMta, address, extension)
+        answer = self._call(f"BUILD_CHECKSUM over 0x{address:08X}+{size}", self._master.buildChecksum, size)
+        return str(answer.checksumType).split(".")[-1], int(answer.checksum)
+
+    def describe(self) -> str:
+        return f"the ECU ({self.endpoint.describe()})"
+
     def write(self, c: A2lCharacteristic, physical: Any) -> np.ndarray:
         """Write ``physical`` (checked against the A2L's limits first), read it back, compare the
         slave's checksum; returns the value read back."""
@@ -137,7 +166,7 @@ class CalibrationClient:
         if len(raw) <= master.slaveProperties.maxCto - 8:
             self._call(f"writing {c.name}", master.shortDownload, c.address, c.extension, raw)
         else:
-            self._call(f"writing {c.name}", master.push, c.address, c.extension, raw)
+            self._push(f"writing {c.name}", c.address, c.extension, raw)
         back = self.read_raw(c)
         if back != raw:
             raise DeviceError(f"{c.name} reads back {c.to_physical(back)} after writing {c.to_physical(raw)}")
