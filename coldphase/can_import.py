@@ -3,8 +3,9 @@
 ``import can`` imports ``can.io.mf4``, which imports asammdf if it can, and asammdf imports pandas:
 1.7 s of a ``daq export`` that reads an MCAP run and writes Foxglove MCAP in 1.5 s, none of which it
 uses. coldphase writes and reads MF4 through asammdf itself, never through python-can's
-``MF4Writer``/``MF4Reader``, so a ``daq`` process imports python-can while asammdf is hidden; asammdf
-stays importable for whoever asks for it afterwards. python-can has no option for this, hence the
+``MF4Writer``/``MF4Reader``, so a ``daq`` or ``postproc`` process imports python-can while asammdf is
+hidden (a report of an .mcap run then imports no asammdf: 0.25 s less); asammdf stays importable for whoever
+asks for it afterwards (the MF4 reader). python-can has no option for this, hence the
 ``sys.modules`` entry (Python's documented way to make an import fail, which python-can's
 ``except ImportError`` turns into "no MF4 logger").
 """

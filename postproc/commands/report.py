@@ -7,7 +7,11 @@ its options, and ``--help`` must not pay for numpy, pandas, scipy and matplotlib
 from __future__ import annotations
 
 import argparse
+import atexit
+import gc
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from coldphase.dbc_option import add_dbc_option
@@ -46,7 +50,33 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+@contextmanager
+def _no_cyclic_collection() -> Iterator[None]:
+    """Python's cyclic garbage collector paused while one report imports its libraries, computes and draws: its
+    ~400 passes, nearly all over the objects numpy, pandas, scipy and matplotlib create as they load, cost 0.3 s
+    of a 5 s report and free nothing that would not be freed when the process ends (some 25 MB of 300).
+    Reference counting still frees everything else at once, and every file is closed where it is written; a
+    caller's setting comes back afterwards. At the exit of the process, objects still alive are not finalized
+    by a last pass (Python promises no ``__del__`` for them anyway)."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()  # with unfreeze: what the report made moves to the oldest generation, or the first young
+        gc.unfreeze()  # pass after enable() would walk all of it (0.2 s)
+        if was_enabled:
+            gc.enable()
+        atexit.unregister(gc.freeze)  # once, however often a caller reports
+        atexit.register(gc.freeze)  # and the process' last full pass at its exit is skipped (0.2 s more)
+
+
 def run(args: argparse.Namespace) -> int:
+    with _no_cyclic_collection():
+        return _report(args)
+
+
+def _report(args: argparse.Namespace) -> int:
     from coldphase import dbcs
     from postproc.config import AnalysisConfig
     from postproc.pipeline import channels
