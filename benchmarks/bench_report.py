@@ -11,17 +11,23 @@
    back (the first cold phase and the last hot phase are analysed, the whole file is
    read, decoded and aligned), cost per hour of recording.
 
+3. With ``--parts N``: where one report's CPU goes, in a fresh process of each tree (best of N): importing
+   what ``postproc report`` imports, ``analyse()``, each figure (drawn and encoded), summary.json and the CSVs.
+   The cyclic garbage collector runs as in any process here (the command itself pauses it, see
+   postproc/commands/report.py), so the parts add up to a little more than the command's CPU.
+
 Targets: the report's median wall time under 2 s (issue 28) with the same numbers as before;
 cost per hour of recording at 16 x within 1.5 x of 1 x (issue 3; the 1 x file still partly
 runs from the CPU's cache; quadratic growth would be 16 x). The machine may be shared: the
 medians of alternating runs, and the CPU beside the wall time, say how far that counts.
 
-    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R]
+    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R] [--parts N]
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import resource
 import statistics
@@ -46,6 +52,33 @@ ROOT = Path(__file__).resolve().parents[1]
 OUTPUTS = ("summary.json", "cold_phase.csv", "hot_phase.csv", "effects.csv", "phases.csv")
 LINEARITY_LIMIT = 1.5
 BATCH = 10_000
+# One report's parts in a fresh process (section 3), through the public functions both trees have.
+PARTS = """
+import sys, time
+from pathlib import Path
+laps = []
+def lap(name, start=[time.process_time()]):
+    now = time.process_time()
+    laps.append((name, now - start[0]))
+    start[0] = now
+import postproc.cli
+if hasattr(postproc.cli, "import_can_without_mf4"):  # a tree whose postproc process starts that way
+    postproc.cli.import_can_without_mf4()
+import postproc.run, postproc.report.html, postproc.report.summary, coldphase.dbcs
+lap("imports")
+outcome = postproc.run.analyse(sys.argv[1])
+lap("analyse")
+from postproc.report import plots, residual_plots
+for name, draw in plots.FIGURES.items():
+    draw(outcome)
+    lap("figure " + name)
+residual_plots.residual_figure(outcome.residual)
+lap("figure residual")
+postproc.report.summary.write_summary(outcome, Path(sys.argv[2]))
+postproc.report.summary.write_csvs(outcome, Path(sys.argv[2]))
+lap("summary.json and CSVs")
+print(repr(laps))
+"""
 
 
 def _user_s() -> float:
@@ -132,6 +165,28 @@ def before_and_after(run: Path, tmp: Path, ref: str, runs: int) -> tuple[float, 
     return medians["after"][0], same
 
 
+def parts(run: Path, tmp: Path, ref: str, repeat: int) -> None:
+    """Section 3: each part's CPU seconds, best of ``repeat`` fresh processes of each tree, side by side."""
+    base = tree_of(ref, tmp / "parts-before-tree")
+    trees = {"after": None} if base is None else {"before": base, "after": None}
+    best: dict[str, dict[str, float]] = {name: {} for name in trees}
+    for k in range(repeat):
+        for name, tree in trees.items():
+            env = dict(os.environ)
+            if tree is not None:
+                env["PYTHONPATH"] = os.pathsep.join([str(tree), *filter(None, [env.get("PYTHONPATH")])])
+            out = tmp / f"parts-{name}-{k}"
+            out.mkdir()
+            done = subprocess.run([sys.executable, "-c", PARTS, str(run), str(out)], check=True, env=env,
+                                  capture_output=True, text=True)
+            for part, cpu_s in ast.literal_eval(done.stdout.strip().splitlines()[-1]):
+                best[name][part] = min(cpu_s, best[name].get(part, cpu_s))
+    print(f"  one report's parts, CPU s, best of {repeat} fresh processes: " + " | ".join(trees))
+    for part in best["after"]:
+        print(f"    {part:34s} " + " | ".join(f"{best[name].get(part, float('nan')):5.2f}" for name in trees))
+    print(f"    {'sum':34s} " + " | ".join(f"{sum(best[name].values()):5.2f}" for name in trees))
+
+
 def analyse_cpu_s(run: Path, repeat: int) -> float:
     times = []
     for _ in range(repeat):
@@ -147,12 +202,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=5, help="whole-process reports of each tree")
     parser.add_argument("--scales", default="1,4,16")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--parts", type=int, default=0, metavar="N",
+                        help="also each part's CPU (imports, analysis, each figure, CSVs), best of N processes")
     args = parser.parse_args(argv)
     scales = [int(s) for s in args.scales.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         source = write_run(simulate(SimConfig(ambient_degc=25.0, seed=1)), tmp / "ftp75.mcap")[0]
         wall, same = before_and_after(source, tmp, args.before, args.runs)
+        if args.parts:
+            parts(source, tmp, args.before, args.parts)
         hours = (read_run(source).frames.timestamp_ns[-1] - read_run(source).frames.timestamp_ns[0]) / 3.6e12
         per_hour = {}
         for scale in scales:

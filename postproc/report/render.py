@@ -16,9 +16,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  # after use("Agg"): pyplot's backend is chosen when it loads
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402  # (as above)
+from matplotlib.transforms import Bbox  # noqa: E402  # (as above)
 
 DPI = 110
-PNG_LEVEL = 1  # zlib's fastest: 0.06 s less for the report's six figures, 8 % more bytes, the same pixels
+PNG_LEVEL = 1  # zlib's fastest: 0.06 s less over a report's figures (of 0.18 s at 6), 8 % more bytes, same pixels
 COLOURS = {"lubricant": "#c7843b", "catalyst_ignition": "#b8433a", "catalyst_evvt": "#e39a8f",
            "engine_hardware": "#4f7bb0"}  # one colour per effect of the paper's model, on every page
 
@@ -51,7 +52,9 @@ def png(figure: plt.Figure) -> bytes:
     canvas = figure.canvas
     assert isinstance(canvas, FigureCanvasAgg)  # pyplot's canvas on the Agg backend chosen above
     figure.set_dpi(DPI)
-    crop = figure.get_tightbbox(canvas.get_renderer()).padded(matplotlib.rcParams["savefig.pad_inches"])
+    crop: Bbox | str = "tight"  # a layout engine places the axes in a draw, so that first draw is needed
+    if figure.get_layout_engine() is None:  # every figure here: tight_layout() ran once, by hand, if at all
+        crop = figure.get_tightbbox(canvas.get_renderer()).padded(matplotlib.rcParams["savefig.pad_inches"])
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=DPI, bbox_inches=crop, pil_kwargs={"compress_level": PNG_LEVEL})
     plt.close(figure)
