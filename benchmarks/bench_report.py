@@ -14,14 +14,16 @@
 3. With ``--parts N``: where one report's CPU goes, in a fresh process of each tree (best of N): importing
    what ``postproc report`` imports, ``analyse()``, each figure (drawn and encoded), summary.json and the CSVs.
    The cyclic garbage collector runs as in any process here (the command itself pauses it, see
-   postproc/commands/report.py), so the parts add up to a little more than the command's CPU.
+   postproc/commands/report.py), so the parts add up to a little more than the command's CPU. With
+   ``--callgrind`` each part's instructions instead, under valgrind (~60x slower, both trees at once): counts
+   that do not move with the machine's load, where CPU seconds on a shared machine move by 20 %.
 
 Targets: the report's median wall time under 2 s (issue 28) with the same numbers as before;
 cost per hour of recording at 16 x within 1.5 x of 1 x (issue 3; the 1 x file still partly
 runs from the CPU's cache; quadratic growth would be 16 x). The machine may be shared: the
 medians of alternating runs, and the CPU beside the wall time, say how far that counts.
 
-    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R] [--parts N]
+    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R] [--parts N [--callgrind]]
 """
 
 from __future__ import annotations
@@ -54,10 +56,11 @@ LINEARITY_LIMIT = 1.5
 BATCH = 10_000
 # One report's parts in a fresh process (section 3), through the public functions both trees have.
 PARTS = """
-import sys, time
+import os, sys, time
 from pathlib import Path
 laps = []
 def lap(name, start=[time.process_time()]):
+    os.getppid()  # a mark: `valgrind --tool=callgrind --dump-before=*getppid*` (--callgrind) dumps here
     now = time.process_time()
     laps.append((name, now - start[0]))
     start[0] = now
@@ -165,23 +168,50 @@ def before_and_after(run: Path, tmp: Path, ref: str, runs: int) -> tuple[float, 
     return medians["after"][0], same
 
 
-def parts(run: Path, tmp: Path, ref: str, repeat: int) -> None:
-    """Section 3: each part's CPU seconds, best of ``repeat`` fresh processes of each tree, side by side."""
+def _tree_env(tree: Path | None) -> dict[str, str]:
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(tree), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+def _parts_of(done: str, out: Path, callgrind: bool) -> list[tuple[str, float]]:
+    """The child's laps: its CPU seconds, or under callgrind the instructions between its marks (G)."""
+    laps = ast.literal_eval(done.strip().splitlines()[-1])
+    if not callgrind:
+        return laps
+    dumps = sorted(out.glob("cg.*"), key=lambda p: int(p.suffix[1:]))
+    totals = [int(line.split()[1]) for p in dumps for line in p.read_text().splitlines() if line.startswith("totals:")]
+    counts = [n for n in totals if n > 1_000_000]  # the mark's own few instructions come as dumps of their own
+    return [(name, n / 1e9) for (name, _), n in zip(laps, counts)]
+
+
+def parts(run: Path, tmp: Path, ref: str, repeat: int, callgrind: bool = False) -> None:
+    """Section 3: each part's CPU seconds, best of ``repeat`` fresh processes of each tree, side by side; with
+    ``callgrind`` the instructions each part executes instead (one process a tree, both at once: the counts do not
+    depend on the machine's load)."""
     base = tree_of(ref, tmp / "parts-before-tree")
     trees = {"after": None} if base is None else {"before": base, "after": None}
     best: dict[str, dict[str, float]] = {name: {} for name in trees}
-    for k in range(repeat):
+    for k in range(1 if callgrind else repeat):
+        children = {}
         for name, tree in trees.items():
-            env = dict(os.environ)
-            if tree is not None:
-                env["PYTHONPATH"] = os.pathsep.join([str(tree), *filter(None, [env.get("PYTHONPATH")])])
             out = tmp / f"parts-{name}-{k}"
             out.mkdir()
-            done = subprocess.run([sys.executable, "-c", PARTS, str(run), str(out)], check=True, env=env,
-                                  capture_output=True, text=True)
-            for part, cpu_s in ast.literal_eval(done.stdout.strip().splitlines()[-1]):
-                best[name][part] = min(cpu_s, best[name].get(part, cpu_s))
-    print(f"  one report's parts, CPU s, best of {repeat} fresh processes: " + " | ".join(trees))
+            prefix = ["valgrind", "--tool=callgrind", "--dump-before=*getppid*",
+                      f"--callgrind-out-file={out / 'cg'}"] if callgrind else []
+            children[name] = (out, subprocess.Popen([*prefix, sys.executable, "-c", PARTS, str(run), str(out)],
+                                                    env=_tree_env(tree), stdout=subprocess.PIPE,
+                                                    stderr=subprocess.DEVNULL, text=True))
+            if not callgrind:
+                children[name][1].wait()  # one at a time: CPU seconds of processes running together inflate
+        for name, (out, child) in children.items():
+            stdout, _ = child.communicate()
+            assert child.returncode == 0, f"{name}: parts process failed"
+            for part, value in _parts_of(stdout, out, callgrind):
+                best[name][part] = min(value, best[name].get(part, value))
+    unit = "G instructions (callgrind)" if callgrind else f"CPU s, best of {repeat} fresh processes"
+    print(f"  one report's parts, {unit}: " + " | ".join(trees))
     for part in best["after"]:
         print(f"    {part:34s} " + " | ".join(f"{best[name].get(part, float('nan')):5.2f}" for name in trees))
     print(f"    {'sum':34s} " + " | ".join(f"{sum(best[name].values()):5.2f}" for name in trees))
@@ -204,6 +234,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--parts", type=int, default=0, metavar="N",
                         help="also each part's CPU (imports, analysis, each figure, CSVs), best of N processes")
+    parser.add_argument("--callgrind", action="store_true",
+                        help="with --parts: instructions per part under valgrind's callgrind (~60x slower)")
     args = parser.parse_args(argv)
     scales = [int(s) for s in args.scales.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
@@ -211,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
         source = write_run(simulate(SimConfig(ambient_degc=25.0, seed=1)), tmp / "ftp75.mcap")[0]
         wall, same = before_and_after(source, tmp, args.before, args.runs)
         if args.parts:
-            parts(source, tmp, args.before, args.parts)
+            parts(source, tmp, args.before, args.parts, args.callgrind)
         hours = (read_run(source).frames.timestamp_ns[-1] - read_run(source).frames.timestamp_ns[0]) / 3.6e12
         per_hour = {}
         for scale in scales:
