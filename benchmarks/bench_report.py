@@ -117,7 +117,7 @@ def report_subprocess(run: Path, out: Path, tree: Path | None = None) -> tuple[f
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(run), "--out", str(out), "--quiet"],
-                   check=True, env=env)
+                   check=True, env=env, cwd=tree or ROOT)  # -m puts the working folder before PYTHONPATH
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -201,7 +201,7 @@ def parts(run: Path, tmp: Path, ref: str, repeat: int, callgrind: bool = False) 
             prefix = ["valgrind", "--tool=callgrind", "--dump-before=*getppid*",
                       f"--callgrind-out-file={out / 'cg'}"] if callgrind else []
             children[name] = (out, subprocess.Popen([*prefix, sys.executable, "-c", PARTS, str(run), str(out)],
-                                                    env=_tree_env(tree), stdout=subprocess.PIPE,
+                                                    env=_tree_env(tree), cwd=tree or ROOT, stdout=subprocess.PIPE,
                                                     stderr=subprocess.DEVNULL, text=True))
             if not callgrind:
                 children[name][1].wait()  # one at a time: CPU seconds of processes running together inflate
