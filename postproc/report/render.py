@@ -19,7 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402  # (as
 from matplotlib.transforms import Bbox  # noqa: E402  # (as above)
 
 DPI = 110
-PNG_LEVEL = 1  # zlib's fastest: 0.06 s less over a report's figures (of 0.18 s at 6), 8 % more bytes, same pixels
+PNG_LEVEL = 1  # zlib's fastest: 0.06 s less over a report's figures (of 0.18 s at 6), 7 % more bytes, same pixels
 COLOURS = {"lubricant": "#c7843b", "catalyst_ignition": "#b8433a", "catalyst_evvt": "#e39a8f",
            "engine_hardware": "#4f7bb0"}  # one colour per effect of the paper's model, on every page
 
