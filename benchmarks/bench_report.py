@@ -11,17 +11,25 @@
    back (the first cold phase and the last hot phase are analysed, the whole file is
    read, decoded and aligned), cost per hour of recording.
 
+3. With ``--parts N``: where one report's CPU goes, in a fresh process of each tree (best of N): importing
+   what ``postproc report`` imports, ``analyse()``, each figure (drawn and encoded), summary.json and the CSVs.
+   The cyclic garbage collector runs as in any process here (the command itself pauses it, see
+   postproc/commands/report.py), so the parts add up to a little more than the command's CPU. With
+   ``--callgrind`` each part's instructions instead, under valgrind (~60x slower, both trees at once): counts
+   that do not move with the machine's load, where CPU seconds on a shared machine move by 20 %.
+
 Targets: the report's median wall time under 2 s (issue 28) with the same numbers as before;
 cost per hour of recording at 16 x within 1.5 x of 1 x (issue 3; the 1 x file still partly
 runs from the CPU's cache; quadratic growth would be 16 x). The machine may be shared: the
 medians of alternating runs, and the CPU beside the wall time, say how far that counts.
 
-    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R]
+    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R] [--parts N [--callgrind]]
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import resource
 import statistics
@@ -46,6 +54,34 @@ ROOT = Path(__file__).resolve().parents[1]
 OUTPUTS = ("summary.json", "cold_phase.csv", "hot_phase.csv", "effects.csv", "phases.csv")
 LINEARITY_LIMIT = 1.5
 BATCH = 10_000
+# One report's parts in a fresh process (section 3), through the public functions both trees have.
+PARTS = """
+import os, sys, time
+from pathlib import Path
+laps = []
+def lap(name, start=[time.process_time()]):
+    os.getppid()  # a mark: `valgrind --tool=callgrind --dump-before=*getppid*` (--callgrind) dumps here
+    now = time.process_time()
+    laps.append((name, now - start[0]))
+    start[0] = now
+import postproc.cli
+if hasattr(postproc.cli, "import_can_without_mf4"):  # a tree whose postproc process starts that way
+    postproc.cli.import_can_without_mf4()
+import postproc.run, postproc.report.html, postproc.report.summary, coldphase.dbcs
+lap("imports")
+outcome = postproc.run.analyse(sys.argv[1])
+lap("analyse")
+from postproc.report import plots, residual_plots
+for name, draw in plots.FIGURES.items():
+    draw(outcome)
+    lap("figure " + name)
+residual_plots.residual_figure(outcome.residual)
+lap("figure residual")
+postproc.report.summary.write_summary(outcome, Path(sys.argv[2]))
+postproc.report.summary.write_csvs(outcome, Path(sys.argv[2]))
+lap("summary.json and CSVs")
+print(repr(laps))
+"""
 
 
 def _user_s() -> float:
@@ -81,7 +117,7 @@ def report_subprocess(run: Path, out: Path, tree: Path | None = None) -> tuple[f
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(run), "--out", str(out), "--quiet"],
-                   check=True, env=env)
+                   check=True, env=env, cwd=tree or ROOT)  # -m puts the working folder before PYTHONPATH
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -132,6 +168,55 @@ def before_and_after(run: Path, tmp: Path, ref: str, runs: int) -> tuple[float, 
     return medians["after"][0], same
 
 
+def _tree_env(tree: Path | None) -> dict[str, str]:
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(tree), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+def _parts_of(done: str, out: Path, callgrind: bool) -> list[tuple[str, float]]:
+    """The child's laps: its CPU seconds, or under callgrind the instructions between its marks (G)."""
+    laps = ast.literal_eval(done.strip().splitlines()[-1])
+    if not callgrind:
+        return laps
+    dumps = sorted(out.glob("cg.*"), key=lambda p: int(p.suffix[1:]))
+    totals = [int(line.split()[1]) for p in dumps for line in p.read_text().splitlines() if line.startswith("totals:")]
+    counts = [n for n in totals if n > 1_000_000]  # the mark's own few instructions come as dumps of their own
+    return [(name, n / 1e9) for (name, _), n in zip(laps, counts)]
+
+
+def parts(run: Path, tmp: Path, ref: str, repeat: int, callgrind: bool = False) -> None:
+    """Section 3: each part's CPU seconds, best of ``repeat`` fresh processes of each tree, side by side; with
+    ``callgrind`` the instructions each part executes instead (one process a tree, both at once: the counts do not
+    depend on the machine's load)."""
+    base = tree_of(ref, tmp / "parts-before-tree")
+    trees = {"after": None} if base is None else {"before": base, "after": None}
+    best: dict[str, dict[str, float]] = {name: {} for name in trees}
+    for k in range(1 if callgrind else repeat):
+        children = {}
+        for name, tree in trees.items():
+            out = tmp / f"parts-{name}-{k}"
+            out.mkdir()
+            prefix = ["valgrind", "--tool=callgrind", "--dump-before=*getppid*",
+                      f"--callgrind-out-file={out / 'cg'}"] if callgrind else []
+            children[name] = (out, subprocess.Popen([*prefix, sys.executable, "-c", PARTS, str(run), str(out)],
+                                                    env=_tree_env(tree), cwd=tree or ROOT, stdout=subprocess.PIPE,
+                                                    stderr=subprocess.DEVNULL, text=True))
+            if not callgrind:
+                children[name][1].wait()  # one at a time: CPU seconds of processes running together inflate
+        for name, (out, child) in children.items():
+            stdout, _ = child.communicate()
+            assert child.returncode == 0, f"{name}: parts process failed"
+            for part, value in _parts_of(stdout, out, callgrind):
+                best[name][part] = min(value, best[name].get(part, value))
+    unit = "G instructions (callgrind)" if callgrind else f"CPU s, best of {repeat} fresh processes"
+    print(f"  one report's parts, {unit}: " + " | ".join(trees))
+    for part in best["after"]:
+        print(f"    {part:34s} " + " | ".join(f"{best[name].get(part, float('nan')):5.2f}" for name in trees))
+    print(f"    {'sum':34s} " + " | ".join(f"{sum(best[name].values()):5.2f}" for name in trees))
+
+
 def analyse_cpu_s(run: Path, repeat: int) -> float:
     times = []
     for _ in range(repeat):
@@ -147,12 +232,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=5, help="whole-process reports of each tree")
     parser.add_argument("--scales", default="1,4,16")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--parts", type=int, default=0, metavar="N",
+                        help="also each part's CPU (imports, analysis, each figure, CSVs), best of N processes")
+    parser.add_argument("--callgrind", action="store_true",
+                        help="with --parts: instructions per part under valgrind's callgrind (~60x slower)")
     args = parser.parse_args(argv)
     scales = [int(s) for s in args.scales.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         source = write_run(simulate(SimConfig(ambient_degc=25.0, seed=1)), tmp / "ftp75.mcap")[0]
         wall, same = before_and_after(source, tmp, args.before, args.runs)
+        if args.parts:
+            parts(source, tmp, args.before, args.parts, args.callgrind)
         hours = (read_run(source).frames.timestamp_ns[-1] - read_run(source).frames.timestamp_ns[0]) / 3.6e12
         per_hour = {}
         for scale in scales:
