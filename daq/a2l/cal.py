@@ -21,7 +21,9 @@ Byte order is the parameter's BYTE_ORDER, else MOD_COMMON's: MSB_LAST (Intel) or
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -56,11 +58,11 @@ class A2lCharacteristic:
 
     @property
     def count(self) -> int:
-        return int(np.prod(self.shape)) if self.shape else 1
+        return math.prod(self.shape)  # plain ints: numpy's prod cost 16 us a call, several calls a parameter
 
     @property
     def dtype(self) -> np.dtype:
-        return np.dtype(DATATYPES[self.datatype][1]).newbyteorder(">" if self.big_endian else "<")
+        return _dtype(self.datatype, self.big_endian)
 
     @property
     def size(self) -> int:
@@ -148,6 +150,12 @@ class FormConversion:
         if not self.compu.formula.get("formula_inv"):
             raise BadInputError(f"COMPU_METHOD {self.name}: its FORM has no FORMULA_INV: it cannot be written")
         return np.asarray(self.compu.physical_to_int(physical), dtype=np.float64)
+
+
+@lru_cache(maxsize=None)
+def _dtype(datatype: str, big_endian: bool) -> np.dtype:
+    """A datatype's numpy dtype in its byte order, made once (asked for several times per parameter read)."""
+    return np.dtype(DATATYPES[datatype][1]).newbyteorder(">" if big_endian else "<")
 
 
 def _text(value: Any) -> str:

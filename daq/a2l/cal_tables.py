@@ -1,0 +1,164 @@
+"""The tables a calibration parameter is built from, each read from pya2ldb's database in one query into a
+dict, once per loaded A2L: pya2ldb's tables carry no index on the columns looked up (names, foreign
+rids), so a query per name and attribute scanned them again for each of 5,000 parameters (~0.4 ms a
+parameter, most of ``daq calibrate --get all`` on a large A2L). Each table is read when first needed;
+``daq/a2l/cal_names.py`` builds the parameters from it.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from collections import defaultdict
+from functools import cached_property
+from typing import Any
+
+from daq.a2l.compu import Conversion
+
+CHARACTERISTIC_COLUMNS = ('name, "longIdentifier", type, deposit, conversion, "lowerLimit", "upperLimit", '
+                          "matrix_dim_id, number_id, phys_unit_id, rid")
+
+
+def _first(rows: Any) -> dict[Any, Any]:
+    """key -> rest of the row, the first row of each key kept (what ``fetchone`` of a query by key gave)."""
+    found: dict[Any, Any] = {}
+    for key, *rest in rows:
+        found.setdefault(key, rest[0] if len(rest) == 1 else tuple(rest))
+    return found
+
+
+class CalTables:
+    """Name- and rid-keyed views of the tables a parameter needs; ``db`` stays for the rare rest (INSTANCEs)."""
+
+    def __init__(self, a2l: Any) -> None:
+        self.a2l = a2l
+        self.db: sqlite3.Connection = a2l.db
+        self._conversions: dict[str, Any] = {}
+
+    def _rows(self, query: str) -> Any:
+        return self.db.execute(query)
+
+    @cached_property
+    def characteristics(self) -> dict[str, tuple]:
+        """CHARACTERISTIC name -> (the typedef-like 11 columns..., address, extension id, read_only)."""
+        return _first((row[0], row) for row in self._rows(
+            f"SELECT {CHARACTERISTIC_COLUMNS}, address, ecu_address_extension_id, read_only FROM characteristic "
+            "ORDER BY rid"))
+
+    @cached_property
+    def typedefs(self) -> dict[str, tuple]:
+        return _first((row[0], row) for row in self._rows(
+            f"SELECT {CHARACTERISTIC_COLUMNS} FROM typedef_characteristic ORDER BY rid"))
+
+    @cached_property
+    def instances(self) -> dict[str, tuple]:
+        """INSTANCE name -> (typedefName, address, extension id, matrix_dim id)."""
+        return _first(self._rows('SELECT name, "typedefName", address, ecu_address_extension_id, matrix_dim_id '
+                                 "FROM instance ORDER BY rid"))
+
+    @cached_property
+    def structures(self) -> dict[str, tuple[int, int | None]]:
+        """TYPEDEF_STRUCTURE name -> (rid, size)."""
+        return _first(self._rows("SELECT name, rid, size FROM typedef_structure ORDER BY rid"))
+
+    @cached_property
+    def components(self) -> dict[int, list[tuple]]:
+        """TYPEDEF_STRUCTURE rid -> its STRUCTURE_COMPONENTs (name, typedefName, addressOffset, matrix_dim id)."""
+        found: dict[int, list[tuple]] = defaultdict(list)
+        for rid, *component in self._rows('SELECT _typedef_structure_rid, name, "typedefName", "addressOffset", '
+                                          "matrix_dim_id FROM structure_component ORDER BY rid"):
+            found[rid].append(tuple(component))
+        return found
+
+    @cached_property
+    def extensions(self) -> dict[int, int]:
+        return _first(self._rows("SELECT rid, extension FROM ecu_address_extension"))
+
+    @cached_property
+    def layouts(self) -> dict[str, tuple[str, str]]:
+        """RECORD_LAYOUT name -> (its FNC_VALUES' datatype, indexMode)."""
+        return _first(self._rows('SELECT record_layout.name, datatype, fnc_values."indexMode" FROM fnc_values JOIN '
+                                 "record_layout ON record_layout.rid = fnc_values._record_layout_rid "
+                                 "ORDER BY record_layout.rid, fnc_values.rid"))
+
+    @cached_property
+    def matrix_dims(self) -> dict[int, tuple[int, ...]]:
+        """MATRIX_DIM rid -> its numbers above 1, in order."""
+        found: dict[int, list[int]] = defaultdict(list)
+        for rid, number in self._rows("SELECT rm_rid, numbers FROM matrix_dim_numbers ORDER BY rm_rid, position"):
+            found[rid].append(int(number))
+        return {rid: tuple(n for n in numbers if n > 1) for rid, numbers in found.items()}
+
+    @cached_property
+    def numbers(self) -> dict[int, int]:
+        return _first(self._rows("SELECT rid, number FROM number"))
+
+    @cached_property
+    def units(self) -> dict[int, str]:
+        return _first(self._rows("SELECT rid, unit FROM phys_unit"))
+
+    @cached_property
+    def compu_kinds(self) -> dict[str, str]:
+        return _first(self._rows('SELECT name, "conversionType" FROM compu_method ORDER BY rid'))
+
+    def axes(self, owner: str) -> dict[int, list[tuple[int, str]]]:
+        """Owner rid -> its AXIS_DESCRs (rid, attribute) in order; ``owner`` "axis_descr.<column>"."""
+        return self._axes[owner.split(".")[1]]
+
+    @cached_property
+    def _axes(self) -> dict[str, dict[int, list[tuple[int, str]]]]:
+        found: dict[str, dict[int, list[tuple[int, str]]]] = {"_characteristic_rid": defaultdict(list),
+                                                               "_typedef_characteristic_rid": defaultdict(list)}
+        for rid, attribute, own, typedef in self._rows("SELECT rid, attribute, _characteristic_rid, "
+                                                       "_typedef_characteristic_rid FROM axis_descr ORDER BY rid"):
+            for column, key in (("_characteristic_rid", own), ("_typedef_characteristic_rid", typedef)):
+                if key is not None:
+                    found[column][key].append((rid, attribute))
+        return found
+
+    @cached_property
+    def fix_axis_par_dist(self) -> dict[int, tuple]:
+        return _first(self._rows('SELECT _axis_descr_rid, "offset", distance, numberapo FROM fix_axis_par_dist '
+                                 "ORDER BY rid"))
+
+    @cached_property
+    def fix_axis_par(self) -> dict[int, tuple]:
+        return _first(self._rows('SELECT _axis_descr_rid, "offset", shift, numberapo FROM fix_axis_par ORDER BY rid'))
+
+    @cached_property
+    def fix_axis_par_list(self) -> dict[int, list[float]]:
+        found: dict[int, list[float]] = defaultdict(list)
+        for rid, value in self._rows('SELECT l._axis_descr_rid, v."axisPts_Value" FROM fix_axis_par_list_value v '
+                                     "JOIN fix_axis_par_list l ON v.faplv_rid = l.rid ORDER BY v.position"):
+            found[rid].append(value)
+        return found
+
+    def byte_orders(self, table: str) -> dict[int, str]:
+        """rid of a CHARACTERISTIC (``table`` "characteristic") or TYPEDEF_CHARACTERISTIC -> its BYTE_ORDER."""
+        return self._byte_orders[table]
+
+    @cached_property
+    def _byte_orders(self) -> dict[str, dict[int, str]]:
+        return {table: _first(self._rows(f'SELECT t.rid, b."byteOrder" FROM {table} t JOIN byte_order b '  # noqa: S608 (fixed names)
+                                         "ON b.rid = t.byte_order_id"))
+                for table in ("characteristic", "typedef_characteristic")}
+
+    @cached_property
+    def module_byte_order(self) -> str | None:
+        row = self.db.execute('SELECT b."byteOrder" FROM mod_common m JOIN byte_order b ON b.rid = m.byte_order_id '
+                              "ORDER BY m.rid").fetchone()
+        return row[0] if row else None
+
+    def conversion(self, name: str) -> Conversion:
+        """``A2lDatabase.conversion``, read once per COMPU_METHOD name (Conversions are immutable)."""
+        if name not in self._conversions:
+            self._conversions[name] = self.a2l.conversion(name)
+        return self._conversions[name]
+
+
+def tables_of(a2l: Any) -> CalTables:
+    """The A2L's ``CalTables``, made once per loaded A2L (kept on it, as ``declared_segments`` keeps its own)."""
+    found = getattr(a2l, "_cal_tables", None)
+    if found is None:
+        found = CalTables(a2l)
+        setattr(a2l, "_cal_tables", found)
+    return found
