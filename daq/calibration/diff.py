@@ -47,6 +47,9 @@ def _cells(c: A2lCharacteristic, a: np.ndarray, b: np.ndarray) -> list[str]:
     """One line per cell that differs: its index and, on a curve or map, its axis points."""
     a = np.asarray(a).reshape(c.shape) if c.shape else np.asarray(a).reshape(())
     b = np.asarray(b).reshape(c.shape) if c.shape else np.asarray(b).reshape(())
+    if a.dtype == b.dtype and np.array_equal(a, b):  # the same bytes either way: one conversion checks the limits
+        c.to_raw(a)
+        return []
     raw_a = np.frombuffer(c.to_raw(a), dtype=c.dtype)
     raw_b = np.frombuffer(c.to_raw(b), dtype=c.dtype)
     if c.kind == "VALUE":

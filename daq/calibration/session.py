@@ -59,10 +59,10 @@ def planned_reads(a2l: A2lDatabase, names: list[str]) -> list[A2lCharacteristic]
 
 def formatted(c: A2lCharacteristic, value: np.ndarray) -> str:
     array = np.asarray(value)
-    if array.ndim == 2:  # a map or a 2-D block: one list per row of the y axis
-        text = "[" + ", ".join("[" + ", ".join(number_text(v) for v in row) + "]" for row in array) + "]"
+    if array.ndim == 2:  # a map or a 2-D block: one list per row of the y axis (tolist: Python numbers, fast)
+        text = "[" + ", ".join("[" + ", ".join(number_text(v) for v in row) + "]" for row in array.tolist()) + "]"
     else:
-        flat = [number_text(v) for v in np.atleast_1d(array).ravel()]
+        flat = [number_text(v) for v in np.atleast_1d(array).ravel().tolist()]
         text = flat[0] if c.kind == "VALUE" else "[" + ", ".join(flat) + "]"
     return f"{c.name} = {text} {c.unit}".rstrip()
 

@@ -230,12 +230,15 @@ def _diff(args: argparse.Namespace, a2l: A2lDatabase) -> int:
     """Exit 0 when the two datasets hold the same parameters, 1 when any differs."""
     from contextlib import ExitStack
 
-    from daq.calibration.client import CalibrationClient
     from daq.calibration.diff import compare, parameters
     from daq.calibration.epk import check_epk
 
     with ExitStack() as stack:
-        client = stack.enter_context(CalibrationClient(a2l, _endpoint(args))) if "ecu" in args.diff else None
+        client = None
+        if "ecu" in args.diff:  # pyxcp (the client's import) costs ~1 s: only when the ECU is a side
+            from daq.calibration.client import CalibrationClient
+
+            client = stack.enter_context(CalibrationClient(a2l, _endpoint(args)))
         if client is not None and args.page is not None:
             client.set_page(args.page)
         known = parameters(a2l)
