@@ -132,15 +132,20 @@ class CalibrationClient:
         self._push(f"writing 0x{address:08X}+{len(data)}", address, extension, data)
 
     def _push(self, what: str, address: int, extension: int, data: bytes) -> None:
-        """pyxcp's ``push``, one packet's worth at a time where its block would not fit one DOWNLOAD: pyxcp
-        0.29 announces a block of up to 255 bytes but sends what the first packet does not hold (on Ethernet,
-        MAX_CTO 255: 253 bytes) as a new DOWNLOAD instead of DOWNLOAD_NEXT, so a slave keeps only the tail."""
+        """pyxcp's ``push`` where its blocks are right (CAN); else one DOWNLOAD per packet after one SET_MTA:
+        pyxcp 0.29 announces a block of up to 255 bytes but sends what the first packet does not hold (on
+        Ethernet, MAX_CTO 255: 253 bytes) as a new DOWNLOAD instead of DOWNLOAD_NEXT, so a slave keeps only
+        the tail."""
         properties = self._master.slaveProperties
         step = properties.maxCto - 2
         if not properties.masterBlockMode or step * properties.maxBs < 255:  # CAN: its blocks are right
-            step = len(data) or 1
+            if data:
+                self._call(what, self._master.push, address, extension, data)
+            return
+        # each DOWNLOAD moves the MTA on past its bytes; a push per packet set it again, two round trips a packet
+        self._call(what, self._master.setMta, address, extension)
         for offset in range(0, len(data), step):
-            self._call(what, self._master.push, address + offset, extension, data[offset:offset + step])
+            self._call(what, self._master.download, data[offset:offset + step])
 
     def build_checksum(self, address: int, extension: int, size: int) -> tuple[str, int]:
         """BUILD_CHECKSUM over ``size`` bytes: (the checksum type the slave reports, its value)."""
