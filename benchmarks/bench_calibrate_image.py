@@ -5,13 +5,15 @@ ECU's working page over UDP (``--download``: DOWNLOAD in master block mode, then
 The A2L is the simulated ECU's with its calibration segment grown to 1 MB and COUNT generated
 CHARACTERISTICs in it (VALUE, VAL_BLK of 16, CURVE of 16 and MAP of 8 x 8 on fixed axes, in turn);
 the slave, its own process, is the simulated ECU with a 1 MB reference page. Each command runs in a fresh
-process (what a user's call costs), after one call has filled the A2L cache.
+process (what a user's call costs), after one call has filled the A2L cache; each is timed as wall and as the
+process's CPU (user + system, from the OS's accounting of the finished child: the machine may be shared).
 Usage: python benchmarks/bench_calibrate_image.py [--count 5000] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import subprocess
 import sys
@@ -77,11 +79,17 @@ def big_image(path: Path) -> None:
     path.write_text(image.as_ihex())
 
 
-def timed(*args: str) -> tuple[float, subprocess.CompletedProcess]:
-    start = time.perf_counter()
+def _children_cpu() -> float:
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
+
+
+def timed(*args: str) -> tuple[float, subprocess.CompletedProcess, float]:
+    """(wall seconds, the finished process, its CPU seconds: user + system)."""
+    start, cpu = time.perf_counter(), _children_cpu()
     done = subprocess.run([sys.executable, "-m", "daq.cli", "calibrate", *args], cwd=ROOT, capture_output=True,
                           text=True)
-    return time.perf_counter() - start, done
+    return time.perf_counter() - start, done, _children_cpu() - cpu
 
 
 def main() -> int:
@@ -94,7 +102,7 @@ def main() -> int:
         a2l.write_text(big_calibration_a2l(args.count), encoding="latin-1")
         big_image(image)
         base = ["--a2l", str(a2l)]
-        first, done = timed(*base, "--image", str(image), "--get", "Bench_00000")
+        first, done, _ = timed(*base, "--image", str(image), "--get", "Bench_00000")
         assert done.returncode == 0, done.stderr
         print(f"A2L with {args.count} parameters: {a2l.stat().st_size / 1e6:.1f} MB, image "
               f"{image.stat().st_size / 1e6:.1f} MB of Intel HEX for {SEGMENT} bytes; first call (parse into the "
@@ -109,13 +117,15 @@ def main() -> int:
                      "diff (image vs image, 1 differs)": [*base, "--diff", str(image), str(changed)],
                      "download (1 MB + BUILD_CHECKSUM)": [*base, *xcp, "--download", str(image)]}
             for label, call in cases.items():
-                times = []
+                times, cpus = [], []
                 for _ in range(args.repeat):
-                    seconds, done = timed(*call)
+                    seconds, done, cpu = timed(*call)
                     assert done.returncode in (0, 1), done.stderr
                     times.append(seconds)
+                    cpus.append(cpu)
                 print(f"{label}: median {statistics.median(times):.2f} s wall (min {min(times):.2f}, "
-                      f"max {max(times):.2f}, {args.repeat} runs)")
+                      f"max {max(times):.2f}, {args.repeat} runs), CPU (user + sys) median "
+                      f"{statistics.median(cpus):.2f} s (min {min(cpus):.2f}, max {max(cpus):.2f})")
         finally:
             slave.kill()
             slave.wait()
