@@ -1,8 +1,8 @@
 """The tables a calibration parameter is built from, each read from pya2ldb's database in one query into a
-dict, once per loaded A2L: pya2ldb's tables carry no index on the columns looked up (names, foreign
-rids), so a query per name and attribute scanned them again for each of 5,000 parameters (~0.4 ms a
-parameter, most of ``daq calibrate --get all`` on a large A2L). Each table is read when first needed;
-``daq/a2l/cal_names.py`` builds the parameters from it.
+dict, once per loaded A2L: a parameter cost seven or so statements, and those by a foreign rid (its
+AXIS_DESCRs, FIX_AXIS_PAR_DIST, MATRIX_DIM, FNC_VALUES) scan their table, which pya2ldb indexes by name
+only: ~0.4 ms a parameter, most of ``daq calibrate --get all`` on 5,000. Each table is read when first
+needed; ``daq/a2l/cal_names.py`` builds the parameters from it.
 """
 
 from __future__ import annotations
