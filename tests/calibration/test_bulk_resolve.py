@@ -1,7 +1,7 @@
 """Every parameter of a large A2L is resolved from tables read once (``daq/a2l/cal_tables.py``), not by a
 chain of queries per name: counted with sqlite3's trace callback on the cached database, whose statements
-for 300 generated parameters name none of them and read no table twice; the parameters themselves checked by their numbers
-(address, shape, axes, type, segment)."""
+for 300 generated parameters name none of them and read no table twice; the parameters themselves checked
+by their numbers (address, shape, axes, type, segment)."""
 
 from __future__ import annotations
 
