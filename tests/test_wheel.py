@@ -22,6 +22,7 @@ from tests.helpers.paths import REPO
 SHIPPED = {
     "coldphase/data/vehicle.dbc": REPO / "dbc" / "vehicle.dbc",
     "coldphase/data/ecu.a2l": REPO / "dbc" / "ecu.a2l",
+    "coldphase/data/ecu.hex": REPO / "dbc" / "ecu.hex",
     "coldphase/data/sim-engine.toml": REPO / "runs" / "sim-vehicle" / "engine.toml",
     **{f"coldphase/cycles/{name}.csv": REPO / "coldphase" / "cycles" / f"{name}.csv" for name in TRACES},
 }
