@@ -24,12 +24,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 SEGMENT = 0x100000  # 1 MB
-FIRST = 0x200  # the generated parameters start here, past the car's own and its EPK
-_LAYOUT = "    /begin RECORD_LAYOUT RL_BENCH_U16 FNC_VALUES 1 UWORD ROW_DIR DIRECT /end RECORD_LAYOUT\n"
-_AXIS = ("        /begin AXIS_DESCR FIX_AXIS NO_INPUT_QUANTITY NO_COMPU_METHOD {n} 0 {top}\n"
-         "          FIX_AXIS_PAR_DIST 0 10 {n}\n        /end AXIS_DESCR\n")
-_KINDS = (("VALUE", 2, ""), ("VAL_BLK", 32, "      MATRIX_DIM 16\n"), ("CURVE", 32, _AXIS.format(n=16, top=150)),
-          ("MAP", 128, _AXIS.format(n=8, top=70) * 2))
 SLAVE = """
 import sys, time
 from daq.sim.ecu.a2l_gen import generate_a2l
@@ -48,20 +42,12 @@ time.sleep(3600)
 
 def big_calibration_a2l(count: int) -> str:
     """The simulated ECU's A2L, its EcuCal segment 1 MB, with ``count`` generated parameters in it."""
-    from daq.sim.ecu.a2l_gen import generate_a2l
-    from daq.sim.ecu.calibration import CAL_BASE, CAL_SIZE
+    from tests.helpers.calibration_a2l import generated_calibration_a2l
 
-    parts, address = [_LAYOUT], CAL_BASE + FIRST
-    for i in range(count):
-        kind, size, extra = _KINDS[i % len(_KINDS)]
-        parts.append(f'    /begin CHARACTERISTIC Bench_{i:05d} "generated parameter {i}"\n'
-                     f"      {kind} 0x{address:08X} RL_BENCH_U16 0 NO_COMPU_METHOD 0 65535\n{extra}"
-                     f"    /end CHARACTERISTIC\n")
-        address += size
-    if address > CAL_BASE + SEGMENT:
-        raise SystemExit(f"{count} parameters do not fit in 1 MB")
-    text = generate_a2l().replace(f"0x{CAL_BASE:08X} 0x{CAL_SIZE:X}", f"0x{CAL_BASE:08X} 0x{SEGMENT:X}")
-    return text.replace("  /end MODULE", "".join(parts) + "  /end MODULE")
+    try:
+        return generated_calibration_a2l(count, SEGMENT, name="Bench_{i:05d}")
+    except ValueError as e:
+        raise SystemExit(str(e)) from None
 
 
 def big_image(path: Path) -> None:

@@ -9,30 +9,11 @@ import numpy as np
 
 from daq.a2l.cal_names import characteristic, supported_parameters
 from daq.a2l.database import load_a2l
-from daq.sim.ecu.a2l_gen import generate_a2l
-from daq.sim.ecu.calibration import CAL_BASE, CAL_SIZE
+from daq.sim.ecu.calibration import CAL_BASE
+from tests.helpers.calibration_a2l import FIRST, generated_calibration_a2l
 
 COUNT = 300
 SEGMENT = 0x4000
-FIRST = 0x200  # past the car's own parameters and its EPK
-_AXIS = ("        /begin AXIS_DESCR FIX_AXIS NO_INPUT_QUANTITY NO_COMPU_METHOD {n} 0 {top}\n"
-         "          FIX_AXIS_PAR_DIST 0 10 {n}\n        /end AXIS_DESCR\n")
-_KINDS = (("VALUE", 2, ""), ("VAL_BLK", 32, "      MATRIX_DIM 16\n"), ("CURVE", 32, _AXIS.format(n=16, top=150)),
-          ("MAP", 128, _AXIS.format(n=8, top=70) * 2))
-
-
-def _a2l_text() -> str:
-    parts = ["    /begin RECORD_LAYOUT RL_TEST_U16 FNC_VALUES 1 UWORD ROW_DIR DIRECT /end RECORD_LAYOUT\n"]
-    address = CAL_BASE + FIRST
-    for i in range(COUNT):
-        kind, size, extra = _KINDS[i % len(_KINDS)]
-        parts.append(f'    /begin CHARACTERISTIC Gen_{i:04d} "generated {i}"\n'
-                     f"      {kind} 0x{address:08X} RL_TEST_U16 0 NO_COMPU_METHOD 0 65535\n{extra}"
-                     f"    /end CHARACTERISTIC\n")
-        address += size
-    assert address <= CAL_BASE + SEGMENT
-    text = generate_a2l().replace(f"0x{CAL_BASE:08X} 0x{CAL_SIZE:X}", f"0x{CAL_BASE:08X} 0x{SEGMENT:X}")
-    return text.replace("  /end MODULE", "".join(parts) + "  /end MODULE")
 
 
 def _statements(a2l, action):
@@ -47,7 +28,7 @@ def _statements(a2l, action):
 
 def test_every_parameter_of_a_large_a2l_from_a_fixed_few_queries(tmp_path):
     path = tmp_path / "generated.a2l"
-    path.write_text(_a2l_text(), encoding="latin-1")
+    path.write_text(generated_calibration_a2l(COUNT, SEGMENT), encoding="latin-1")
     a2l = load_a2l(path)
     found, ran = _statements(a2l, lambda: supported_parameters(a2l))
     generated = [c for c in found if c.name.startswith("Gen_")]
