@@ -16,7 +16,8 @@ from coldphase.dbc_option import add_dbc_option
 from coldphase.errors import BadInputError, DataError, DiskFullError
 from coldphase.output_options import add_force, refuse_existing
 from postproc.model_options import add_model_options, model_options
-from postproc.residual.thresholds import ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_RMS_PCT, LoopOptions
+from postproc.residual.thresholds import (ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_MOVE, MAX_RMS_PCT,
+                                          LoopOptions)
 
 if TYPE_CHECKING:
     from postproc.residual.result import ResidualResult
@@ -49,7 +50,12 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help=f"end-of-phase residual left above which it is unexplained (default {MAX_FINAL_PCT:g})")
     p.add_argument("--max-absorbed", type=float, default=MAX_ABSORBED_PCT, metavar="PT",
                    help="points of the cold excess the model's fitted readings may take beyond the central reading "
-                        f"before an effect outside the library is suspected (default {MAX_ABSORBED_PCT:g})")
+                        "before an effect outside the library is suspected (default: no pt bar, --max-move judges "
+                        "the move)")
+    p.add_argument("--max-move", type=float, default=MAX_MOVE, metavar="X",
+                   help="the readings' move beyond the central one in units of the 95 %% half-width Table 1's rows "
+                        "leave it, above which an effect outside the library is suspected "
+                        f"(default {MAX_MOVE:g})")
     p.add_argument("--max-drift", type=float, default=MAX_DRIFT, metavar="X",
                    help="drift of what is left (its cumulative's largest excursion in units of its noise) above "
                         f"which an effect outside the library is suspected (default {MAX_DRIFT:g})")
@@ -68,6 +74,8 @@ def _check(args: argparse.Namespace) -> None:
             raise BadInputError(f"--{name.replace('_', '-')} must be positive (points of the hot bag)")
     if not args.max_drift > 0.0:
         raise BadInputError("--max-drift must be positive (a multiple of the noise of what is left)")
+    if not args.max_move > 0.0:
+        raise BadInputError("--max-move must be positive (a multiple of the rows' 95 % half-width)")
 
 
 def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
@@ -79,8 +87,9 @@ def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
     top = sorted(r.reading.items(), key=lambda kv: -kv[1])[:3]
     print("  its reading, fitted with the effects: " + ", ".join(f"{k} {v:.2f}" for k, v in top if v > 1e-3)
           + "; rows then " + ", ".join(f"{k} {v:+.2f}" for k, v in r.reading_shares_pct.items()) + " pt")
-    print(f"  the readings took {r.absorbed_pct:+.2f} pt beyond the central one (bar {r.max_absorbed_pct:g}); what is "
-          f"left drifts {r.drift:.2f} x its noise (bar {r.max_drift:g})")
+    print(f"  the readings took {r.absorbed_pct:+.2f} pt beyond the central one, {r.absorbed_move:.2f} x the 95 % "
+          f"half-width Table 1's rows leave it (bar {r.max_move:g}); what is left drifts {r.drift:.2f} x its noise "
+          f"(bar {r.max_drift:g})")
     for note in r.notes:
         print(f"  evidence: {note}")
     for e in r.added:
@@ -113,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     config = AnalysisConfig(engine_path=args.engine, hot_path=args.hot, channel_map=channels.map_at(args.channels),
                             dbc=dbcs.checked(args.dbc),
                             options=model_options(args), loop=LoopOptions(args.min_gain, args.max_rms, args.max_final,
-                                                                     args.max_absorbed, args.max_drift))
+                                                                     args.max_absorbed, args.max_drift, args.max_move))
     with progress_bar(not args.quiet) as report:
         outcome = analyse(args.run, config, progress=report)
         result = outcome.residual

@@ -78,8 +78,9 @@ def section(o: Outcome) -> str:
     verdict = (f"<p><b>The residual is not explained.</b></p><ul>{shape}</ul>" if r.unexplained else
                f"<p>What is left is within the tolerances ({r.max_rms_pct:g} pt RMS, {r.max_final_pct:g} pt at the end "
                "of the phase): the paper's model's own accuracy and the bags'; the model's readings took "
-               f"{r.absorbed_pct:+.2f} pt, within the {r.max_absorbed_pct:g} pt runs without an effect outside the "
-               f"library need, and what is left drifts {r.drift:.2f} x its noise (bar {r.max_drift:g}).</p>")
+               f"{r.absorbed_pct:+.2f} pt, {r.absorbed_move:.2f} x the 95 % half-width Table 1's rows leave them "
+               f"(bar {r.max_move:g}), and what is left drifts {r.drift:.2f} x its noise and what the engine file "
+               f"leaves open (bar {r.max_drift:g}).</p>")
     return f"""{head}
 {_key(r)}
 {verdict}

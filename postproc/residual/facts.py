@@ -7,7 +7,7 @@ without the loop importing it back.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -35,3 +35,5 @@ class LoopFacts:
     flows: pd.DataFrame  # results.shares.flows: g/s per row
     time_in_phase_s: np.ndarray  # start of each row
     cold_distance_km: np.ndarray  # cold-phase distance at the end of each row
+    intervals_pct: dict[str, tuple[float, float]] = field(default_factory=dict)  # Table 1's 95 % [lo, hi] per row
+    lack_sigma_g: float = 0.0  # the largest sigma the engine file's lacks leave on the cumulative excess (derive.py)

@@ -149,7 +149,8 @@ def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> Residu
                             model_shift_g_s=_model_shift_g_s(a, fit.weights), added=added, outcomes=outcomes,
                             gains=fit.gains, min_gain=min_gain, max_rms_pct=r.loop.max_rms_pct,
                             max_final_pct=r.loop.max_final_pct, max_absorbed_pct=r.loop.max_absorbed_pct,
-                            max_drift=r.loop.max_drift,
+                            max_drift=r.loop.max_drift, max_move=r.loop.max_move, intervals_pct=a.intervals_pct,
+                            lack_sigma_g=a.lack_sigma_g,
                             reading=fit.weights, reading_shares_pct=reading_shares_pct(a, fit.weights),
                             central_shares_pct=reading_shares_pct(a, {CHOSEN: 1.0}), notes=notes)
     if not result.outside_library:

@@ -82,6 +82,9 @@ class ResidualResult:
     max_final_pct: float
     max_absorbed_pct: float = float("inf")
     max_drift: float = float("inf")
+    max_move: float = float("inf")
+    intervals_pct: dict[str, tuple[float, float]] = field(default_factory=dict)  # Table 1's 95 % [lo, hi] per row
+    lack_sigma_g: float = 0.0  # what the engine file's lacks leave open on the cumulative excess (facts.py), g
     reading: dict[str, float] = field(default_factory=dict)  # scenario -> weight in the model's reading
     reading_shares_pct: dict[str, float] = field(default_factory=dict)  # Table 1's rows under that reading
     central_shares_pct: dict[str, float] = field(default_factory=dict)  # the same rows under Table 1's own reading
@@ -117,19 +120,31 @@ class ResidualResult:
         return float(sum(self.absorbed_terms_pct.values()))
 
     @property
+    def absorbed_move(self) -> float:
+        """The readings' move (``absorbed_pct``) in units of the 95 % half-width Table 1's rows give their sum, each
+        row's half-width in quadrature: a thin engine file's wide-open rows let the readings move further. Above 1
+        the readings left what the report itself says it cannot tell. Zero without intervals."""
+        half = [0.5 * (hi - lo) for lo, hi in self.intervals_pct.values()]
+        spread = float(np.sqrt(np.sum(np.square(half)))) if half else 0.0
+        return abs(self.absorbed_pct) / spread if spread > 0 else 0.0
+
+    @property
     def absorbed(self) -> bool:
-        """The readings moved further than runs without an effect outside the library need."""
-        return abs(self.absorbed_pct) > self.max_absorbed_pct
+        """The readings moved beyond what the rows' own intervals leave open (or beyond a pt bar, where one is set)."""
+        return self.absorbed_move > self.max_move or abs(self.absorbed_pct) > self.max_absorbed_pct
 
     @property
     def drift(self) -> float:
         """How far what is left strays from noise: the largest excursion of its cumulative over the bins, in units
         of the bins' own scatter times the square root of their number (a CUSUM; the scatter from bin-to-bin
-        differences, which a slow shape does not inflate). Noise stays near 1 or below; a shape the model's readings
-        and the effects cannot follow (an effect outside the library) drives it up."""
+        differences, which a slow shape does not inflate) and, in quadrature, of what the engine file's lacks leave
+        open on the cumulative (a thin file's model has a shape no reading pins down; zero for a full file). Noise
+        stays near 1 or below; a shape the model's readings and the effects cannot follow (an effect outside the
+        library) drives it up."""
         bins = bin_grams(self.after_g_s, self.residual.dt_s)
         scatter = float(np.std(np.diff(bins))) / np.sqrt(2.0) if bins.size > 2 else 0.0
-        return float(np.abs(np.cumsum(bins)).max() / (scatter * np.sqrt(bins.size))) if scatter > 0 else 0.0
+        unit = float(np.hypot(scatter * np.sqrt(bins.size), self.lack_sigma_g))
+        return float(np.abs(np.cumsum(bins)).max() / unit) if scatter > 0 else 0.0
 
     @property
     def left_over(self) -> bool:
@@ -152,7 +167,9 @@ class ResidualResult:
         took, by which terms, and why the loop says so."""
         ranked = sorted(self.absorbed_terms_pct.items(), key=lambda kv: -abs(kv[1]))
         terms = ", ".join(f"{k} {v:+.2f}" for k, v in ranked if abs(v) >= 0.05) or "no single term"
-        why = [f"beyond the {self.max_absorbed_pct:g} pt runs without one need"] if self.absorbed else []
+        why = [f"{self.absorbed_move:.2f} x the 95 % half-width Table 1's rows leave it (bar {self.max_move:g})"] * (
+            self.absorbed_move > self.max_move)
+        why += [f"beyond the {self.max_absorbed_pct:g} pt bar"] * (abs(self.absorbed_pct) > self.max_absorbed_pct)
         why += [f"what is left drifts {self.drift:.2f} x its noise (bar {self.max_drift:g})"] * (
             self.drift > self.max_drift)
         return (f"{self.absorbed_pct:+.2f} pt absorbed by the model's readings: an effect outside the library may be "
@@ -187,7 +204,7 @@ class ResidualResult:
             "added_effects": [e.candidate.name for e in self.added],
             "unexplained": self.unexplained, "verdict": "unexplained" if self.unexplained else "explained",
             "absorbed_pct": round(self.absorbed_pct, 4), "outside_library_flagged": self.outside_library,
-            "drift": round(self.drift, 4),
+            "drift": round(self.drift, 4), "absorbed_move": round(self.absorbed_move, 4),
             "absorbed_terms_pct": {k: round(v, 4) for k, v in self.absorbed_terms_pct.items()},
             "absorbed_where": self.absorbed_where,
             "operating_points_pct": round(self.operating_points_pct, 4),

@@ -84,7 +84,8 @@ def describe(a: LoopFacts, result: ResidualResult) -> list[str]:
             else "No candidate of the library explains the residual") + (
         f": {after.rms_pct:.2f} pt RMS over the phase, {after.final_pct:+.2f} pt at its end (tolerances "
         f"{result.max_rms_pct:g} and {result.max_final_pct:g} pt)") + (
-        f", and the model's readings took {result.absorbed_pct:+.2f} pt (bar {result.max_absorbed_pct:g} pt)."
+        f", and the model's readings took {result.absorbed_pct:+.2f} pt ({result.absorbed_move:.2f} x the 95 % "
+        f"half-width Table 1's rows leave them, bar {result.max_move:g})."
         if result.outside_library else ".")
     flow = result.after_g_s
     bins_pct = bin_grams(flow, a.dt_s) / a.bags.hot_g * 100.0

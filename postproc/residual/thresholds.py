@@ -9,11 +9,19 @@ ADD_BAR = 0.2  # share of the held-out error one more effect must remove to ente
 #                benchmarks/calibrate_joint_bar.py); never set on the external set, which only validates it
 MAX_RMS_PCT = 1.0  # a residual inside both is within the paper's model's own accuracy and the bags'
 MAX_FINAL_PCT = 1.5
-MAX_DRIFT = 1.2  # residual/result.py's drift of what is left (a CUSUM in units of its noise); the readings' move
-MAX_ABSORBED_PCT = 2.0  # beyond the central one, pt of the cold excess: beyond either, the loop says an effect
-#                        outside the library may be present. Calibrated on the simulator's 72 runs without such an
-#                        effect (benchmarks/bench_residual_matrix.py: drift <= 1.02, |move| <= 1.54 pt; with
-#                        post_injection, 1.3-1.6 pt, drift 1.25-2.45), the way ADD_BAR was; never on the external set
+# Beyond either bar below the loop says an effect outside the library may be present. Both are judged against how
+# open the run leaves the model (issue 30: a fixed pt bar flagged runs of a thin engine file, whose readings are
+# wider open, though nothing was outside the library), and both were set on the simulator, never on the external set.
+MAX_DRIFT = 1.2  # residual/result.py's drift of what is left: a CUSUM in units of its noise and, in quadrature, of
+#                  what the engine file's lacks leave open (zero for a full file). Between the simulator's runs without
+#                  an effect outside the library (bench_residual_matrix.py, 72 runs: <= 1.02) and with post_injection
+#                  (1.25-2.45). With the lacks' term, thin files (ua-i, disp-fuel-ua) without one stay <= 0.36 on the
+#                  simulator (before it: 1.0-3.7, nearly all flagged)
+MAX_MOVE = 1.0  # the readings' move beyond the central one, summed over Table 1's rows, in units of the 95 %
+#                 half-width the rows' own intervals give that sum in quadrature: 1 is the edge of what the report
+#                 itself says it cannot tell (simulator without such an effect, full and thin files: <= 0.42)
+MAX_ABSORBED_PCT = float("inf")  # a fixed bar on that move in pt of the cold excess: off unless --max-absorbed sets
+#                                  one (it ignores how open each row is)
 
 
 @dataclass(frozen=True)
@@ -25,3 +33,4 @@ class LoopOptions:
     max_final_pct: float = MAX_FINAL_PCT
     max_absorbed_pct: float = MAX_ABSORBED_PCT
     max_drift: float = MAX_DRIFT
+    max_move: float = MAX_MOVE

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from postproc.residual.facts import LoopFacts
 from postproc.residual.result import ResidualResult
-from postproc.results import distances, shares, table
+from postproc.results import distances, shares, table, weighted
+from postproc.results.intervals import KEYS
 from postproc.results.analysis import Analysis, Derived, Outcome
 
 
@@ -39,7 +42,16 @@ def loop_facts(a: Analysis, d: Derived) -> LoopFacts:
     return LoopFacts(cold_name=a.cold_path.name, engine=a.engine, bags=a.bags, dt_s=a.dt_s, cold=a.cold, hot=a.hot,
                      model=a.model, inputs=a.inputs, cold_ecu=a.cold_ecu, hot_ecu=a.hot_ecu, scenarios=a.scenarios,
                      flows=d.flows, time_in_phase_s=a.cold["time_in_phase_s"].to_numpy(),
-                     cold_distance_km=a.cold["distance_km"].to_numpy())
+                     cold_distance_km=a.cold["distance_km"].to_numpy(), intervals_pct=d.intervals_pct,
+                     lack_sigma_g=_lack_sigma_g(a))
+
+
+def _lack_sigma_g(a: Analysis) -> float:
+    """The largest sigma the engine file's lacks leave on the cumulative cold-hot excess over the phase, g."""
+    if not a.scenarios or "chosen" not in a.scenarios:
+        return 0.0
+    totals = {n: np.sum([np.nan_to_num(v[k]) for k in KEYS if k in v], axis=0) for n, v in a.scenarios.items()}
+    return float(weighted.lack_sigma(totals).max())
 
 
 def outcome(a: Analysis, d: Derived, residual: ResidualResult | str, validation: dict[str, Any] | None = None

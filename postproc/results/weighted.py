@@ -104,3 +104,19 @@ def _quantile(mu: np.ndarray, w: np.ndarray, sigma: float, p: float) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if float((w * ndtr((mid - mu) / sigma)).sum()) < p else (lo, mid)
     return 0.5 * (lo + hi)
+
+
+def lack_sigma(curves: dict[str, np.ndarray]) -> np.ndarray:
+    """Per row, the sigma the engine file's lacks alone leave on a curve (scenario -> values, with "chosen"):
+    each lack uniform over [chosen, its ends], in quadrature, as in ``interval``. Zero where the file lacks nothing;
+    the residual loop's drift takes it as the part of what is left no reading can pin down (residual/result.py)."""
+    chosen = curves["chosen"]
+    groups: dict[str, list[np.ndarray]] = {}
+    for name, values in curves.items():
+        if (k := kind(name)) in LACKS:
+            groups.setdefault(k, []).append(values - chosen)
+    var = np.zeros_like(chosen, dtype=np.float64)
+    for moves in groups.values():
+        stacked = np.vstack([*moves, np.zeros_like(chosen)])
+        var += (stacked.max(axis=0) - stacked.min(axis=0)) ** 2 / 12.0
+    return np.sqrt(var)

@@ -64,6 +64,7 @@ def test_report_table1_rows_for_an_added_effect(matrix_analysis):
     (["residual", "{run}", "--max-rms", "0"], 3, "--max-rms must be positive"),
     (["residual", "{run}", "--max-absorbed", "-1"], 3, "--max-absorbed must be positive"),
     (["residual", "{run}", "--max-drift", "0"], 3, "--max-drift must be positive"),
+    (["residual", "{run}", "--max-move", "0"], 3, "--max-move must be positive"),
     (["residual", "{run}", "--quiet", "--json", "{tmp}/no/such/dir/r.json"], 6, "cannot write"),
 ])
 def test_bad_input_is_one_line_and_an_exit_code(matrix, tmp_path, capsys, argv, code, message):
