@@ -8,8 +8,9 @@ and ``post_injection`` alone (outside the library: no candidate describes it, no
 (``daq simulate --effects``), analysed as ``postproc residual`` does. Per run: what was added, missed and
 falsely added, drag named not separable with a joint interval holding the pair's truth, and whether the loop
 flags an effect outside the library. The runs without an effect outside the library are the calibration of
-the flag's bars (``thresholds.MAX_DRIFT``, ``thresholds.MAX_ABSORBED_PCT``): their largest drift and
-absorbed share are printed beside the bars. ``--keep DIR`` keeps (and reuses) the simulated runs.
+the flag's bars (``thresholds.MAX_DRIFT``, ``thresholds.MAX_MOVE``): their largest drift and the
+readings' move (in units of Table 1's 95 % half-widths) are printed beside the bars. ``--keep DIR``
+keeps (and reuses) the simulated runs.
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...]) -> di
             "shares": {n: (named[n]["share_pct"], truth.get(n), named[n].get("share_interval_pct"))
                        for n in added & present},
             "flagged": s["outside_library_flagged"], "unexplained": s["unexplained"], "drift": s["drift"],
-            "absorbed": s["absorbed_pct"], "outside_truth": truth.get(OUTSIDE, 0.0)}
+            "absorbed": s["absorbed_pct"], "move": s["absorbed_move"], "outside_truth": truth.get(OUTSIDE, 0.0)}
 
 
 def _line(row: dict) -> str:
@@ -74,7 +75,7 @@ def _line(row: dict) -> str:
 
 
 def summarise(rows: list[dict]) -> dict:
-    from postproc.residual.thresholds import MAX_ABSORBED_PCT, MAX_DRIFT
+    from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE
 
     without = [r for r in rows if OUTSIDE not in r["effects"]]
     outside = [r for r in rows if OUTSIDE in r["effects"]]
@@ -88,7 +89,8 @@ def summarise(rows: list[dict]) -> dict:
             "flagged_outside": f"{sum(r['flagged'] for r in outside)}/{len(outside)}",
             "flagged_without": f"{sum(r['flagged'] for r in without)}/{len(without)}",
             "max_drift_without": max(r["drift"] for r in without), "bar_drift": MAX_DRIFT,
-            "max_abs_absorbed_without": max(abs(r["absorbed"]) for r in without), "bar_absorbed": MAX_ABSORBED_PCT,
+            "max_abs_absorbed_without": max(abs(r["absorbed"]) for r in without),
+            "max_move_without": max(r["move"] for r in without), "bar_move": MAX_MOVE,
             "outside_truth_pt": [round(r["outside_truth"], 2) for r in outside]}
 
 
