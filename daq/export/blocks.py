@@ -15,6 +15,8 @@ import numpy as np
 from coldphase import dbcs
 from daq.export.coverage import Coverage
 
+TEXT_SUFFIX = "_text"
+
 
 @dataclass
 class Block:
@@ -27,6 +29,9 @@ class Block:
     time_ns: np.ndarray  # int64, vehicle time (Unix epoch ns)
     values: np.ndarray  # float64 (samples, names)
     exact: dict[str, np.ndarray] = field(default_factory=dict)  # ECU integer columns in their own type
+    # A value-to-text channel's text per sample (an MF4 from CANape or INCA: gear "P", "R", "N", "D"), beside its
+    # number in ``values`` (the raw code, or NaN where a table with a numeric default gives a text).
+    texts: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.time_ns.shape[0])
@@ -34,6 +39,11 @@ class Block:
     @property
     def topic(self) -> str:
         return f"/{self.kind}/{self.source}"
+
+
+def text_name(name: str) -> str:
+    """The exported column, field or channel that carries a text channel's texts beside its number."""
+    return f"{name}{TEXT_SUFFIX}"
 
 
 @dataclass

@@ -5,14 +5,15 @@ speed and crash safety), but Foxglove's Plot panel draws one point per message a
 log time, so nothing in it is plottable there. Here every frame of a CAN message becomes one
 JSON message on ``/vehicle/NAME`` and every sample of an XCP raster one on ``/ecu/RASTER``,
 log time = the sample's time, with a JSON schema per topic that gives each signal a
-``number`` field and its unit in the field's description. The test metadata, DBC and A2L
+``number`` field and its unit in the field's description (a value-to-text channel of an MF4, gear
+"P"/"R"/"N"/"D", also a ``string`` field NAME_text beside its code). The test metadata, DBC and A2L
 travel as attachments, the recorder's info and this export's as metadata.
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -23,27 +24,31 @@ from coldphase.runfile.base import LIBRARY, TEST_NAME
 from coldphase.runfile.mcap_format import EVENT_SCHEMA, EVENTS_TOPIC, MEDIA_TYPES, RUN_METADATA, TEST_METADATA
 from daq.export.arrow_columns import binary_column, constant, from_numpy
 from daq.export.mcap_bulk import BulkMcapWriter
-from daq.export.blocks import Block, RunInfo, Source
+from daq.export.blocks import Block, RunInfo, Source, text_name
 
 EXPORT_METADATA = "coldphase.export"
 
 
-def topic_schema(topic: str, source: Source) -> dict:
-    """A JSON schema with one number per signal, its unit (and DBC comment) in the description."""
+def topic_schema(topic: str, source: Source, texts: Sequence[str] = ()) -> dict:
+    """A JSON schema with one number per signal, its unit (and DBC comment) in the description, and a string
+    beside each text channel's number (``texts``)."""
     what = (f"CAN message {source.source} decoded with the run's DBC, one message per frame"
             if source.kind == "vehicle" else f"ECU variables of the {source.source} XCP raster, one message per sample")
     comments = source.comments or [""] * len(source.names)
     properties = {
         name: {"type": "number", "description": f"unit: {unit or '-'}" + (f"; {comment}" if comment else "")}
         for name, unit, comment in zip(source.names, source.units, comments)}
+    for name in texts:
+        properties[text_name(name)] = {"type": "string", "description": f"{name}'s text (the file's value-to-text "
+                                                                        "table) for the number in its own field"}
     return {"title": f"coldphase{topic.replace('/', '.')}", "description": what, "type": "object",
             "properties": properties}
 
 
-def json_parts(names: list[str], values: np.ndarray) -> list:
+def json_parts(names: list[str], values: np.ndarray, texts: dict[str, np.ndarray] | None = None) -> list:
     """Rows of ``values`` as JSON objects, in pieces whose row-wise concatenation is each row's text: constant
     keys and punctuation, and each column formatted in pyarrow (C++; per-row Python formatting costs more than
-    writing the MCAP). Non-finite values (JSON has none) are null."""
+    writing the MCAP). Non-finite values (JSON has none) are null. A text channel's texts follow as strings."""
     parts: list[object] = []
     for k, name in enumerate(names):
         column = np.ascontiguousarray(values[:, k])
@@ -52,8 +57,17 @@ def json_parts(names: list[str], values: np.ndarray) -> list:
         if not finite.all():
             text = pc.if_else(from_numpy(finite), text, constant(b"null", pa.string()))
         parts += [("{" if k == 0 else ",") + json.dumps(name) + ":", text]
+    for name, column in (texts or {}).items():
+        parts += ["," + json.dumps(text_name(name)) + ":", _json_strings(column)]
     parts.append("}")
     return parts
+
+
+def _json_strings(column: np.ndarray) -> pa.Array:
+    """Each sample's text as a JSON string: quoted once per distinct text (a table has a few), then taken."""
+    distinct, index = np.unique(column.astype(str), return_inverse=True)
+    quoted = binary_column([json.dumps(str(text)).encode() for text in distinct], pa.string())
+    return quoted.take(from_numpy(index.astype(np.int64).ravel()))
 
 
 def json_messages(names: list[str], values: np.ndarray) -> list[bytes]:
@@ -94,16 +108,16 @@ class FoxgloveWriter:
                            [c for n, c in zip(source.names, source.comments or [""] * len(source.names))
                             if n in block.names])
             schema = self.mcap.add_schema(f"coldphase{topic.replace('/', '.')}", "jsonschema",
-                                          json.dumps(topic_schema(topic, shown)).encode())
+                                          json.dumps(topic_schema(topic, shown, list(block.texts))).encode())
             self.channels[topic] = self.mcap.add_channel(topic, "json", schema)
             self.counts[topic] = 0
-            self.fields[topic] = list(block.names)
+            self.fields[topic] = list(block.names) + [text_name(name) for name in block.texts]
         return self.channels[topic]
 
     def write(self, block: Block) -> None:
         channel = self._channel(block)
         stamps = np.maximum(block.time_ns, 0)  # MCAP times are unsigned
-        self.mcap.add_messages(channel, stamps, json_parts(block.names, block.values))
+        self.mcap.add_messages(channel, stamps, json_parts(block.names, block.values, block.texts))
         self.counts[block.topic] += len(stamps)
 
     def events(self, start_ns: int | None, end_ns: int | None) -> None:

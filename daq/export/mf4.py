@@ -3,8 +3,8 @@
 As recorded, each CAN message and each XCP raster is a channel group with its own master
 (seconds from the header's start time), the way a logger stores them, filled batch by batch
 with asammdf's ``extend``; with ``--raster`` all channels share one group on the raster.
-Channels carry their unit and, for CAN signals, the DBC comment. The run's DBC and test
-metadata are attached.
+Channels carry their unit and, for CAN signals, the DBC comment; a value-to-text channel of an MF4
+source also gives a string channel NAME_text with its texts. The run's DBC and test metadata are attached.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from asammdf import MDF, Signal
 
 from coldphase.runfile.base import LIBRARY
 from coldphase.runfile.mcap_format import MEDIA_TYPES
-from daq.export.blocks import Block, RunInfo
+from daq.export.blocks import Block, RunInfo, text_name
 from daq.export.timebase import Table, row_blocks
 
 EXTEND_ROWS = 50_000  # rows gathered per asammdf extend: each call has a fixed cost (coldphase/runfile/mf4_format.py)
@@ -55,24 +55,29 @@ class Mf4Export:
         times = self._seconds(np.concatenate([b.time_ns for b in blocks]))
         first = blocks[0]
         columns = [_column(blocks, k, name) for k, name in enumerate(first.names)]
+        texts = {name: _encoded(np.concatenate([b.texts[name] for b in blocks])) for name in first.texts}
         if topic in self.groups:
-            self.mdf.extend(self.groups[topic], [(times, None)] + [(c, None) for c in columns])
+            self.mdf.extend(self.groups[topic], [(times, None)] + [(c, None) for c in [*columns, *texts.values()]])
             return
         what = f"CAN message {first.source}" if first.kind == "vehicle" else f"ECU raster {first.source}"
-        self.mdf.append([Signal(c, times, name=name, unit=unit, comment=self._comment(topic, name))
-                         for c, name, unit in zip(columns, first.names, first.units)],
-                        acq_name=first.source, comment=f"{what}, decoded physical values", common_timebase=True)
+        signals = [Signal(c, times, name=name, unit=unit, comment=self._comment(topic, name))
+                   for c, name, unit in zip(columns, first.names, first.units)]
+        signals += [Signal(c, times, name=text_name(name), comment=f"{name}'s text", encoding="utf-8")
+                    for name, c in texts.items()]
+        self.mdf.append(signals, acq_name=first.source, comment=f"{what}, decoded physical values",
+                        common_timebase=True)
         self.groups[topic] = len(self.mdf.groups) - 1
 
     def add_table(self, table: Table, times: np.ndarray) -> None:
         """All columns on one raster: one group, extended a row block at a time."""
         for at, values, valid in row_blocks(table, times):
             seconds = self._seconds(at)
-            columns = [np.where(ok, v, np.nan) for v, ok in zip(values, valid)]
+            columns = [_encoded(np.where(ok, v, "")) if n in table.texts else np.where(ok, v, np.nan)
+                       for n, (v, ok) in enumerate(zip(values, valid))]
             if "raster" in self.groups:
                 self.mdf.extend(self.groups["raster"], [(seconds, None)] + [(c, None) for c in columns])
                 continue
-            self.mdf.append([Signal(c, seconds, name=name, unit=unit) for c, name, unit in
+            self.mdf.append([Signal(c, seconds, name=name, unit=unit, encoding="utf-8") for c, name, unit in
                              zip(columns, table.names, table.units)],
                             acq_name="raster", comment="decoded signals on one raster (latest sample held)",
                             common_timebase=True)
@@ -89,6 +94,11 @@ class Mf4Export:
             self.mdf.save(str(path), overwrite=True, compression=2)
         finally:
             self.mdf.close()
+
+
+def _encoded(texts: np.ndarray) -> np.ndarray:
+    """Texts as the UTF-8 byte strings asammdf stores (a string channel)."""
+    return np.char.encode(texts.astype(str), "utf-8")
 
 
 def _column(blocks: list[Block], k: int, name: str) -> np.ndarray:

@@ -149,4 +149,5 @@ def _ecu_block(batch: SignalBatch, info: RunInfo, wanted: set[str] | None) -> li
     values = np.asarray(batch.values, dtype=np.float64)[:, columns]
     names = [batch.names[k] for k in columns]
     return [Block("ecu", batch.raster, names, [source.units[k] for k in columns],
-                  info.stretch(batch.timestamp_ns), values, {n: batch.exact[n] for n in names if n in batch.exact})]
+                  info.stretch(batch.timestamp_ns), values, {n: batch.exact[n] for n in names if n in batch.exact},
+                  {n: batch.texts[n] for n in names if n in batch.texts})]

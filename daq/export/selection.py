@@ -96,7 +96,8 @@ class Selection:
                 keep &= block.time_ns <= end
             if keep.any():
                 yield Block(block.kind, block.source, block.names, block.units, block.time_ns[keep],
-                            block.values[keep], {n: c[keep] for n, c in block.exact.items()})
+                            block.values[keep], {n: c[keep] for n, c in block.exact.items()},
+                            {n: c[keep] for n, c in block.texts.items()})
 
 
 def _in_database(info: RunInfo, name: str) -> None:

@@ -8,7 +8,8 @@ The time base is a raster (``--raster 100ms``) or, as recorded, the union of eve
 sample times. At each time a signal takes its latest sample at or before it (a zero-order
 hold, what a logger shows; no value is invented between samples), empty before its first
 sample and across a silence longer than ``HOLD_LIMIT_S`` (key-off, a recorder gap), so a
-stale value is never carried over a soak.
+stale value is never carried over a soak. A value-to-text channel (an MF4's gear "P"/"R"/"N"/"D")
+gives its number and, in the next column (``NAME_text``), its text.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from daq.export.blocks import Block
+from daq.export.blocks import Block, text_name
 
 HOLD_LIMIT_S = 2.0  # as postproc's decode GAP_S: a longer silence is a gap, not a slow signal
 ROWS_PER_BLOCK = 200_000
@@ -33,19 +34,21 @@ class Gathered:
     times: list[np.ndarray] = field(default_factory=list)
     values: list[np.ndarray] = field(default_factory=list)
     exact: list[dict[str, np.ndarray]] = field(default_factory=list)
+    texts: list[dict[str, np.ndarray]] = field(default_factory=list)
 
-    def close(self) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]:
-        """Times, float64 values, and the integer columns every block kept exact (by column)."""
+    def close(self) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray], dict[int, np.ndarray]]:
+        """Times, float64 values, and the integer columns every block kept exact and the texts every block
+        has (each by column)."""
         time_ns = np.concatenate(self.times)
         values = np.concatenate(self.values)
-        exact = {k: np.concatenate([e[name] for e in self.exact]) for k, name in enumerate(self.names)
-                 if all(name in e for e in self.exact)}
-        self.times, self.values, self.exact = [], [], []
+        exact, texts = ({k: np.concatenate([e[name] for e in kept]) for k, name in enumerate(self.names)
+                         if all(name in e for e in kept)} for kept in (self.exact, self.texts))
+        self.times, self.values, self.exact, self.texts = [], [], [], []
         if time_ns.size > 1 and np.any(np.diff(time_ns) < 0):
             order = np.argsort(time_ns, kind="stable")
             time_ns, values = time_ns[order], values[order]
-            exact = {k: column[order] for k, column in exact.items()}
-        return time_ns, values, exact
+            exact, texts = ({k: column[order] for k, column in kept.items()} for kept in (exact, texts))
+        return time_ns, values, exact, texts
 
 
 @dataclass
@@ -57,10 +60,13 @@ class Table:
     units: list[str]
     columns: list[tuple[str, int]]  # column -> (topic, column in its source)
     exact: dict[tuple[str, int], np.ndarray] = field(default_factory=dict)  # ECU integers in their own type
+    # Table column -> a text channel's texts (the column after its number's, named text_name()).
+    texts: dict[int, np.ndarray] = field(default_factory=dict)
 
     def dtypes(self) -> list[np.dtype]:
-        """Each column's type: an ECU integer's own, else float64."""
-        return [self.exact[c].dtype if c in self.exact else np.dtype(np.float64) for c in self.columns]
+        """Each column's type: a text's str, an ECU integer's own, else float64."""
+        return [np.dtype(np.str_) if n in self.texts else self.exact[c].dtype if c in self.exact
+                else np.dtype(np.float64) for n, c in enumerate(self.columns)]
 
 
 def gather(blocks: Iterator[Block], order: list[str]) -> Table:
@@ -71,20 +77,28 @@ def gather(blocks: Iterator[Block], order: list[str]) -> Table:
         entry.times.append(block.time_ns)
         entry.values.append(block.values)
         entry.exact.append(block.exact)
-    sources, names, units, columns, exact = {}, [], [], [], {}
+        entry.texts.append(block.texts)
+    table = Table({}, [], [], [])
     for topic in [t for t in order if t in gathered]:
         entry = gathered.pop(topic)
-        time_ns, values, integers = entry.close()
-        sources[topic] = (time_ns, values)
-        exact.update({(topic, k): column for k, column in integers.items()})
+        time_ns, values, integers, texts = entry.close()
+        table.sources[topic] = (time_ns, values)
+        table.exact.update({(topic, k): column for k, column in integers.items()})
         for k, (name, unit) in enumerate(zip(entry.names, entry.units)):
-            if name in names and topic.startswith("/vehicle/"):  # two messages' signal (a car's "CheckSum"): both
+            if name in table.names and topic.startswith("/vehicle/"):  # two messages' signal (a car's "CheckSum")
                 name = f"{topic.rsplit('/', 1)[1]}.{name}"
-            if name not in names:  # a CAN signal wins over a physical channel of the same name (as postproc)
-                names.append(name)
-                units.append(unit)
-                columns.append((topic, k))
-    return Table(sources, names, units, columns, exact)
+            if name not in table.names:  # a CAN signal wins over a physical channel of the same name (as postproc)
+                _add_column(table, (topic, k), name, unit)
+                if k in texts:
+                    table.texts[len(table.columns)] = texts[k]
+                    _add_column(table, (topic, k), text_name(name), "")
+    return table
+
+
+def _add_column(table: Table, column: tuple[str, int], name: str, unit: str) -> None:
+    table.names.append(name)
+    table.units.append(unit)
+    table.columns.append(column)
 
 
 def time_base(table: Table, raster_s: float | None, window: tuple[int | None, int | None],
@@ -117,7 +131,8 @@ def row_blocks(table: Table, times: np.ndarray) -> Iterator[tuple[np.ndarray, li
     for start in range(0, times.size, ROWS_PER_BLOCK):
         at = times[start:start + ROWS_PER_BLOCK]
         per_source = {topic: held(t, at) for topic, (t, _) in table.sources.items()}
-        values = [table.exact[(topic, k)][per_source[topic][0]] if (topic, k) in table.exact
-                  else table.sources[topic][1][per_source[topic][0], k] for topic, k in table.columns]
+        values = [table.texts[n][per_source[topic][0]] if n in table.texts
+                  else table.exact[(topic, k)][per_source[topic][0]] if (topic, k) in table.exact
+                  else table.sources[topic][1][per_source[topic][0], k] for n, (topic, k) in enumerate(table.columns)]
         valid = [per_source[topic][1] for topic, _ in table.columns]
         yield at, values, valid
