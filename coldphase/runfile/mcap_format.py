@@ -41,6 +41,13 @@ RUN_METADATA = "coldphase.run"
 TEST_METADATA = "coldphase.test"
 BATCH_ROWS = 10_000  # frames or samples per message (docs/file-format.md)
 MEDIA_TYPES = {DBC_NAME: "application/x-dbc", A2L_NAME: "application/x-a2l", TEST_NAME: "application/toml"}
+_BY_SUFFIX = {".dbc": "application/x-dbc", ".a2l": "application/x-a2l", ".toml": "application/toml",
+              ".arxml": "application/xml", ".kcd": "application/xml", ".sym": "text/plain"}
+
+
+def media_type(name: str) -> str:
+    """An attachment's media type: the run's own files by name, a user's database (an export's --dbc) by suffix."""
+    return MEDIA_TYPES.get(name) or _BY_SUFFIX.get(Path(name).suffix.lower(), "application/octet-stream")
 
 EVENT_SCHEMA = json.dumps({
     "title": "coldphase.RecorderEvent", "type": "object",

@@ -21,7 +21,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from coldphase.runfile.base import LIBRARY, TEST_NAME
-from coldphase.runfile.mcap_format import EVENT_SCHEMA, EVENTS_TOPIC, MEDIA_TYPES, RUN_METADATA, TEST_METADATA
+from coldphase.runfile.mcap_format import EVENT_SCHEMA, EVENTS_TOPIC, RUN_METADATA, TEST_METADATA, media_type
 from daq.export.arrow_columns import binary_column, constant, from_numpy
 from daq.export.mcap_bulk import BulkMcapWriter
 from daq.export.blocks import Block, RunInfo, Source, text_name
@@ -98,7 +98,7 @@ class FoxgloveWriter:
                         "is stretched back as t0 + (t - t0) * N"})
         for name, data in info.attachments.items():
             self.mcap.add_attachment(info.origin_ns, info.origin_ns, name,
-                                     MEDIA_TYPES.get(name, "application/octet-stream"), data)
+                                     media_type(name), data)
 
     def _channel(self, block: Block) -> int:
         topic = block.topic

@@ -17,7 +17,7 @@ import numpy as np
 from asammdf import MDF, Signal
 
 from coldphase.runfile.base import LIBRARY
-from coldphase.runfile.mcap_format import MEDIA_TYPES
+from coldphase.runfile.mcap_format import media_type
 from daq.export.blocks import Block, RunInfo, text_name
 from daq.export.timebase import Table, row_blocks
 
@@ -87,7 +87,7 @@ class Mf4Export:
         for topic in list(self.pending):
             self._flush(topic)
         for name, data in self.info.attachments.items():
-            self.mdf.attach(data, file_name=name, mime=MEDIA_TYPES.get(name, "application/octet-stream"),
+            self.mdf.attach(data, file_name=name, mime=media_type(name),
                             comment=name, compression=True)
         self.mdf.header.comment = f"<HDcomment><TX>decoded from {self.info.path.name} by {LIBRARY}</TX></HDcomment>"
         try:

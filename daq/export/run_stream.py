@@ -22,7 +22,7 @@ from coldphase.dbc_option import DbcOption
 from coldphase.errors import DataError
 from coldphase.records import FrameBatch, SignalBatch
 from coldphase.runfile import read_run
-from coldphase.runfile.base import TEST_NAME
+from coldphase.runfile.base import DBC_NAME, TEST_NAME
 from coldphase.runfile.meta import time_scale
 from daq.export.blocks import Block, RunInfo, Source
 from daq.export.can_decode import decode_frames
@@ -105,6 +105,7 @@ class RunStream:
         if sidecar.is_file():  # the lab's bag results are added there after the run (read_run's rule)
             attachments[TEST_NAME] = sidecar.read_bytes()
         databases = dbcs.for_run(attachments, notes, sum(first.frame_counts.values()), options=self.dbc)
+        attachments = _with_databases_used(attachments, self.dbc)
         cover = coverage(databases, first.frame_counts, first.special)
         notes.extend(cover.notes)
         sources = {**_can_sources(databases, cover), **first.rasters}
@@ -137,6 +138,20 @@ class RunStream:
             if pending:
                 yield from pending
                 pending.clear()
+
+
+def _with_databases_used(attachments: dict[str, bytes], options: Sequence[DbcOption]) -> dict[str, bytes]:
+    """The run's attachments with the user's --dbc files, which decoded the export, in place of the run's own
+    DBC (kept when every --dbc is for one channel: it decodes the others). ``ch2-body.dbc`` for ``2:body.dbc``."""
+    if not options:
+        return attachments
+    out = dict(attachments)
+    if any(option.channel is None for option in options):
+        out.pop(DBC_NAME, None)
+    for option in options:
+        name = option.path.name if option.channel is None else f"ch{option.channel}-{option.path.name}"
+        out[name] = option.path.read_bytes()
+    return out
 
 
 def _ecu_block(batch: SignalBatch, info: RunInfo, wanted: set[str] | None) -> list[Block]:

@@ -18,6 +18,7 @@ import can
 import cantools
 import numpy as np
 import pytest
+from asammdf import MDF
 
 from tests.helpers.canlogs import write_log
 from tests.helpers.paths import DBC, REPO, SHARED
@@ -213,3 +214,27 @@ def test_a_projects_run_decodes_with_the_users_database_instead_of_its_own(us06_
     assert "note" not in first.stderr
     assert f"decoded with --dbc {kcd}, not the run's embedded DBC" in second.stderr
     assert own.read_text() == theirs.read_text() and len(_rows(own)) > 500
+
+
+@pytest.mark.parametrize("option, attached", [("body.dbc", {"body.dbc"}), ("1:body.dbc", {"vehicle.dbc",
+                                                                                         "ch1-body.dbc"})])
+def test_an_export_attaches_the_databases_it_decoded_with(us06_run, tmp_path, option, attached):
+    """--dbc for every channel replaces the run's own DBC among the attachments; for one channel it joins it."""
+    from mcap.reader import make_reader
+
+    (tmp_path / "body.dbc").write_text(BODY_DBC)
+    out = tmp_path / "fox.mcap"
+    done = cli("daq", "export", us06_run, out, "--to", "foxglove", "--signals", "IgnAngleAct", "--dbc", option,
+               "--end", "5", cwd=tmp_path)
+    mf4 = tmp_path / "out.mf4"
+    again = cli("daq", "export", us06_run, mf4, "--to", "mf4", "--signals", "IgnAngleAct", "--dbc", option,
+                "--end", "5", cwd=tmp_path)
+    assert done.returncode == 0 and again.returncode == 0, done.stderr + again.stderr
+    with out.open("rb") as handle:
+        found = {a.name: a for a in make_reader(handle).iter_attachments() if a.name.endswith(".dbc")}
+    assert set(found) == attached
+    assert found["ch1-body.dbc" if option.startswith("1:") else "body.dbc"].data == BODY_DBC.encode()
+    assert {a.media_type for a in found.values()} == {"application/x-dbc"}
+    with MDF(mf4) as mdf:
+        names = {mdf.extract_attachment(k)[1].name for k in range(len(mdf.attachments))}
+    assert {n for n in names if n.endswith(".dbc")} == attached
