@@ -29,6 +29,8 @@ FORMATS: dict[str, tuple[str, str | None]] = {
     ".log": ("coldphase.runfile.candump_format", None),  # candump -l, as python-can's LogReader takes .log
 }
 CAN_LOGS = tuple(suffix for suffix, (_, writer) in FORMATS.items() if writer is None)
+# A CANedge logger writes these when its compression or encryption is on: MF4 inside, not readable as MF4.
+CANEDGE_PACKED = {".mfc": "compressed", ".mfe": "encrypted", ".mfm": "encrypted"}
 
 __all__ = ["Flushing", "RunData", "RunWriter", "Recovered", "open_writer", "read_run", "recover_run", "sidecar_path"]
 
@@ -39,6 +41,9 @@ def _is_journal(path: Path) -> bool:
 
 def _format(path: Path) -> tuple[ModuleType, type[RunWriter] | None]:
     suffix = ".mf4" if _is_journal(path) else path.suffix.lower()
+    if suffix in CANEDGE_PACKED:
+        raise BadInputError(f"{path}: a CANedge log file {CANEDGE_PACKED[suffix]} by the logger; convert it to a "
+                            "plain .MF4 with CSS Electronics' MF4 converters (mdf2finalized) and read that")
     if suffix not in FORMATS:
         raise BadInputError(f"{path}: unknown run-file type {path.suffix or '(no suffix)'!r}; expected .mcap or "
                             f".mf4 (or a CAN log: {', '.join(CAN_LOGS)}, the text ones also gzipped)")

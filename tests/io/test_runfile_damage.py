@@ -119,6 +119,9 @@ def test_unknown_suffix_missing_file_and_directory(tmp_path: Path) -> None:
     (tmp_path / "run.dat").write_bytes(b"LOGG")
     with pytest.raises(BadInputError, match="unknown run-file type '.dat'"):
         read_run(tmp_path / "run.dat")
+    (tmp_path / "00000005-643E503A.MFC").write_bytes(b"MDF     4.11    ")  # a CANedge's compressed log
+    with pytest.raises(BadInputError, match="a CANedge log file compressed by the logger; convert it to a plain .MF4"):
+        read_run(tmp_path / "00000005-643E503A.MFC")
     (tmp_path / "run.blf").write_bytes(b"LOGG")  # a BLF log's suffix, four bytes of its magic and nothing else
     with pytest.raises(BadInputError, match="not a readable BLF log"):
         read_run(tmp_path / "run.blf")
