@@ -17,6 +17,7 @@ from coldphase.runfile.base import Recovered, RunData
 from coldphase.runfile.canlog import ByHand, not_recoverable, read_log
 
 KIND = "candump"
+BUSMASTER_HEADER = "***BUSMASTER"  # BUSMASTER writes its own text log, also named .log
 FRAME = re.compile(r"\(\s*\d+(?:\.\d*)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#\S*(?:\s+[RrTt])?")
 ERROR = re.compile(r"\(\s*(\d+(?:\.\d*)?)\)\s+(\S+)\s+ERROR(?:FRAME)?", re.IGNORECASE)
 SCREEN = re.compile(r"\S+\s+[0-9A-Fa-f]{1,8}\s+\[\d+\]")  # candump's screen output: "vcan0  0C8   [8]  F0 00 ..."
@@ -36,6 +37,9 @@ def _by_hand(path: Path) -> ByHand:
         lines = path.read_text(errors="replace").splitlines(keepends=True)
     except OSError as error:
         raise BadInputError(f"cannot read {path}: {os_reason(error)}") from error
+    if lines and lines[0].lstrip().startswith(BUSMASTER_HEADER):
+        raise BadInputError(f"{path}: a BUSMASTER log (its {BUSMASTER_HEADER!r} header), not candump -l's "
+                            f"{LOG_LINE}: BUSMASTER's format converter writes it as an ASC log, which is read")
     kept, hand, other = [], ByHand(), []
     for number, line in enumerate(lines, 1):
         text = line.strip()

@@ -18,6 +18,7 @@ from coldphase.runfile.canlog import ByHand, not_recoverable, read_log
 
 KIND = "TRC"
 VERSIONS = ("1.0", "1.1", "1.3", "2.0", "2.1")  # those python-can's reader parses; it takes others for 1.0
+CANHACKER_HEADER = "@ TEXT @"  # CANHacker's .trc begins so; PEAK's begins with ';$FILEVERSION' or ';'
 OLE_EPOCH = _dt.datetime(1899, 12, 30, tzinfo=_dt.timezone.utc)  # $STARTTIME counts days from it
 
 
@@ -69,6 +70,10 @@ def _by_hand(path: Path) -> ByHand:
         lines = path.read_text(errors="replace").splitlines(keepends=True)
     except OSError as error:
         raise BadInputError(f"cannot read {path}: {os_reason(error)}") from error
+    if lines and lines[0].startswith(CANHACKER_HEADER):
+        raise BadInputError(f"{path}: a CANHacker trace (its {CANHACKER_HEADER!r} header), not PEAK's TRC, and "
+                            "python-can reads no CANHacker format: record with PCAN-View, candump or CANoe, or "
+                            "convert the trace to one of their formats")
     header, kept, errors = _Header(), [], []
     for line in lines:
         text = line.strip()
