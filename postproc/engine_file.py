@@ -154,6 +154,7 @@ class Provenance:
 
     mbt_cold_shift_measured: bool = True  # a cold MBT sweep gave the MBT shift
     expansion_measured: bool = True  # [valves] compression_ratio and expansion_polytropic given
+    i_sigma_measured: bool = True  # [friction] viscosity_exponent_sigma given (a fit's), not the default
     fallbacks: tuple[str, ...] = ()  # what the file lacks and what stands in for it, one sentence each (the report)
     # scenario -> ("section.field", value)s of the spread, applied with EngineData.changed
     assumed: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
@@ -260,6 +261,7 @@ def load_engine(path: str | Path | None = None) -> EngineData:
         transmission=_transmission(data),
         provenance=Provenance(mbt_cold_shift_measured="mbt_cold_shift_deg_per_k" in spark,
                               expansion_measured="compression_ratio" in valves and "expansion_polytropic" in valves,
+                              i_sigma_measured="viscosity_exponent_sigma" in friction,
                               fallbacks=tuple(said.fallbacks), assumed=tuple(said.assumed)),
     )
 

@@ -134,25 +134,32 @@ def sampling_halfwidth_g(cold: PhaseInputs, hot: PhaseInputs, fuel_map: FuelMap,
     return np.hypot(*changes_g)
 
 
-def share_intervals(scenarios: dict[str, dict[str, float]], weights: dict[str, float] | None = None,
+RESOLUTION, BAGS = "resolution", "bags"  # share_intervals' own terms besides weighted.terms: the floor, the bags
+
+
+def share_intervals(scenarios: dict[str, dict[str, float]], weights: weighted.Weights | None = None,
                     halfwidths_pt: dict[str, float] | None = None, *, level: float = 0.95,
                     leave_out: str | None = None, closing: tuple[float, float] | None = None
                     ) -> dict[str, tuple[float, float]]:
     """[lo, hi] per share at ``level``, % of the hot bag, from the scenarios weighted (results/weighted.py;
-    ``weights``: reading -> weight, alike without); ``halfwidths_pt``: a share's least half-width at 95 %
-    from an error no scenario shows (the operating points' row sampling); ``leave_out``: a lack left out."""
+    ``weights``: the readings' and the measured inputs', alike without); ``halfwidths_pt``: a share's least
+    half-width at 95 % from an error no scenario shows (the operating points' row sampling); ``leave_out``: a
+    term left out (weighted.terms, RESOLUTION or BAGS), to measure its cost."""
     out = {}
     for key in KEYS:
         values = {name: s[key] for name, s in scenarios.items()}
         chosen = values["chosen"]
-        floor = max(RESOLUTION_FRACTION * abs(chosen), FLOOR_PT, (halfwidths_pt or {}).get(key, 0.0))
-        lo, hi = weighted.interval(values, weights or {}, floor_pt=floor, level=level, leave_out=leave_out)
-        if key == "engine_hardware":  # eq. 10 is not scaled to the hot bag: every reading moves with 1/hot bag
+        floor = 0.0 if leave_out == RESOLUTION else \
+            max(RESOLUTION_FRACTION * abs(chosen), FLOOR_PT, (halfwidths_pt or {}).get(key, 0.0))
+        lo, hi = weighted.interval(values, weights or weighted.Weights(), floor_pt=floor, level=level,
+                                   leave_out=leave_out)
+        bags = key == "engine_hardware" and leave_out != BAGS
+        if bags:  # eq. 10 is not scaled to the hot bag: every reading moves with 1/hot bag
             relative = float(ndtri(0.5 * (1.0 + level))) * BAG_NOISE_PCT / 100.0
             lo, hi = lo * (1.0 - relative), hi * (1.0 + relative)
         if key in EFFECTS:  # a paper effect costs fuel: below zero only where a scenario itself is
             lo = max(lo, min(0.0, min(values.values())))
-        if key == "engine_hardware" and closing is not None:  # the bags' own estimate, with their noise
+        if bags and closing is not None:  # the bags' own estimate, with their noise
             closing_pct, measured_pct = closing
             z = float(ndtri(0.5 * (1.0 + level)))
             sigma = BAG_NOISE_PCT * np.sqrt(2.0) * (1.0 + measured_pct / 100.0)

@@ -14,7 +14,7 @@ from postproc.pipeline.measured import measured_increase_curve_pct
 from postproc.results import structural, weighted
 from postproc.results.analysis import Analysis
 from postproc.results.closure import LARGE_FACTOR, Closure, bag_closing_ua
-from postproc.results.intervals import KEYS, share_intervals, shares_at
+from postproc.results.intervals import BAGS, KEYS, RESOLUTION, share_intervals, shares_at
 
 
 def effect_g(a: Analysis) -> dict[str, float]:
@@ -44,11 +44,13 @@ def joint_pct(a: Analysis, intervals_pct: dict[str, tuple[float, float]]) -> dic
                             intervals_pct) if a.scenarios else {}
 
 
-def scenario_weights(a: Analysis) -> dict[str, float]:
-    """Each reading's weight on the run's measured curve (results/weighted.py), alike without one."""
+def scenario_weights(a: Analysis) -> weighted.Weights:
+    """Each reading's weight and each measured input's posterior on the run's measured curve (results/weighted.py),
+    alike without one."""
     totals = {name: np.sum([v[k] for k in KEYS if k in v], axis=0) / a.bags.hot_g * 100.0
               for name, v in a.scenarios.items()}
-    return weighted.curve_weights(totals, measured_curve_pct(a))
+    measured_inputs = tuple(g for g in weighted.POSTERIOR_NOISE if g != "i=" or a.engine.provenance.i_sigma_measured)
+    return weighted.curve_weights(totals, measured_curve_pct(a), measured_inputs)
 
 
 def closing_estimate(c: Closure) -> float | None:
@@ -80,11 +82,21 @@ def lack_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]],
                closing: tuple[float, float] | None) -> dict[str, dict[str, float]]:
     """What the engine file lacks -> each share's 95 % interval width it costs, pt (with it less without it)."""
     lacks = sorted({k for name in a.scenarios if (k := weighted.kind(name)) in weighted.LACKS})
+    costs = term_costs(a, intervals_pct, closing, lacks)
+    return {weighted.LACKS[lack]: {k: v for k, v in costs[lack].items() if abs(v) >= 0.005} for lack in lacks}
+
+
+def term_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]], closing: tuple[float, float] | None,
+               terms: list[str] | None = None) -> dict[str, dict[str, float]]:
+    """Each term of the intervals (weighted.terms, the resolution floor, the bags) -> each share's 95 % width it
+    costs, pt: the width with it less the width without it. The terms add in quadrature, so the costs sum to
+    less than the width; what a term costs is what leaving it out would narrow."""
+    if terms is None:
+        terms = [*weighted.terms(list(a.scenarios)), RESOLUTION, *([BAGS] if a.scenarios else [])]
     out = {}
-    for lack in lacks:
-        without = intervals_at(a, -1, a.bags.hot_g, leave_out=lack, closing=closing)
-        costs = {k: round((hi - lo) - (without[k][1] - without[k][0]), 4) for k, (lo, hi) in intervals_pct.items()}
-        out[weighted.LACKS[lack]] = {k: v for k, v in costs.items() if abs(v) >= 0.005}
+    for term in terms:
+        without = intervals_at(a, -1, a.bags.hot_g, leave_out=term, closing=closing)
+        out[term] = {k: round((hi - lo) - (without[k][1] - without[k][0]), 4) for k, (lo, hi) in intervals_pct.items()}
     return out
 
 

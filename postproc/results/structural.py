@@ -109,7 +109,7 @@ def _unknown_ua_point(inputs: ModelInputs, engine: EngineData, options: ModelOpt
         for f in np.quantile(fuel, UA_POINT_QUANTILES)}
 
 
-def joint(scenario_shares: dict[str, dict[str, float]], weights: dict[str, float] | None = None,
+def joint(scenario_shares: dict[str, dict[str, float]], weights: weighted.Weights | None = None,
           intervals_pct: dict[str, tuple[float, float]] | None = None, floor_pt: float = 0.02) -> dict[str, dict]:
     """Per pair of effects whose scenarios trade one against the other: their sum, its interval (weighted as
     each share's, results/weighted.py), and whether the data separate them (the sum's interval narrower than
@@ -118,7 +118,7 @@ def joint(scenario_shares: dict[str, dict[str, float]], weights: dict[str, float
     chosen = scenario_shares["chosen"]
     for a, b in PAIRS:
         sums = {name: s[a] + s[b] for name, s in scenario_shares.items()}
-        lo, hi = weighted.interval(sums, weights or {}, floor_pt=floor_pt)
+        lo, hi = weighted.interval(sums, weights or weighted.Weights(), floor_pt=floor_pt)
         apart = max(intervals_pct[k][1] - intervals_pct[k][0] for k in (a, b)) if intervals_pct else 0.0
         separable = hi - lo >= apart
         out[f"{a}+{b}"] = {"share": round(chosen[a] + chosen[b], 4), "interval": [round(lo, 4), round(hi, 4)],

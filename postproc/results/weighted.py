@@ -12,16 +12,25 @@ Here each scenario is one of three kinds (``kind``):
   row would pick whichever reading fills an unmodelled effect's fuel). Without a measured curve, alike.
 - noise: the ends of an input measured with an error (i at +-1.96 sigma, the data map's slopes) or an
   upper estimate of one (the map's resolution): a sigma each, max |end - chosen| / 1.96, in quadrature.
+  An input measured with an error is continuous, so the run weighs it as it weighs the readings: a
+  posterior over it (``Weights.noise``, on THETA in units of its sigma), its measured error the prior
+  (a normal) and the same one-degree-of-freedom likelihood of the curve, the shares and the curve taken
+  linear in it between the chosen value and each end; its mean moves the middle, its spread is the sigma.
+  The map's resolution is an upper estimate, not a measured error, and stays as it is.
 - a lack: what the engine file lacks, a class's range (engine_defaults.py, structural.py), taken as
   uniform over [chosen, its ends] (a sigma of range / sqrt(12) about its middle); each named, with what
   it costs (``lack_costs``: the interval's width with it less without it).
 
 The share's distribution is the mixture of the readings, each a normal about its share moved by the
 lacks' middles, with the noise and lack sigmas in quadrature; the interval is that mixture's central
-``level`` (LEVELS: 50, 80 and 95 %).
+``level`` (LEVELS: 50, 80 and 95 %). Each of these terms (``terms``: the readings, each noise group, each
+lack) can be left out (``leave_out``), so that what each costs in width can be measured (``shares.term_costs``).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.special import ndtr, ndtri
@@ -29,6 +38,9 @@ from scipy.special import ndtr, ndtri
 Z95 = 1.96
 LEVELS = (0.50, 0.80, 0.95)
 NOISE_PREFIXES = ("i=", "map, ", "data map")
+POSTERIOR_NOISE = ("i=", "data map")  # inputs measured with an error, at -1.96 and +1.96 sigma (in that order)
+THETA = np.linspace(-4.0, 4.0, 161)  # such an input's deviation from its value, in units of its sigma
+READINGS = "readings"  # the term of the readings' mixture: left out, only the chosen reading stays
 # A lack's scenarios start with its prefix; the sentence names it in the report (the engine file's own words).
 LACKS = {"assumed FMEP": "no [friction] fmep_hot_bar (the class's FMEP)",
          "assumed spark loss": "no [spark] sweep (the class's retard loss)",
@@ -46,33 +58,89 @@ def kind(name: str) -> str:
     return "noise" if name.startswith(NOISE_PREFIXES) else "reading"
 
 
-def curve_weights(totals: dict[str, np.ndarray], measured: np.ndarray | None) -> dict[str, float]:
-    """Reading name -> weight (sum 1) from its total curve's RMS against the measured curve (module docstring)."""
+def terms(names: list[str] | dict) -> list[str]:
+    """The terms a share's interval is made of, in the order of ``names``: READINGS (where there is a reading
+    besides the chosen one), each noise group (its prefix) and each lack (its prefix)."""
+    out: list[str] = []
+    for name in names:
+        k = kind(name)
+        term = READINGS if k == "reading" else next(p for p in NOISE_PREFIXES if name.startswith(p)) \
+            if k == "noise" else k
+        if term not in out and name != "chosen":
+            out.append(term)
+    return out
+
+
+@dataclass(frozen=True)
+class Weights:
+    """What the run's measured curve says: each reading's weight (sum 1) and, per noise group of
+    POSTERIOR_NOISE, its posterior on THETA (sum 1); a group without one keeps its measured sigma."""
+
+    readings: dict[str, float] = field(default_factory=dict)
+    noise: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def curve_weights(totals: dict[str, np.ndarray], measured: np.ndarray | None,
+                  measured_inputs: tuple[str, ...] = POSTERIOR_NOISE) -> Weights:
+    """Each reading's weight from its total curve's RMS against the measured curve, and the posterior of each
+    input measured with an error (module docstring; ``measured_inputs``: the groups of POSTERIOR_NOISE whose
+    sigma was measured: a default sigma is no prior to weigh)."""
     readings = [n for n in totals if kind(n) == "reading"]
     if measured is None or "chosen" not in totals:
-        return {n: 1.0 / len(readings) for n in readings}
+        return Weights({n: 1.0 / len(readings) for n in readings})
     rms = {n: float(np.sqrt(np.nanmean((measured - totals[n]) ** 2))) for n in readings}
     scale = max(rms["chosen"], 1e-9)
     best = min(rms.values())
     raw = {n: float(np.exp(-0.5 * (r * r - best * best) / (scale * scale))) for n, r in rms.items()}
     total = sum(raw.values())
-    return {n: v / total for n, v in raw.items()}
+    noise = {}
+    for group in measured_inputs:
+        ends = [totals[n] for n in totals if n.startswith(group)]
+        if len(ends) == 2:
+            noise[group] = _posterior(totals["chosen"], ends, measured, scale)
+    return Weights({n: v / total for n, v in raw.items()}, noise)
 
 
-def _parts(values: dict[str, float], leave_out: str | None) -> tuple[dict[str, float], float, float]:
-    """Readings' shares, the lacks' summed shift of the middle and the sigma of noise and lacks (no floor)."""
+def _along(chosen: Any, ends: Any, theta: np.ndarray) -> Any:
+    """The values (a share, or a curve) at each THETA, linear between the chosen value and the end on that side
+    (``ends``: at -1.96 and +1.96 sigma), rows of THETA first."""
+    t = theta.reshape((-1,) + (1,) * np.ndim(chosen)) / Z95
+    lower, upper = ends
+    return chosen + np.where(t > 0, t * (upper - chosen), -t * (lower - chosen))
+
+
+def _posterior(chosen: np.ndarray, ends: list[np.ndarray], measured: np.ndarray, scale: float) -> np.ndarray:
+    """An input's posterior on THETA: its normal prior times the curve's likelihood, one degree of freedom with
+    the chosen reading's RMS ``scale`` (as the readings' weights)."""
+    mean_square = np.nanmean((measured - _along(chosen, ends, THETA)) ** 2, axis=1)
+    log_p = -0.5 * THETA ** 2 - 0.5 * (mean_square - mean_square.min()) / (scale * scale)
+    p = np.exp(log_p - log_p.max())
+    return p / p.sum()
+
+
+def _parts(values: dict[str, float], noise: dict[str, np.ndarray], leave_out: str | None
+           ) -> tuple[dict[str, float], float, float]:
+    """Readings' shares, the summed shift of the middle (the lacks' middles, the noise posteriors' means) and the
+    sigma of noise and lacks (no floor), with the term ``leave_out`` (``terms``) left out."""
     chosen = values["chosen"]
     readings, shift, var = {}, 0.0, 0.0
     groups: dict[str, list[float]] = {}
     for name, v in values.items():
         k = kind(name)
         if k == "reading":
-            readings[name] = v
-        elif k != leave_out:
-            group = next(p for p in NOISE_PREFIXES if name.startswith(p)) if k == "noise" else k
+            if leave_out != READINGS or name == "chosen":
+                readings[name] = v
+            continue
+        group = next(p for p in NOISE_PREFIXES if name.startswith(p)) if k == "noise" else k
+        if group != leave_out:
             groups.setdefault(group, []).append(v)
     for k, vs in groups.items():
-        if k in NOISE_PREFIXES:
+        if k in noise and len(vs) == 2:
+            along = _along(chosen, np.array(vs), THETA)
+            mean = float((noise[k] * along).sum())
+            shift += mean - chosen
+            var += float((noise[k] * (along - mean) ** 2).sum())
+        elif k in NOISE_PREFIXES:
             var += (max(abs(v - chosen) for v in vs) / Z95) ** 2
         else:
             lo, hi = min(min(vs), chosen), max(max(vs), chosen)
@@ -81,18 +149,18 @@ def _parts(values: dict[str, float], leave_out: str | None) -> tuple[dict[str, f
     return readings, shift, var
 
 
-def interval(values: dict[str, float], weights: dict[str, float], *, floor_pt: float, relative: float = 0.0,
+def interval(values: dict[str, float], weights: Weights, *, floor_pt: float, relative: float = 0.0,
              level: float = 0.95, leave_out: str | None = None) -> tuple[float, float]:
     """[lo, hi] of one share at ``level`` from every scenario's value (``values``, with "chosen");
     ``floor_pt``: the least half-width at 95 % of an error no scenario shows; ``relative``: a sigma in
-    proportion to the share (the bags' noise); ``leave_out``: a lack to leave out (its cost)."""
-    readings, shift, var = _parts(values, leave_out)
+    proportion to the share (the bags' noise); ``leave_out``: a term to leave out (its cost, ``terms``)."""
+    readings, shift, var = _parts(values, weights.noise, leave_out)
     var += (floor_pt / Z95) ** 2 + (relative * values["chosen"]) ** 2
     names = list(readings)
-    w = np.array([weights.get(n, 0.0) for n in names])
+    w = np.array([weights.readings.get(n, 0.0) for n in names])
     w = w / w.sum() if w.sum() > 0 else np.full(len(names), 1.0 / len(names))
     mu = np.array([readings[n] for n in names]) + shift
-    sigma = float(np.sqrt(var))
+    sigma = max(float(np.sqrt(var)), 1e-9)  # every term left out: the readings alone
     return _quantile(mu, w, sigma, 0.5 * (1.0 - level)), _quantile(mu, w, sigma, 0.5 * (1.0 + level))
 
 
