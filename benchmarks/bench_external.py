@@ -24,10 +24,12 @@ lock-up held off in cold gearbox oil (cold_lockup), an inhibited lock-up where p
 The one-at-a-time shares do not add up (interaction_g), so no row can be closer than that allows.
 
     python benchmarks/bench_external.py [--runs ext_01,ext_03] [--engine-variant full|ua-i|disp-fuel-ua]
-        [--json OUT] [--keep DIR] [-- REPORT_OPTIONS...]
+        [--json OUT] [--keep DIR] [--widths-by-term] [-- REPORT_OPTIONS...]
 
-e.g. ``-- --evo-loss polytropic --friction-temperature film``. Exit 0 whatever the numbers
-(it measures); 5 when the data are missing.
+e.g. ``-- --evo-loss polytropic --friction-temperature film``. ``--widths-by-term`` analyses each run
+once more in this process (the default model options) and prints what each term of the 95 % intervals
+costs in width (results/derive.py ``width_terms``). Exit 0 whatever the numbers (it measures); 5 when
+the data are missing.
 """
 
 from __future__ import annotations
@@ -290,6 +292,25 @@ def print_calibration(table: dict[str, dict]) -> None:
               + "  ".join(f"{t['mean_width_pt'].get(k, float('nan')):17.2f}" for k in names))
 
 
+def widths_by_term(runs: list[Path], engine: Path, results: list[dict]) -> dict[str, dict[str, float]]:
+    """Each term of the 95 % intervals -> its mean cost in width over the runs, per share, pt (printed)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_intervals import print_terms
+
+    from postproc.config import AnalysisConfig
+    from postproc.results.derive import width_terms
+    from postproc.run import analyse
+
+    terms = []
+    for run in runs:
+        o = analyse(run, AnalysisConfig(engine_path=engine))
+        terms.append(width_terms(o.analysis, o.derived))
+    widths = calibration(results)["95"]["mean_width_pt"]
+    print_terms(terms, widths)
+    names = list(dict.fromkeys(t for r in terms for t in r))
+    return {name: {k: sum(r.get(name, {}).get(k, 0.0) for r in terms) / len(terms) for k in widths} for name in names}
+
+
 def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
     f = setup.fit
     print(f"engine: {setup.engine.name} (oil datasheet {setup.oil or 'none'}); fit-friction exit {setup.fit_rc}: "
@@ -376,6 +397,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--engine-variant", choices=sorted(VARIANTS), default="full",
                    help="full (default), or a deliberately thin engine file: ua-i (i and UA only), disp-fuel-ua "
                         "(displacement, fuel and UA only)")
+    p.add_argument("--widths-by-term", action="store_true", help="what each term of the 95 %% intervals costs")
     args = p.parse_args(own)
     data = data_dir()
     if not (data / "engine.json").exists():
@@ -392,6 +414,8 @@ def main(argv: list[str] | None = None) -> int:
         results = [run_one(run, setup.engine, work, options) for run in runs]
         summary = print_report(setup, results, options)
         summary |= interval_summary(results)
+        if args.widths_by_term:
+            summary["widths_by_term_pt"] = widths_by_term(runs, setup.engine, results)
     if args.json:
         args.json.write_text(json.dumps({"fit": setup.fit, "engine_variant": args.engine_variant,
                                          "options": options, "runs": results,

@@ -15,6 +15,7 @@ from postproc.residual.result import ResidualResult
 from postproc.results import distances, shares, table, weighted
 from postproc.results.intervals import KEYS
 from postproc.results.analysis import Analysis, Derived, Outcome
+from postproc.results.closure import Closure
 
 
 def derive(a: Analysis) -> Derived:
@@ -22,8 +23,7 @@ def derive(a: Analysis) -> Derived:
     s = shares.shares_pct(a)
     effect_g = shares.effect_g(a)
     c = shares.closure(a, s)
-    closing_pct = shares.closing_estimate(c)
-    closing = None if closing_pct is None else (closing_pct, s["measured"])
+    closing = _closing(c, s)
     intervals = shares.intervals_at(a, -1, a.bags.hot_g, closing=closing)
     joint = shares.joint_pct(a, intervals)
     ends = distances.distance_ends(a)
@@ -35,6 +35,18 @@ def derive(a: Analysis) -> Derived:
                    distance_ends=ends,
                    per_distance=distances.per_distance(a, ends, closing is not None), per_phase=distances.per_phase(a),
                    table=table.table(a, effect_g, joint), beyond_rows=table.beyond_rows(a))
+
+
+def _closing(c: Closure, shares_pct: dict[str, float]) -> tuple[float, float] | None:
+    """The bags' estimate of the hardware term and the measured increase, where the closure is one."""
+    closing_pct = shares.closing_estimate(c)
+    return None if closing_pct is None else (closing_pct, shares_pct["measured"])
+
+
+def width_terms(a: Analysis, d: Derived) -> dict[str, dict[str, float]]:
+    """Each term of the 95 % intervals -> each share's width it costs, pt (shares.term_costs): what makes a width
+    (``bench_intervals.py`` and ``bench_external.py --widths-by-term``)."""
+    return shares.term_costs(a, d.intervals_pct, _closing(d.closure, d.shares_pct))
 
 
 def loop_facts(a: Analysis, d: Derived) -> LoopFacts:

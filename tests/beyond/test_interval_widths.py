@@ -8,12 +8,15 @@ import json
 import pytest
 
 from postproc.report.summary import summary
-from postproc.results.intervals import KEYS
+from postproc.results import shares, weighted
+from postproc.results.derive import width_terms
+from postproc.results.intervals import KEYS, shares_at
 
-# Mean width of the 95 % intervals per share, pt, as the weighted intervals give them on these runs. Issue 30's
-# bar is 2 / 2 / 1 / 1: not met for lubricant, where the engine file's own i sigma (0.016) spans 2.6 pt at -7 degC
-# alone, nor quite for hardware (the bags' closure) and EVVT (the polytropic EVO reading) at -7 degC.
-WIDTH_LIMITS_PT = {"lubricant": 3.0, "engine_hardware": 2.5, "catalyst_ignition": 1.0, "catalyst_evvt": 1.2}
+# Mean width of the 95 % intervals per share, pt, as the weighted intervals give them on these runs (2.06, 2.09,
+# 0.23, 1.05 with i weighed by the run's curve; 2.6, 2.1, 0.3, 1.1 on its prior alone). Issue 30's bar is
+# 2 / 2 / 1 / 1: not quite met for hardware (the bags' closure, 1.2 pt of it) nor for lubricant and EVVT at -7 degC
+# (the i posterior and the polytropic EVO reading). docs/report.md has the widths by term.
+WIDTH_LIMITS_PT = {"lubricant": 2.3, "engine_hardware": 2.3, "catalyst_ignition": 0.4, "catalyst_evvt": 1.2}
 AMBIENTS_DEGC = (-7.0, 10.0, 25.0)
 
 
@@ -34,6 +37,26 @@ def test_95_percent_intervals_hold_the_truth_and_their_mean_widths_stay_within_t
     for key, limit in WIDTH_LIMITS_PT.items():
         widths = [o.derived.intervals_pct[key][1] - o.derived.intervals_pct[key][0] for o, _ in runs]
         assert sum(widths) / len(widths) <= limit, (key, widths)
+
+
+def test_the_run_weighs_the_measured_i_and_says_what_each_term_costs(runs):
+    """i's +-1.96 sigma is a posterior on the run's curve (narrower than its prior, still holding the truth), and
+    every term of the interval can be left out to measure its cost."""
+    for o, true in runs:
+        a = o.analysis
+        values = {name: s["lubricant"] for name, s in shares_at(a.scenarios, -1, a.bags.hot_g).items()}
+        w = shares.scenario_weights(a)
+        assert set(w.noise) == {"i="} and w.noise["i="].sum() == pytest.approx(1.0)
+        posterior = weighted.interval(values, w, floor_pt=0.02)
+        prior = weighted.interval(values, weighted.Weights(w.readings), floor_pt=0.02)
+        assert posterior[1] - posterior[0] < prior[1] - prior[0]
+        assert posterior[0] <= true["lubricant"] <= posterior[1]
+        terms = width_terms(a, o.derived)
+        assert {"i=", weighted.READINGS, "resolution", "bags"} <= set(terms)
+        assert terms["i="]["lubricant"] > 0.1 and terms["bags"]["engine_hardware"] > 0.1
+        assert terms["bags"]["lubricant"] == 0.0  # the bags' term is the hardware's alone
+        width = o.derived.intervals_pct["lubricant"][1] - o.derived.intervals_pct["lubricant"][0]
+        assert sum(t["lubricant"] for t in terms.values()) < width + 1e-9  # in quadrature: less than the width
 
 
 def test_the_nominal_levels_nest_and_the_95_percent_level_is_the_tables(runs):
