@@ -108,3 +108,21 @@ def test_catalyst_intervals_hold_on_an_engine_with_a_weaker_evo_advance_and_a_st
     for key in ("catalyst_ignition", "catalyst_evvt"):
         lo, hi = o.derived.intervals_pct[key]
         assert lo <= true[key] <= hi, (key, lo, true[key], hi)
+
+
+def test_a_default_sigma_of_i_is_not_weighed_as_a_measured_one(sim_run, analysis_of, tmp_path):
+    """Without fit-friction's viscosity_exponent_sigma the 0.02 default is no prior: the engine file says so and
+    the intervals keep its +-1.96 sigma as it is (shares.scenario_weights)."""
+    from daq.sim.characterization import characterization_toml
+    from postproc.engine_file import load_engine
+
+    text = characterization_toml()
+    thin = "\n".join(line for line in text.splitlines() if not line.startswith("viscosity_exponent_sigma"))
+    assert thin != text
+    (tmp_path / "full.toml").write_text(text)
+    (tmp_path / "thin.toml").write_text(thin + "\n")
+    full, lean = load_engine(tmp_path / "full.toml"), load_engine(tmp_path / "thin.toml")
+    assert full.provenance.i_sigma_measured and not lean.provenance.i_sigma_measured
+    assert lean.friction.viscosity_exponent_sigma == 0.02
+    # (with the file's own sigma it is weighed: test_the_run_weighs_the_measured_i_and_says_what_each_term_costs)
+    assert "i=" not in shares.scenario_weights(analysis_of(sim_run(), tmp_path / "thin.toml").analysis).noise
