@@ -111,8 +111,15 @@ def _along(chosen: Any, ends: Any, theta: np.ndarray) -> Any:
 
 def _posterior(chosen: np.ndarray, ends: list[np.ndarray], measured: np.ndarray, scale: float) -> np.ndarray:
     """An input's posterior on THETA: its normal prior times the curve's likelihood, one degree of freedom with
-    the chosen reading's RMS ``scale`` (as the readings' weights)."""
-    mean_square = np.nanmean((measured - _along(chosen, ends, THETA)) ** 2, axis=1)
+    the chosen reading's RMS ``scale`` (as the readings' weights). The curve is linear in THETA on each side, so
+    its mean square misfit is a quadratic in it: three means per side, not a curve per point of THETA."""
+    residual = measured - chosen
+    mean_square = np.empty_like(THETA)
+    for side, end in ((THETA <= 0, ends[0]), (THETA > 0, ends[1])):
+        move = end - chosen
+        s = np.abs(THETA[side]) / Z95
+        mean_square[side] = np.nanmean(residual ** 2) - 2.0 * s * np.nanmean(residual * move) \
+            + s * s * np.nanmean(move ** 2)
     log_p = -0.5 * THETA ** 2 - 0.5 * (mean_square - mean_square.min()) / (scale * scale)
     p = np.exp(log_p - log_p.max())
     return p / p.sum()
