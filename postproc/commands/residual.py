@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from coldphase.dbc_option import add_dbc_option
-from coldphase.errors import BadInputError, DataError, DiskFullError
+from coldphase.errors import EXIT_USAGE, DataError, DiskFullError, UserError
 from coldphase.output_options import add_force, refuse_existing
 from postproc.model_options import add_model_options, model_options
 from postproc.residual.thresholds import (ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_MOVE, MAX_RMS_PCT,
@@ -67,15 +67,16 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
+    """The bars are options: one out of range is a usage error (exit 2), as argparse's own are."""
     if not 0.0 < args.min_gain < 1.0:
-        raise BadInputError("--min-gain must be between 0 and 1 (a share of the out-of-sample error)")
+        raise UserError("--min-gain must be between 0 and 1 (a share of the out-of-sample error)", EXIT_USAGE)
     for name in ("max_rms", "max_final", "max_absorbed"):
         if not getattr(args, name) > 0.0:
-            raise BadInputError(f"--{name.replace('_', '-')} must be positive (points of the hot bag)")
+            raise UserError(f"--{name.replace('_', '-')} must be positive (points of the hot bag)", EXIT_USAGE)
     if not args.max_drift > 0.0:
-        raise BadInputError("--max-drift must be positive (a multiple of the noise of what is left)")
+        raise UserError("--max-drift must be positive (a multiple of the noise of what is left)", EXIT_USAGE)
     if not args.max_move > 0.0:
-        raise BadInputError("--max-move must be positive (a multiple of the rows' 95 % half-width)")
+        raise UserError("--max-move must be positive (a multiple of the rows' 95 % half-width)", EXIT_USAGE)
 
 
 def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:

@@ -60,11 +60,6 @@ def test_report_table1_rows_for_an_added_effect(matrix_analysis):
 
 @pytest.mark.parametrize("argv, code, message", [
     (["residual", "{missing}"], 3, "no such file"),
-    (["residual", "{run}", "--min-gain", "1.5"], 3, "--min-gain must be between 0 and 1"),
-    (["residual", "{run}", "--max-rms", "0"], 3, "--max-rms must be positive"),
-    (["residual", "{run}", "--max-absorbed", "-1"], 3, "--max-absorbed must be positive"),
-    (["residual", "{run}", "--max-drift", "0"], 3, "--max-drift must be positive"),
-    (["residual", "{run}", "--max-move", "0"], 3, "--max-move must be positive"),
     (["residual", "{run}", "--quiet", "--json", "{tmp}/no/such/dir/r.json"], 6, "cannot write"),
 ])
 def test_bad_input_is_one_line_and_an_exit_code(matrix, tmp_path, capsys, argv, code, message):
@@ -73,3 +68,26 @@ def test_bad_input_is_one_line_and_an_exit_code(matrix, tmp_path, capsys, argv, 
     assert main(argv) == code
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("postproc: error:") and message in err[0]
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--min-gain", "1.5", "--min-gain must be between 0 and 1"), ("--max-rms", "0", "--max-rms must be positive"),
+    ("--max-absorbed", "-1", "--max-absorbed must be positive"), ("--max-drift", "0", "--max-drift must be positive"),
+    ("--max-move", "-1", "--max-move must be positive"), ("--max-move", "0", "--max-move must be positive"),
+])
+def test_a_bad_bar_is_a_usage_error_in_one_line(tmp_path, capsys, option, value, message):
+    """The loop's bars are options: out of range is exit 2 (README's exit table), judged before the run is read."""
+    assert main(["residual", str(tmp_path / "run.mcap"), option, value]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("postproc: error:") and message in err[0]
+
+
+def test_a_bad_bar_exits_2_from_the_installed_command(tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "residual", str(tmp_path / "run.mcap"),
+                           "--max-move", "-1"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.strip().splitlines() == ["postproc: error: --max-move must be positive (a multiple of the "
+                                                "rows' 95 % half-width)"]
