@@ -2,6 +2,7 @@
 effect outside the library; found / missed / false / flagged, and the flag's bars calibrated.
 
     python benchmarks/bench_residual_matrix.py [--seeds 1,2,3] [--ambients -7,10,25] [--keep DIR] [--workers 1]
+        [--engine-variant full|ua-i|disp-fuel-ua]
 
 Every combination of ``gearbox_oil_drag``, ``alternator_recharge`` and ``cold_enrichment`` (none included)
 and ``post_injection`` alone (outside the library: no candidate describes it, no signal shows it) on FTP-75s
@@ -9,8 +10,11 @@ and ``post_injection`` alone (outside the library: no candidate describes it, no
 falsely added, drag named not separable with a joint interval holding the pair's truth, and whether the loop
 flags an effect outside the library. The runs without an effect outside the library are the calibration of
 the flag's bars (``thresholds.MAX_DRIFT``, ``thresholds.MAX_MOVE``): their largest drift and the
-readings' move (in units of Table 1's 95 % half-widths) are printed beside the bars. ``--keep DIR``
-keeps (and reuses) the simulated runs.
+readings' move (in units of Table 1's 95 % half-widths) and the catalyst-heating window's statistic
+(``thresholds.MAX_WINDOW``, residual/window.py) are printed beside the bars, and what would be flagged if
+Table 1's half-widths halved (the move doubles). ``--keep DIR``
+keeps (and reuses) the simulated runs. ``--engine-variant`` analyses them with a thin copy of the simulator's
+own engine file, made as ``bench_external.py --engine-variant`` makes the lab's (``bench_external.thin_engine``).
 """
 
 from __future__ import annotations
@@ -35,11 +39,25 @@ def combos() -> list[tuple[str, ...]]:
     return [tuple(e for e, on in zip(LIBRARY_EFFECTS, flags) if on) for flags in on_off] + [(OUTSIDE,)]
 
 
-def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...]) -> dict:
-    """Simulate (unless kept), analyse, and compare the loop's findings with the truth."""
+def engine_file(folder: Path, variant: str) -> Path | None:
+    """The simulator's own engine file (None: ``analyse``'s default) or a thin copy of it in ``folder``."""
+    if variant == "full":
+        return None
+    from bench_external import thin_engine
+
+    from postproc.engine_file import DEFAULT_ENGINE
+
+    full = folder / "engine.toml"
+    full.write_text(DEFAULT_ENGINE.read_text())
+    return thin_engine(full, variant)
+
+
+def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...], engine: Path | None = None) -> dict:
+    """Simulate (unless kept), analyse (with ``engine``, else the simulator's file), compare with the truth."""
     warnings.filterwarnings("ignore")
     from daq.sim.output import write_run
     from daq.sim.simulator import SimConfig, simulate
+    from postproc.config import AnalysisConfig
     from postproc.run import analyse
 
     path = folder / f"n_s{seed}_{ambient:g}_{'+'.join(effects) or 'none'}.mcap"
@@ -47,7 +65,7 @@ def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...]) -> di
     if not truth_path.exists():
         write_run(simulate(SimConfig(ambient_degc=ambient, seed=seed, effects=effects)), path)
     truth = json.loads(truth_path.read_text())["share_pct"]
-    r = analyse(path).residual
+    r = analyse(path, AnalysisConfig(engine_path=engine)).residual
     s = r.summary()
     present = {e for e in effects if e != OUTSIDE}
     added = set(s["added_effects"])
@@ -60,10 +78,12 @@ def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...]) -> di
             joint_holds[name] = e["joint_interval_pct"][0] <= pair_truth <= e["joint_interval_pct"][1]
     return {"seed": seed, "ambient": ambient, "effects": list(effects), "added": sorted(added),
             "missed": sorted(present - added), "false": sorted(added - present), "joint_holds": joint_holds,
+            "narrow_false": sorted(n for n in added - present if named[n].get("separable", True)),
             "shares": {n: (named[n]["share_pct"], truth.get(n), named[n].get("share_interval_pct"))
                        for n in added & present},
             "flagged": s["outside_library_flagged"], "unexplained": s["unexplained"], "drift": s["drift"],
-            "absorbed": s["absorbed_pct"], "move": s["absorbed_move"], "outside_truth": truth.get(OUTSIDE, 0.0)}
+            "absorbed": s["absorbed_pct"], "move": s["absorbed_move"],
+            "window": s["window_statistic"], "window_pct": s["window_pct"], "outside_truth": truth.get(OUTSIDE, 0.0)}
 
 
 def _line(row: dict) -> str:
@@ -71,11 +91,12 @@ def _line(row: dict) -> str:
                        + ")" for n, v in row["shares"].items())
     return (f"s{row['seed']} {row['ambient']:+4.0f} {'+'.join(row['effects']) or 'none':55s} added {shares or '-'}; "
             f"missed {','.join(row['missed']) or '-'}; false {','.join(row['false']) or '-'}; "
-            f"drift {row['drift']:.2f}, absorbed {row['absorbed']:+.2f}{' FLAGGED' if row['flagged'] else ''}")
+            f"drift {row['drift']:.2f}, absorbed {row['absorbed']:+.2f}, window {row['window'] or 0:.1f}"
+            f"{' FLAGGED' if row['flagged'] else ''}")
 
 
 def summarise(rows: list[dict]) -> dict:
-    from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE
+    from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE, MAX_WINDOW
 
     without = [r for r in rows if OUTSIDE not in r["effects"]]
     outside = [r for r in rows if OUTSIDE in r["effects"]]
@@ -85,12 +106,17 @@ def summarise(rows: list[dict]) -> dict:
     drag_ok = sum("gearbox_oil_drag" in r["added"] or r["joint_holds"].get("gearbox_oil_drag", False) for r in drag)
     return {"found": f"{found}/{present}", "false": sum(len(r["false"]) for r in rows),
             "false_with_outside": sum(len(r["false"]) for r in outside),
+            "narrow_false_with_outside": sum(len(r["narrow_false"]) for r in outside),
             "drag_found_or_not_separable": f"{drag_ok}/{len(drag)}",
             "flagged_outside": f"{sum(r['flagged'] for r in outside)}/{len(outside)}",
             "flagged_without": f"{sum(r['flagged'] for r in without)}/{len(without)}",
             "max_drift_without": max(r["drift"] for r in without), "bar_drift": MAX_DRIFT,
             "max_abs_absorbed_without": max(abs(r["absorbed"]) for r in without),
             "max_move_without": max(r["move"] for r in without), "bar_move": MAX_MOVE,
+            "flagged_without_if_widths_halved": sum(r["flagged"] or 2.0 * r["move"] > MAX_MOVE for r in without),
+            "flagged_outside_if_widths_halved": sum(r["flagged"] or 2.0 * r["move"] > MAX_MOVE for r in outside),
+            "max_window_without": max(r["window"] or 0.0 for r in without),
+            "min_window_outside": min(r["window"] or 0.0 for r in outside), "bar_window": MAX_WINDOW,
             "outside_truth_pt": [round(r["outside_truth"], 2) for r in outside]}
 
 
@@ -101,21 +127,25 @@ def main() -> int:
     p.add_argument("--keep", type=Path, help="keep (and reuse) the simulated runs here")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--json", type=Path, help="write every run's row and the summary")
+    p.add_argument("--engine-variant", choices=("full", "ua-i", "disp-fuel-ua"), default="full",
+                   help="analyse with the simulator's engine file or a thin copy (as bench_external.py's)")
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.keep or Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
-        jobs = [(folder, int(s), float(t), c) for s in args.seeds.split(",") for t in args.ambients.split(",")
-                for c in combos()]
+        engine = engine_file(Path(tmp), args.engine_variant)
+        jobs = [(folder, int(s), float(t), c, engine) for s in args.seeds.split(",")
+                for t in args.ambients.split(",") for c in combos()]
         with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("fork")) as pool:
             rows = []
             for row in pool.map(one, *zip(*jobs)):
                 print(_line(row), flush=True)
                 rows.append(row)
     summary = summarise(rows)
-    print("summary: " + "; ".join(f"{k} {v}" for k, v in summary.items()))
+    print(f"summary ({args.engine_variant}): " + "; ".join(f"{k} {v}" for k, v in summary.items()))
     if args.json:
-        args.json.write_text(json.dumps({"runs": rows, "summary": summary}, indent=1))
+        args.json.write_text(json.dumps({"runs": rows, "summary": summary, "engine_variant": args.engine_variant},
+                                        indent=1))
     return 0
 
 

@@ -17,7 +17,7 @@ from coldphase.errors import EXIT_USAGE, DataError, DiskFullError, UserError
 from coldphase.output_options import add_force, refuse_existing
 from postproc.model_options import add_model_options, model_options
 from postproc.residual.thresholds import (ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_MOVE, MAX_RMS_PCT,
-                                          LoopOptions)
+                                          MAX_WINDOW, LoopOptions)
 
 if TYPE_CHECKING:
     from postproc.residual.result import ResidualResult
@@ -59,6 +59,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-drift", type=float, default=MAX_DRIFT, metavar="X",
                    help="drift of what is left (its cumulative's largest excursion in units of its noise) above "
                         f"which an effect outside the library is suspected (default {MAX_DRIFT:g})")
+    p.add_argument("--max-window", type=float, default=MAX_WINDOW, metavar="X",
+                   help="where the engine file lacks something: how far a probe while the ECU heats the catalyst "
+                        "lowers the bins' error beside the readings (in units of their noise) above which an effect "
+                        f"outside the library is suspected (default {MAX_WINDOW:g})")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the result (summary.json's 'residual')")
     p.add_argument("--csv", type=Path, metavar="FILE", help="also write the residual curves per row")
     add_force(p, "--json and --csv")
@@ -77,6 +81,8 @@ def _check(args: argparse.Namespace) -> None:
         raise UserError("--max-drift must be positive (a multiple of the noise of what is left)", EXIT_USAGE)
     if not args.max_move > 0.0:
         raise UserError("--max-move must be positive (a multiple of the rows' 95 % half-width)", EXIT_USAGE)
+    if not args.max_window > 0.0:
+        raise UserError("--max-window must be positive (a multiple of the bins' noise variance)", EXIT_USAGE)
 
 
 def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
@@ -91,6 +97,11 @@ def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
     print(f"  the readings took {r.absorbed_pct:+.2f} pt beyond the central one, {r.absorbed_move:.2f} x the 95 % "
           f"half-width Table 1's rows leave it (bar {r.max_move:g}); what is left drifts {r.drift:.2f} x its noise "
           f"(bar {r.max_drift:g})")
+    if r.window is not None:
+        print(f"  while the ECU heats the catalyst ({r.window.seconds:.0f} s) what is left holds "
+              f"{r.window.share_pct:+.2f} pt the readings beside it cannot place, {r.window.statistic:.1f} x the bins' "
+              f"noise (bar {r.max_window:g}" + (", where the engine file lacks something)" if r.lack_sigma_g > 0
+                                                  else "; not judged: the engine file lacks nothing)"))
     for note in r.notes:
         print(f"  evidence: {note}")
     for e in r.added:
@@ -122,8 +133,9 @@ def run(args: argparse.Namespace) -> int:
     refuse_existing([args.json, args.csv], args.force)
     config = AnalysisConfig(engine_path=args.engine, hot_path=args.hot, channel_map=channels.map_at(args.channels),
                             dbc=dbcs.checked(args.dbc),
-                            options=model_options(args), loop=LoopOptions(args.min_gain, args.max_rms, args.max_final,
-                                                                     args.max_absorbed, args.max_drift, args.max_move))
+                            options=model_options(args),
+                            loop=LoopOptions(args.min_gain, args.max_rms, args.max_final, args.max_absorbed,
+                                             args.max_drift, args.max_move, args.max_window))
     with progress_bar(not args.quiet) as report:
         outcome = analyse(args.run, config, progress=report)
         result = outcome.residual

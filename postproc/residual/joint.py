@@ -23,6 +23,7 @@ and its coefficient is held to that range.
 
 from __future__ import annotations
 
+import copy
 import itertools
 from dataclasses import dataclass
 
@@ -107,6 +108,7 @@ class Design:
         self.mix = np.column_stack([bin_grams(scenarios[n], a.dt_s) for n in self.names])
         self.cols = {n: bin_grams(s, a.dt_s) for n, s in signatures.items()}
         self.by_name = by_name
+        self.extra_bounds: dict[str, tuple[float, float]] = {}
         self.pct_per_unit = {n: float(c.sum()) / a.bags.hot_g * 100.0 for n, c in self.cols.items()}
         self.evidence = {}
         for n in self.cols:
@@ -115,7 +117,17 @@ class Design:
             if least > 0 and least * self.pct_per_unit[n] >= EVIDENCE_PCT:
                 self.evidence[n] = least * self.pct_per_unit[n]
 
+    def with_column(self, name: str, column: np.ndarray, bounds: tuple[float, float], hot_bag_g: float) -> Design:
+        """A copy with one more column that is no candidate (residual/window.py's probe), with its own bounds."""
+        d = copy.copy(self)
+        d.cols = self.cols | {name: column}
+        d.pct_per_unit = self.pct_per_unit | {name: float(column.sum()) / hot_bag_g * 100.0}
+        d.extra_bounds = self.extra_bounds | {name: bounds}
+        return d
+
     def bounds_of(self, name: str) -> tuple[float, float]:
+        if name in self.extra_bounds:
+            return self.extra_bounds[name]
         c = self.by_name[name]
         if name in self.evidence and c.evidence_bounds is not None:  # in evidence only with its bounds
             return c.evidence_bounds

@@ -22,6 +22,7 @@ from postproc.residual.separable import profile
 from postproc.residual.shape import describe, moved_spans
 from postproc.residual.facts import LoopFacts
 from postproc.residual.thresholds import LoopOptions
+from postproc.residual.window import fit_with_probe, window_test
 
 MIN_SIGNAL_PCT = 0.1  # points of the hot bag: a signature that cannot move the curve by this is not in play
 
@@ -119,13 +120,33 @@ def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[C
     return replace(result, shape=describe(a, result)) if result.unexplained else result
 
 
+def _profiled(a: LoopFacts, fit: JointFit, added: list[AddedEffect], beside: JointFit) -> list[AddedEffect]:
+    """Each added effect without direct evidence with its profile, everything else refitted as in ``beside``."""
+    return [e if e.candidate.name in fit.forced else
+            replace(e, separability=profile(a, beside, e.candidate.name, e.in_row_pct)) for e in added]
+
+
+def _beside_outside(a: LoopFacts, fit: JointFit, result: ResidualResult, notes: list[str]
+                    ) -> tuple[ResidualResult, list[str]]:
+    """A flagged run: each profiled effect profiled again beside residual/window.py's probe, whose fuel it may have
+    taken, so its share does not come out as a narrow number where it may be the outside one's (issue 30)."""
+    beside = fit_with_probe(a, fit)
+    profiled = [e for e in result.added if e.separability is not None]
+    if beside is None or not profiled:
+        return result, notes
+    alone = {e.separability.sentence(e.candidate.name) for e in profiled if e.separability is not None}
+    again = {e.candidate.name: e for e in _profiled(a, fit, profiled, beside)}
+    added = [again.get(e.candidate.name, e) for e in result.added]
+    notes = [n for n in notes if n not in alone] + [e.separability.sentence(e.candidate.name) for e in again.values()
+                                                    if e.separability is not None]
+    return replace(result, added=added), notes
+
+
 def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> ResidualResult:
     """The result of one joint fit: the effects it chose, the evidence, the verdict and its notes."""
     a, by_name, min_gain = r.a, r.by_name, r.loop.min_gain
     pair = PhasePair(a)
-    added = [_effect(a, by_name[n], r.signatures[n], fit) for n in fit.chosen]
-    added = [e if e.candidate.name in fit.forced else
-             replace(e, separability=profile(a, fit, e.candidate.name, e.in_row_pct)) for e in added]
+    added = _profiled(a, fit, [_effect(a, by_name[n], r.signatures[n], fit) for n in fit.chosen], fit)
     outcomes = r.untested + [_outcome(by_name[n], fit, min_gain) for n in r.signatures]
     notes = [f"{o.candidate.name}: {o.reason}" for o in outcomes if o.candidate.name in fit.forced]
     notes += [e.separability.sentence(e.candidate.name) for e in added if e.separability is not None]
@@ -150,11 +171,13 @@ def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> Residu
                             gains=fit.gains, min_gain=min_gain, max_rms_pct=r.loop.max_rms_pct,
                             max_final_pct=r.loop.max_final_pct, max_absorbed_pct=r.loop.max_absorbed_pct,
                             max_drift=r.loop.max_drift, max_move=r.loop.max_move, intervals_pct=a.intervals_pct,
+                            window=window_test(a, fit), max_window=r.loop.max_window,
                             lack_sigma_g=a.lack_sigma_g,
                             reading=fit.weights, reading_shares_pct=reading_shares_pct(a, fit.weights),
                             central_shares_pct=reading_shares_pct(a, {CHOSEN: 1.0}), notes=notes)
     if not result.outside_library:
         return result
+    result, notes = _beside_outside(a, fit, result, notes)
     notes = notes + [result.absorbed_sentence()] + [  # what entered without signals of its own may stand for it
         f"{e.candidate.name} entered without signals that show its fuel by themselves: it may stand in part for "
         f"the effect outside the library" for e in added if e.candidate.name not in fit.forced]

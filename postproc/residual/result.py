@@ -19,6 +19,7 @@ from postproc.residual.candidates import Candidate
 from postproc.residual.curve import Residual
 from postproc.residual.bins import bin_grams, bin_starts
 from postproc.residual.separable import Separability
+from postproc.residual.window import WindowTest
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,6 +84,8 @@ class ResidualResult:
     max_absorbed_pct: float = float("inf")
     max_drift: float = float("inf")
     max_move: float = float("inf")
+    window: WindowTest | None = None  # the probe while the ECU heats the catalyst (residual/window.py)
+    max_window: float = float("inf")
     intervals_pct: dict[str, tuple[float, float]] = field(default_factory=dict)  # Table 1's 95 % [lo, hi] per row
     lack_sigma_g: float = 0.0  # what the engine file's lacks leave open on the cumulative excess (facts.py), g
     reading: dict[str, float] = field(default_factory=dict)  # scenario -> weight in the model's reading
@@ -147,6 +150,13 @@ class ResidualResult:
         return float(np.abs(np.cumsum(bins)).max() / unit) if scatter > 0 else 0.0
 
     @property
+    def window_fires(self) -> bool:
+        """What is left holds fuel while the ECU heats the catalyst that the readings beside it cannot place, where
+        the engine file leaves them open (with one that lacks nothing they are pinned: what they cannot take shows in
+        the drift, and the model's own floor in the window, which they cannot take either, inflates this test)."""
+        return self.lack_sigma_g > 0 and self.window is not None and self.window.statistic > self.max_window
+
+    @property
     def left_over(self) -> bool:
         after = self.after
         return after.rms_pct > self.max_rms_pct or abs(after.final_pct) > self.max_final_pct
@@ -154,7 +164,7 @@ class ResidualResult:
     @property
     def outside_library(self) -> bool:
         """What the readings took or what is left is more than runs without an effect outside the library show."""
-        return self.absorbed or self.drift > self.max_drift
+        return self.absorbed or self.drift > self.max_drift or self.window_fires
 
     @property
     def unexplained(self) -> bool:
@@ -172,6 +182,10 @@ class ResidualResult:
         why += [f"beyond the {self.max_absorbed_pct:g} pt bar"] * (abs(self.absorbed_pct) > self.max_absorbed_pct)
         why += [f"what is left drifts {self.drift:.2f} x its noise (bar {self.max_drift:g})"] * (
             self.drift > self.max_drift)
+        if self.window is not None and self.window_fires:
+            w = self.window
+            why += [f"{w.share_pct:+.2f} pt while the ECU heats the catalyst ({w.seconds:.0f} s) that the readings "
+                    f"beside it cannot place: {w.statistic:.1f} x the bins' noise (bar {self.max_window:g})"]
         return (f"{self.absorbed_pct:+.2f} pt absorbed by the model's readings: an effect outside the library may be "
                 f"present ({'; '.join(why)}; taken by {terms})")
 
@@ -205,6 +219,8 @@ class ResidualResult:
             "unexplained": self.unexplained, "verdict": "unexplained" if self.unexplained else "explained",
             "absorbed_pct": round(self.absorbed_pct, 4), "outside_library_flagged": self.outside_library,
             "drift": round(self.drift, 4), "absorbed_move": round(self.absorbed_move, 4),
+            "window_statistic": None if self.window is None else round(self.window.statistic, 4),
+            "window_pct": None if self.window is None else round(self.window.share_pct, 4),
             "absorbed_terms_pct": {k: round(v, 4) for k, v in self.absorbed_terms_pct.items()},
             "absorbed_where": self.absorbed_where,
             "operating_points_pct": round(self.operating_points_pct, 4),

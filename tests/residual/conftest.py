@@ -48,12 +48,12 @@ def _beside_run(path, seed: int, ambient_degc: float, effects: tuple[str, ...]) 
 
     run = simulate(SimConfig(ambient_degc=ambient_degc, seed=seed, effects=effects))
     write_run(run, path)
-    return {"loop": analyse(path).residual.summary(), "truth": run.truth["share_pct"]}
+    return {"path": path, "loop": analyse(path).residual.summary(), "truth": run.truth["share_pct"]}
 
 
 @pytest.fixture(scope="session")
 def beside(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
-    """name -> {"loop": summary.json's residual entry, "truth": the true shares}, two at a time."""
+    """name -> {"path", "loop": summary.json's residual entry, "truth": the true shares}, two at a time."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 

@@ -2,7 +2,9 @@
 
 A thin engine file (i and UA only, as ``bench_external.py --engine-variant ua-i`` keeps) leaves the model's
 readings wider open: what is left drifts with a shape no reading pins down and the readings move further, though
-nothing is outside the library. The flag must stay off there, and the full file's verdicts must not move.
+nothing is outside the library. The flag must stay off there, and the full file's verdicts must not move. Yet an
+effect outside the library must still be flagged with that file: the readings take its fuel into their rows, but
+not where they would put it (residual/window.py: the catalyst-heating window's probe beside them).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import tomlkit
 
 from postproc.config import AnalysisConfig
 from postproc.engine_file import DEFAULT_ENGINE
-from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE
+from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE, MAX_WINDOW
 from postproc.run import analyse
 
 # what the ua-i variant drops (benchmarks/bench_external.py UA_I_DROPPED): i and UA stay
@@ -43,6 +45,7 @@ def test_a_thin_engine_file_without_an_outside_effect_is_not_flagged(matrix, thi
     assert replace(r, lack_sigma_g=0.0).drift > MAX_DRIFT
     # ... but not beyond what the file's lacks leave open, and the readings stay inside Table 1's intervals
     assert r.drift < MAX_DRIFT and r.absorbed_move < MAX_MOVE
+    assert r.window is not None and r.window.statistic < MAX_WINDOW  # nothing in the catalyst-heating window
     assert r.outside_library is False and r.summary()["outside_library_flagged"] is False
     assert r.summary()["added_effects"] == matrix[(config, "none")]["loop"]["added_effects"] == []
 
@@ -57,3 +60,28 @@ def test_the_move_is_judged_against_table_1s_own_intervals(matrix_analysis):
     assert 0.0 < r.absorbed_move < MAX_MOVE
     assert r.lack_sigma_g == 0.0
     assert r.summary()["absorbed_move"] == pytest.approx(r.absorbed_move, abs=1e-4)
+
+
+def test_a_thin_engine_file_flags_the_fuel_its_readings_take_while_the_ecu_heats_the_catalyst(beside, thin_engine):
+    """The simulator's post-injection (1.5 pt, the first 90 s, no signal of its own) with the ua-i file: the readings
+    take it (lubricant through the class's i) without moving beyond Table 1's intervals or leaving a drift, but what
+    they leave is where they would not put it, the catalyst-heating window: flagged by that alone."""
+    run = beside["post_injection_10C"]
+    r = analyse(run["path"], AnalysisConfig(engine_path=thin_engine)).residual
+    assert r.lack_sigma_g > 0.0
+    assert r.absorbed_move < MAX_MOVE and r.drift < MAX_DRIFT  # the earlier evidence alone: not flagged
+    assert r.window is not None and r.window.statistic > MAX_WINDOW and 60.0 < r.window.seconds < 120.0
+    assert 0.3 < r.window.share_pct < run["truth"]["post_injection"]  # a part; the readings took the rest
+    assert r.outside_library and r.unexplained
+    (note,) = [n for n in r.notes if "absorbed by the model's readings" in n]
+    assert "while the ECU heats the catalyst" in note and f"{r.window.statistic:.1f} x the bins' noise" in note
+    s = r.summary()
+    assert s["outside_library_flagged"] is True and s["window_statistic"] == pytest.approx(r.window.statistic, abs=1e-4)
+
+
+def test_with_a_full_file_the_window_is_measured_but_not_judged(matrix_analysis):
+    """A file that lacks nothing pins the readings: what they cannot take shows in the drift, and the model's own
+    floor in the window would inflate the probe's statistic (up to 12.4 on the simulator's runs without an effect)."""
+    r = matrix_analysis("seed1_25C", "none").residual
+    assert r.lack_sigma_g == 0.0 and r.window is not None
+    assert not r.window_fires and replace(r, max_window=-1.0).window_fires is False
