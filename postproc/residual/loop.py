@@ -126,6 +126,16 @@ def _profiled(a: LoopFacts, fit: JointFit, added: list[AddedEffect], beside: Joi
             replace(e, separability=profile(a, beside, e.candidate.name, e.in_row_pct)) for e in added]
 
 
+def _widened(e: AddedEffect, alone: AddedEffect) -> AddedEffect:
+    """The profile beside the probe, its interval also holding what the bins allowed without it (and the share)."""
+    s, t = e.separability, alone.separability
+    if s is None or t is None:
+        return e
+    lo, hi = s.share_interval_pct
+    interval = (min(lo, t.share_interval_pct[0], e.share_pct), max(hi, t.share_interval_pct[1], e.share_pct))
+    return replace(e, separability=replace(s, share_interval_pct=interval))
+
+
 def _beside_outside(a: LoopFacts, fit: JointFit, result: ResidualResult, notes: list[str]
                     ) -> tuple[ResidualResult, list[str]]:
     """A flagged run: each profiled effect profiled again beside residual/window.py's probe, whose fuel it may have
@@ -135,7 +145,7 @@ def _beside_outside(a: LoopFacts, fit: JointFit, result: ResidualResult, notes: 
     if beside is None or not profiled:
         return result, notes
     alone = {e.separability.sentence(e.candidate.name) for e in profiled if e.separability is not None}
-    again = {e.candidate.name: e for e in _profiled(a, fit, profiled, beside)}
+    again = {e.candidate.name: _widened(e, old) for e, old in zip(_profiled(a, fit, profiled, beside), profiled)}
     added = [again.get(e.candidate.name, e) for e in result.added]
     notes = [n for n in notes if n not in alone] + [e.separability.sentence(e.candidate.name) for e in again.values()
                                                     if e.separability is not None]
@@ -150,8 +160,8 @@ def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> Residu
     outcomes = r.untested + [_outcome(by_name[n], fit, min_gain) for n in r.signatures]
     notes = [f"{o.candidate.name}: {o.reason}" for o in outcomes if o.candidate.name in fit.forced]
     notes += [e.separability.sentence(e.candidate.name) for e in added if e.separability is not None]
-    notes += [f"{n}: its profile rejects its absence, but what is left drifts beyond noise, which that test "
-              f"assumes: not added" for n in withdrawn]
+    notes += [f"{n}: its profile rejects its absence, but the run holds an effect outside the library (what is left "
+              f"is not the noise that test assumes): not added" for n in withdrawn]
     if fit.chosen:  # a candidate the run cannot test leaves its fuel to whichever look-alike was tested
         notes += [f"{o.candidate.name} could not be tested ({o.reason}): {', '.join(fit.chosen)} may stand in part "
                   f"for it" for o in outcomes if o.status == "not recorded"]

@@ -21,7 +21,8 @@ EFFECTS = ("none",) + IN_LIBRARY + (OUTSIDE,)
 BESIDE = {"drag_alternator_10C": (1, 10.0, ("alternator_recharge", "gearbox_oil_drag")),
           "drag_enrichment_-7C": (1, -7.0, ("cold_enrichment", "gearbox_oil_drag")),
           "post_injection_10C": (1, 10.0, ("post_injection",)),
-          "post_injection_-7C": (1, -7.0, ("post_injection",))}
+          "post_injection_-7C": (1, -7.0, ("post_injection",)),
+          "post_injection_25C": (1, 25.0, ("post_injection",))}  # drag takes part of its fuel
 
 
 def one_run(path: Path, seed: int, ambient_degc: float, effect: str) -> dict:

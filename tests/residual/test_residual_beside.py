@@ -35,7 +35,7 @@ def test_drag_beside_an_effect_with_evidence_is_found_or_named_with_an_interval_
     assert loop["outside_library_flagged"] is False
 
 
-@pytest.mark.parametrize("name", ("post_injection_10C", "post_injection_-7C"))
+@pytest.mark.parametrize("name", ("post_injection_10C", "post_injection_-7C", "post_injection_25C"))
 def test_an_effect_outside_the_library_is_flagged_with_how_far_the_readings_moved(beside, name):
     run = beside[name]
     loop = run["loop"]
@@ -46,6 +46,19 @@ def test_an_effect_outside_the_library_is_flagged_with_how_far_the_readings_move
                            "library may be present")
     assert sum(loop["absorbed_terms_pct"].values()) == pytest.approx(loop["absorbed_pct"], abs=1e-3)
     assert loop["absorbed_where"] and all(" s (" in s and "rpm" in s for s in loop["absorbed_where"])
+
+
+def test_drag_that_takes_the_outside_effects_fuel_is_no_narrow_number(beside):
+    """At 25 degC drag's cold-ATF history (largest early) takes part of the post-injection's fuel. The run is flagged,
+    so drag is profiled again beside the catalyst-heating window's probe (residual/window.py): its interval reaches
+    zero and it is named not separable, with the pair's sum, never a narrow share (issue 30)."""
+    loop = beside["post_injection_25C"]["loop"]
+    assert loop["outside_library_flagged"] is True and DRAG in loop["added_effects"]
+    (drag,) = [e for e in loop["effects"] if e["name"] == DRAG]
+    lo, hi = drag["share_interval_pct"]
+    assert drag["separable"] is False and lo == pytest.approx(0.0, abs=0.05) and lo <= drag["share_pct"] <= hi
+    assert drag["joint_interval_pct"][0] <= drag["joint_share_pct"] <= drag["joint_interval_pct"][1]
+    assert any(n.startswith(f"{DRAG} and {drag['not_separable_from']} not separable") for n in loop["notes"])
 
 
 def test_the_outside_effect_is_no_candidate():
