@@ -66,6 +66,15 @@ def _table1(o: Outcome, r: ResidualResult) -> str:
     return "<h3>Table 1 with the effects the loop added</h3>" + _table(head, rows, classes)
 
 
+def _window(r: ResidualResult) -> str:
+    """The catalyst-heating window's test, where the engine file lacks something (residual/window.py)."""
+    if r.window is None or r.lack_sigma_g <= 0:
+        return ""
+    return (f"; while the ECU heats the catalyst ({r.window.seconds:.0f} s) the readings leave "
+            f"{r.window.share_pct:+.2f} pt they cannot place, {r.window.statistic:.1f} x the bins' noise "
+            f"(bar {r.max_window:g})")
+
+
 def section(o: Outcome) -> str:
     """The report's residual section, an <h2> and what follows it."""
     r = o.residual
@@ -80,7 +89,7 @@ def section(o: Outcome) -> str:
                "of the phase): the paper's model's own accuracy and the bags'; the model's readings took "
                f"{r.absorbed_pct:+.2f} pt, {r.absorbed_move:.2f} x the 95 % half-width Table 1's rows leave them "
                f"(bar {r.max_move:g}), and what is left drifts {r.drift:.2f} x its noise and what the engine file "
-               f"leaves open (bar {r.max_drift:g}).</p>")
+               f"leaves open (bar {r.max_drift:g}){_window(r)}.</p>")
     return f"""{head}
 {_key(r)}
 {verdict}

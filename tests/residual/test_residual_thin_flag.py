@@ -17,6 +17,7 @@ import tomlkit
 
 from postproc.config import AnalysisConfig
 from postproc.engine_file import DEFAULT_ENGINE
+from postproc.report.residual import section
 from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE, MAX_WINDOW
 from postproc.run import analyse
 
@@ -48,6 +49,7 @@ def test_a_thin_engine_file_without_an_outside_effect_is_not_flagged(matrix, thi
     assert r.window is not None and r.window.statistic < MAX_WINDOW  # nothing in the catalyst-heating window
     assert r.outside_library is False and r.summary()["outside_library_flagged"] is False
     assert r.summary()["added_effects"] == matrix[(config, "none")]["loop"]["added_effects"] == []
+    assert f"{r.window.statistic:.1f} x the bins' noise (bar {MAX_WINDOW:g})" in section(outcome)  # the report says it
 
 
 def test_the_move_is_judged_against_table_1s_own_intervals(matrix_analysis):
