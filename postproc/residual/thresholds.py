@@ -20,13 +20,13 @@ MAX_DRIFT = 1.2  # residual/result.py's drift of what is left: a CUSUM in units 
 MAX_MOVE = 1.0  # the readings' move beyond the central one, summed over Table 1's rows, in units of the 95 %
 #                 half-width the rows' own intervals give that sum in quadrature: 1 is the edge of what the report
 #                 itself says it cannot tell (simulator without such an effect, full and thin files: <= 0.42)
-MAX_WINDOW = 12.0  # residual/window.py's statistic, judged where the engine file lacks something: the drop of the
+MAX_WINDOW = 11.0  # residual/window.py's statistic, judged where the engine file lacks something: the drop of the
 #                    bins' squared error a share of the fuel burned while the ECU heats the catalyst brings beside the
 #                    readings, in units of the bins' noise variance. The simulator's thin-file runs without an effect
 #                    outside the library (bench_residual_matrix.py --engine-variant ua-i / disp-fuel-ua, 72 runs each)
-#                    reach 0.49 / 5.38, with post_injection 2.3-57.9 / 0.4-17.5; the bar is twice the larger null, as
-#                    an engine the model was not built with has more floor in the window (the external set, which only
-#                    validates it, reaches 9.9 with the ua-i file). With a full file not judged: the pinned readings
+#                    reach 0.49 / 5.38, with post_injection 2.3-57.9 / 0.4-17.5; the bar is twice the larger null,
+#                    rounded up, as an engine the model was not built with has more floor in the window (the external
+#                    set only validates it, docs/residual.md). With a full file not judged: the pinned readings
 #                    cannot take the model's own floor there either (up to 12.4 on the simulator without any effect)
 MAX_ABSORBED_PCT = float("inf")  # a fixed bar on that move in pt of the cold excess: off unless --max-absorbed sets
 #                                  one (it ignores how open each row is)
