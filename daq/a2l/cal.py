@@ -13,9 +13,11 @@ kind read through pya2l's ``CompuMethod`` (``FormConversion``): its FORMULA_INV,
 back, is evaluated only by pya2l.
 
 Shapes as DCM counts them: a VAL_BLK of MATRIX_DIM x y is ``(y, x)`` (dimensions of 1 dropped, so
-MATRIX_DIM 8 1 is 8 values), a CURVE ``(nx,)``, a MAP ``(ny, nx)``; in memory MATRIX_DIM's last
-dimension runs fastest for ROW_DIR (as ``daq/a2l/symbols.py`` reads measurements), the first for
-COLUMN_DIR. A CURVE or MAP is supported on fixed axes (FIX_AXIS: only function values in memory).
+MATRIX_DIM 8 1 is 8 values), a CURVE ``(nx,)``, a MAP ``(ny, nx)``. In memory a MAP's y runs fastest
+for ROW_DIR, its x for COLUMN_DIR; a VAL_BLK's x (MATRIX_DIM's first number) runs fastest for ROW_DIR
+and its y for COLUMN_DIR, as Vector's XCPlite writes them (``float m[4][8]`` is MATRIX_DIM 8 4, ROW_DIR,
+and ``uint8_t map[4][8]`` a MAP of x 4 by y 8) and CANape reads them (``column_major``: the first
+A2L dimension runs fastest). A CURVE or MAP is supported on fixed axes (FIX_AXIS: only function values in memory).
 Byte order is the parameter's BYTE_ORDER, else MOD_COMMON's: MSB_LAST (Intel) or MSB_FIRST (Motorola).
 """
 
@@ -51,7 +53,7 @@ class A2lCharacteristic:
     _compu: Any = field(repr=False)  # a daq.a2l.compu.Conversion, or a FormConversion
     description: str = ""
     memory_dims: tuple[int, ...] = ()  # MATRIX_DIM (or the axes' points) in A2L order, x first
-    column_major: bool = False
+    column_major: bool = False  # the first A2L dimension (x) runs fastest in memory
     axes: tuple[np.ndarray, ...] = ()  # a CURVE's x, a MAP's x and y, physical
     segment: Segment | None = None
     big_endian: bool = False  # BYTE_ORDER MSB_FIRST (its own, else MOD_COMMON's)

@@ -171,8 +171,12 @@ def _build(a2l: Any, name: str, row: tuple, placed: _Placed) -> A2lCharacteristi
     unit = tables.units.get(unit_id) or compu.unit or ""
     layout = tables.layouts[deposit][1]
     shape = tuple(reversed(dims)) if kind != "VALUE" else ()
+    # A MAP's axes are C-like (x the outer index: XCPlite's uint8_t map[4][8] is declared x 4, y 8), but a
+    # VAL_BLK's MATRIX_DIM names x first as the fastest (XCPlite declares float m[4][8] MATRIX_DIM 8 4, as
+    # CANape reads it): ROW_DIR means x fastest there, so the two kinds read the index mode the other way round.
+    first_fastest = (layout == "COLUMN_DIR") != (kind == "VAL_BLK")
     c = A2lCharacteristic(name, kind, address, placed.extension, datatype, shape, float(lower), float(upper), str(unit),
-                          placed.read_only, compu, description or "", dims, layout == "COLUMN_DIR", axes)
+                          placed.read_only, compu, description or "", dims, first_fastest, axes)
     c.big_endian = _big_endian(tables, owner, row[10], f"{name} in {origin}")
     c.segment = segment_of(declared_segments(a2l), address, c.size)
     return c

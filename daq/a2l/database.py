@@ -169,9 +169,10 @@ class A2lDatabase:
 
     def fixed_events(self, name: str) -> tuple[int, ...]:
         """The events the A2L fixes for ``name`` (IF_DATA XCP ``DAQ_EVENT FIXED_EVENT_LIST`` of its
-        MEASUREMENT, or of the INSTANCE or array it is a member or element of); () when it fixes none."""
+        MEASUREMENT, of the INSTANCE or array it is a member or element of, or of a measured CHARACTERISTIC);
+        () when it fixes none."""
         for prefix in [name[:m.start()] for m in reversed(list(_ACCESS.finditer(name)))] + [name]:
-            for table in ("measurement", "instance"):
+            for table in ("measurement", "instance", "characteristic"):
                 row = self.db.execute(f"SELECT _if_data_association_id FROM {table} WHERE name = ?",  # noqa: S608
                                       (prefix,)).fetchone()
                 if row is None:

@@ -1,6 +1,6 @@
 """Names a user measures -> scalar ECU variables (address, type, conversion), per ASAM MCD-2 MC 1.7.
 
-A name is a MEASUREMENT or an INSTANCE, then accessors: ``Curve[2]``, ``Map[1][0]``,
+A name is a MEASUREMENT, an INSTANCE or a CHARACTERISTIC with a DAQ event, then accessors: ``Curve[2]``, ``Map[1][0]``,
 ``params.delay_us``, ``axes[1].pos.x``. INSTANCEs point at a TYPEDEF_STRUCTURE (its
 STRUCTURE_COMPONENTs at their offsets, nested) or a TYPEDEF_MEASUREMENT. A name that
 ends on an array or a structure stands for all its elements (``Curve`` = ``Curve[0]``
@@ -132,11 +132,12 @@ class _Root:
 def resolve(db: sqlite3.Connection, name: str, origin: str) -> list[A2lMeasurement]:
     """Every scalar ``name`` stands for, in memory order; a BadInputError names what is wrong."""
     for prefix in _prefixes(name):
-        found = _measurement_node(db, prefix, origin) or _instance_node(db, prefix, origin)
+        found = (_measurement_node(db, prefix, origin) or _instance_node(db, prefix, origin)
+                 or _characteristic_node(db, prefix, origin))
         if found is not None:
             node, root = found
             return [_leaf(db, leaf, root) for leaf in _walk(db, node, name[len(prefix):], root)]
-    raise BadInputError(f"{name} is not a MEASUREMENT (or an INSTANCE member) of {origin}")
+    raise BadInputError(f"{name} is not a MEASUREMENT, an INSTANCE member or a measurable CHARACTERISTIC of {origin}")
 
 
 def _prefixes(name: str) -> list[str]:
@@ -249,6 +250,32 @@ def _measurement_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_
     scalar = _scalar(db, name, _ScalarRow(datatype, conversion, mask_id, unit_id), origin)
     node = _array(name, int(address), scalar, dims, _column_major(db, layout_id))
     return node, _Root(_extension(db, ext_id), default_events(db, if_data_id), origin)
+
+
+def _characteristic_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_Node, _Root] | None:
+    """A VALUE or VAL_BLK CHARACTERISTIC that names a DAQ event in its IF_DATA XCP: XCPlite writes the
+    arrays it measures (``A2lCreateMeasurementArray``/``Matrix``) so, and CANape samples them. A VAL_BLK's
+    MATRIX_DIM x y is indexed ``[y][x]``, x fastest for ROW_DIR (as ``daq/a2l/cal.py`` reads it)."""
+    row = db.execute('SELECT type, address, deposit, conversion, phys_unit_id, ecu_address_extension_id, '
+                     "matrix_dim_id, number_id, _if_data_association_id FROM characteristic WHERE name = ?",
+                     (name,)).fetchone()
+    if row is None:
+        return None
+    kind, address, deposit, conversion, unit_id, ext_id, matrix_id, number_id, if_data_id = row
+    events = default_events(db, if_data_id)
+    if kind not in ("VALUE", "VAL_BLK") or not events:
+        raise BadInputError(f"{name} in {origin} is a {kind} CHARACTERISTIC without a DAQ event: calibrate it "
+                            "with daq calibrate (only a VALUE or VAL_BLK with IF_DATA XCP DAQ_EVENT is measured)")
+    layout = db.execute('SELECT f.datatype, f."indexMode" FROM record_layout r JOIN fnc_values f ON '
+                        "f._record_layout_rid = r.rid WHERE r.name = ?", (deposit,)).fetchone()
+    if layout is None:
+        raise BadInputError(f"{name} in {origin}: RECORD_LAYOUT {deposit} has no FNC_VALUES")
+    scalar = _scalar(db, name, _ScalarRow(layout[0], conversion, None, unit_id), origin)
+    dims = _dims(db, matrix_id) or tuple(n for n in [_value(db, "SELECT number FROM number WHERE rid = ?",
+                                                            number_id)] if n and n > 1)
+    # [y][x] indexing with x fastest is C order over the reversed MATRIX_DIM (COLUMN_DIR: y fastest)
+    node = _array(name, int(address), scalar, tuple(reversed(dims)), layout[1] == "COLUMN_DIR")
+    return node, _Root(_extension(db, ext_id), events, origin)
 
 
 def _instance_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_Node, _Root] | None:
