@@ -35,6 +35,7 @@ class XcpCounts:
     gaps_s: list[float] = field(default_factory=list)
     reconnects: int = 0
     down: str | None = None  # why, while the ECU is lost
+    lost_packets: int = 0  # DTOs the slave's transport counter skipped (known at the end)
 
     @property
     def total_samples(self) -> int:
@@ -52,6 +53,7 @@ class XcpTally:
         self._counts = XcpCounts(endpoint, dict(cyclic), {name: 0 for name in cyclic}, {name: 0 for name in cyclic})
         self._notices: list[Notice] = []
         self._final_reconnects: int | None = None
+        self._lost_packets = 0
         self._lock = threading.Lock()
 
     def observe(self, record: object) -> None:
@@ -79,6 +81,7 @@ class XcpTally:
                                                 f"{detail['duration_s']:.1f} s gap"))
         elif kind == "xcp_stats":  # the source's own count at the end: reconnects with no sample after
             self._final_reconnects = int(detail["reconnects"])
+            self._lost_packets = int(detail.get("lost_packets", 0))
 
     def take_notices(self) -> list[Notice]:
         """The lines not shown yet (each is shown once)."""
@@ -91,7 +94,7 @@ class XcpTally:
             c = self._counts
             reconnects = c.reconnects if self._final_reconnects is None else self._final_reconnects
             return XcpCounts(c.endpoint, dict(c.cyclic), dict(c.samples), dict(c.lost), list(c.gaps_s),
-                             reconnects, c.down)
+                             reconnects, c.down, self._lost_packets)
 
 
 def _plural(n: int, word: str) -> str:
@@ -115,6 +118,8 @@ def summary_line(counts: XcpCounts) -> str:
         else:  # an event without a fixed cycle: an ECU-time gap is no proof of a lost sample
             events.append(f"{name} {samples} samples (no fixed cycle: losses not countable)")
     line = f"XCP {counts.endpoint}: {'; '.join(events)}; {gaps_and_reconnects(counts)}"
+    if counts.lost_packets:  # whatever the events' cycles: the slave numbered its packets and skipped these
+        line += f"; {_plural(counts.lost_packets, 'DTO packet')} lost (the transport counter skipped them)"
     if counts.down is not None:
         line += f"; the ECU was still lost at the end ({counts.down})"
     return line

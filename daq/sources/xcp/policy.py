@@ -24,7 +24,10 @@ from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
 from pyxcp.transport.base import FrameCategory
 
 from coldphase.records import XcpDaqBatch
+from daq.sources.xcp.packet_counter import PacketCounter
 
+# what the slave sent (pyxcp also feeds the commands it sends, with its own counter, and its timeouts)
+_RECEIVED = (FrameCategory.RESPONSE, FrameCategory.EVENT, FrameCategory.SERV, FrameCategory.DAQ)
 EV_SESSION_TERMINATED = b"\x07"  # event code after the EV PID 0xFD: the slave ended the session
 _ID_LAYOUT = {  # identification field -> (size, DAQ list number format after the ODT byte, offset)
     "IDF_ABS_ODT_NUMBER": (1, None, 0),
@@ -49,6 +52,7 @@ class CollectingPolicy(DaqOnlinePolicy):
         self.armed = False
         self.session_terminated = False
         self.unknown_packets = 0
+        self.packets = PacketCounter()  # DTOs the slave or the network dropped, by the transport counter
         self.last_packet_monotonic = time.monotonic()
 
     def arm(self) -> None:
@@ -105,6 +109,8 @@ class CollectingPolicy(DaqOnlinePolicy):
         return index, packet[0]
 
     def feed(self, category: Any, counter: int, timestamp: int, payload: Any) -> None:
+        if category in _RECEIVED:
+            self.packets.feed(counter)
         if category == FrameCategory.EVENT and bytes(payload[1:2]) == EV_SESSION_TERMINATED:
             self.session_terminated = True  # pyxcp only logs it; the source reconnects at once
             return

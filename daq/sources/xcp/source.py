@@ -99,6 +99,7 @@ class XcpSource:
         self._gap: tuple[int, str, int] | None = None  # (start, reason, DAQ restart) until a sample comes
         self.reconnects = 0
         self.unknown_packets = 0
+        self.lost_packets = 0  # by the transport counter, over every session
         self.sink_error: Exception | None = None
 
     # ---- configuration -------------------------------------------------------------
@@ -141,6 +142,7 @@ class XcpSource:
     def stats(self) -> dict[str, Any]:
         return {
             "endpoint": self.endpoint, "reconnects": self.reconnects, "unknown_packets": self.unknown_packets,
+            "lost_packets": self.lost_packets,
             "clock_rate": self._clock.rate, "clock_mapping_error_ms": round(self._clock.mapping_error_ns / 1e6, 4),
             "clock_max_lag_ms": round(self._clock.max_lag_ns / 1e6, 4),
             "daq_clock": self._daq_clock.summary(),
@@ -180,6 +182,7 @@ class XcpSource:
             finally:
                 self._flush(policy)
                 self.unknown_packets += policy.unknown_packets
+                self.lost_packets += policy.packets.lost
                 if bus is not None:
                     with suppress(Exception):
                         bus.shutdown()
