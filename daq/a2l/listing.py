@@ -83,10 +83,13 @@ def variable_table(a2l: A2lDatabase, found: list[Found]) -> list[str]:
         if isinstance(item, A2lCharacteristic):
             low, high = item.limits()
             shape = "x".join(str(n) for n in reversed(item.shape)) if item.shape else ""
+            # a VALUE or VAL_BLK with a DAQ event is recorded too (XCPlite's measured arrays)
+            daq = a2l.fixed_events(item.name) if item.kind in ("VALUE", "VAL_BLK") else ()
             rows.append((item.name, item.datatype, item.unit or "-", f"0x{item.address:08X}"
-                         + (f":{item.extension}" if item.extension else ""), "-",
+                         + (f":{item.extension}" if item.extension else ""),
+                         ",".join(events.get(n, str(n)) for n in daq) or "-",
                          f"CHARACTERISTIC {item.kind} {shape} [{number_text(low)}, {number_text(high)}]"
-                         .replace("  ", " ") + " (daq calibrate)"))
+                         .replace("  ", " ") + (" (daq calibrate, daq record)" if daq else " (daq calibrate)")))
             continue
         address = f"0x{item.address:08X}" + (f":{item.extension}" if item.extension else "")
         event = ",".join(events.get(n, str(n)) for n in item.default_events) or "-"

@@ -45,6 +45,12 @@ def test_a2l_find_lists_maps_curves_and_struct_members() -> None:
     rows = {line.split()[0]: line for line in done.stdout.splitlines()[1:]}
     assert "MAP 8x8 [-128, 127]" in rows["params.map"] and "CURVE 8 [0, 1000]" in rows["params.curve"]
     assert "VALUE [0, 1000000]" in rows["params.delay_us"] and rows["params.delay_us"].split()[2] == "us"
+    arrays = daq("a2l", "find", "*_f32", "--a2l", str(DEMOS / "c_demo.a2l"))  # measured on mainloop as well
+    assert [line.split()[4:] for line in arrays.stdout.splitlines()[1:]] == [
+        ["mainloop", "CHARACTERISTIC", "VAL_BLK", "8", "[-1000000000000,", "1000000000000]", "(daq", "calibrate,",
+         "daq", "record)"],
+        ["mainloop", "CHARACTERISTIC", "VAL_BLK", "8x4", "[-1000000000000,", "1000000000000]", "(daq", "calibrate,",
+         "daq", "record)"]]
     members = daq("a2l", "find", "static_struct1_array*.struct_field.*", "--a2l", str(DEMOS / "struct_demo.a2l"))
     names = [line.split()[0] for line in members.stdout.splitlines()[1:]]
     members = ("word_field", "byte_field")  # memory order: struct2_t's int16_t comes first
