@@ -103,6 +103,12 @@ def _leaf(a2l: Any, node: _Node, extension: int) -> A2lCharacteristic:
         what = f"an array of {node.dims[0]}" if node.dims else "a structure, or not a TYPEDEF_CHARACTERISTIC"
         raise BadInputError(f"{node.name} in {a2l.path.name} is {what}: name one parameter, e.g. "
                             f"{(parameter_leaves(tables_of(a2l), node) or [node.name])[0]}")
+    tables = tables_of(a2l)
+    if node.typedef in tables.twice_defined:  # an invalid A2L (names are unique): read, but not silently
+        tables.twice_defined.discard(node.typedef)  # said once
+        print(f"note: {a2l.path.name} defines TYPEDEF_CHARACTERISTIC {node.typedef} more than once: the first "
+              f"is used (limits [{row[5]:g}, {row[6]:g}]) for {node.name} and every other parameter of it",
+              file=sys.stderr)
     placed = _Placed(node.address, extension, False, "axis_descr._typedef_characteristic_rid")
     return _build(a2l, node.name, row, placed)
 

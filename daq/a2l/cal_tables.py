@@ -50,6 +50,13 @@ class CalTables:
             f"SELECT {CHARACTERISTIC_COLUMNS} FROM typedef_characteristic ORDER BY rid"))
 
     @cached_property
+    def twice_defined(self) -> set[str]:
+        """TYPEDEF_CHARACTERISTIC names defined more than once (XCPlite 917877c's cpp_demo defines C_delay_us
+        twice, with other limits): the first is used, and ``daq/a2l/cal_names.py`` says so once per name."""
+        return {name for (name,) in self._rows("SELECT name FROM typedef_characteristic GROUP BY name "
+                                               "HAVING count(*) > 1")}
+
+    @cached_property
     def instances(self) -> dict[str, tuple]:
         """INSTANCE name -> (typedefName, address, extension id, matrix_dim id)."""
         return _first(self._rows('SELECT name, "typedefName", address, ecu_address_extension_id, matrix_dim_id '

@@ -94,3 +94,16 @@ def test_parameters_read_offline_as_the_demos_source_sets_them(tmp_path: Path) -
     assert map_.returncode == 0, map_.stderr
     # a row per y point (8) of the x points (4): value(x, y) = map[x][y] of the C array
     assert map_.stdout.strip() == f"params.map = {np.array(CPP_MAP).T.tolist()}"
+
+
+def test_a_typedef_defined_twice_is_read_and_said_once(tmp_path: Path) -> None:
+    """cpp_demo's A2L defines TYPEDEF_CHARACTERISTIC C_delay_us twice (0 .. 999999 and 0 .. 100000 us)."""
+    image = _image(tmp_path / "cpp.hex", "V1_23_50_25", 0x8002004C, struct.pack("<I", 1000))
+    bincopy_image = bincopy.BinFile(str(image))
+    bincopy_image.add_binary(struct.pack("<I", 2000), 0x8003004C)
+    image.write_text(bincopy_image.as_ihex())
+    got = daq("calibrate", "--a2l", str(DEMOS / "cpp_demo.a2l"), "--image", str(image),
+              "--get", "SigGen1.delay_us,SigGen2.delay_us")
+    assert got.returncode == 0, got.stderr
+    assert got.stdout.splitlines() == ["SigGen1.delay_us = 1000 us", "SigGen2.delay_us = 2000 us"]
+    assert got.stderr.count("defines TYPEDEF_CHARACTERISTIC C_delay_us more than once") == 1, got.stderr
