@@ -107,3 +107,21 @@ def test_a_typedef_defined_twice_is_read_and_said_once(tmp_path: Path) -> None:
     assert got.returncode == 0, got.stderr
     assert got.stdout.splitlines() == ["SigGen1.delay_us = 1000 us", "SigGen2.delay_us = 2000 us"]
     assert got.stderr.count("defines TYPEDEF_CHARACTERISTIC C_delay_us more than once") == 1, got.stderr
+
+
+def test_struct_demo_whole_structures_planned_once_each() -> None:
+    """Every scalar of struct_demo's structures on their events, a name asked twice (or inside a whole
+    structure asked as well) planned once, in the order asked."""
+    from daq.experiment import MeasureRequest
+    from daq.sources.xcp.plan import plan_lists
+
+    a2l = load_a2l(DEMOS / "struct_demo.a2l")
+    names = ["counter", "static_struct1_array", "static_struct1_array[3].word_field", "heap_struct1",
+             "local_struct1_array", "static_struct1", "local_struct1", "counter"]
+    event, event2 = plan_lists(a2l, [MeasureRequest(name) for name in names])
+    assert (event.event.name, event2.event.name) == ("event", "event2")
+    measured = [m.name for m in event.measurements]
+    assert len(measured) == len(set(measured)) == 1 + len(a2l.resolve("static_struct1_array")) + len(
+        a2l.resolve("local_struct1_array")) + len(a2l.resolve("static_struct1")) + len(a2l.resolve("local_struct1"))
+    assert measured[:2] == ["counter", "static_struct1_array[0].byte_field"]
+    assert [m.name for m in event2.measurements] == [m.name for m in a2l.resolve("heap_struct1")]

@@ -49,6 +49,9 @@ def plan_lists(a2l: A2lDatabase, requests: list[MeasureRequest]) -> list[Planned
     if not requests:
         raise BadInputError("nothing to measure over XCP (give --measure or a measurement file)")
     by_channel: dict[int, PlannedList] = {}
+    # names already planned per channel: a list's `in` compared whole measurements pairwise, 24 s of CPU
+    # for XCPlite struct_demo's 4,970 variables (12 million comparisons) before the first command
+    seen: dict[int, set[str]] = {}
     for request in requests:
         fixed = a2l.fixed_events(request.name)
         for measurement in a2l.resolve(request.name):  # an array or structure: each of its values
@@ -62,7 +65,8 @@ def plan_lists(a2l: A2lDatabase, requests: list[MeasureRequest]) -> list[Planned
                                     f"give one, e.g. {request.name}@{example}")
             _check_fixed(a2l, request.name, event, fixed)
             planned = by_channel.setdefault(event.channel, PlannedList(event, []))
-            if measurement not in planned.measurements:
+            if measurement.name not in seen.setdefault(event.channel, set()):
+                seen[event.channel].add(measurement.name)
                 planned.measurements.append(measurement)
     return list(by_channel.values())
 
