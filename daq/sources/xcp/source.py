@@ -309,8 +309,8 @@ class XcpSource:
 
     def _emit_signals(self, index: int, planned: PlannedList, policy: CollectingPolicy,
                       rows: list, ecu_ns: np.ndarray, host_ns: np.ndarray) -> None:
-        headers = [name for name, _ in policy.daq_lists[index].headers]
-        order = [headers.index(m.name) for m in planned.measurements]  # pyxcp delivers in ODT order
+        column_of = {name: i for i, (name, _) in enumerate(policy.daq_lists[index].headers)}
+        order = [column_of[m.name] for m in planned.measurements]  # pyxcp delivers in ODT order
         names = [m.name for m in planned.measurements]
         values, exact = integer_columns(names, sample_columns(planned.measurements, [r[2] for r in rows], order))
         stamps = self._clock.map(ecu_ns)
