@@ -32,7 +32,8 @@ ENV = "COLDPHASE_XCPLITE_DEMOS"
 DEMOS = Path(os.environ.get(ENV, "")) if os.environ.get(ENV) else None
 FIXTURES = REPO / "tests" / "fixtures" / "xcplite_demos"
 PORT = 5555  # every demo of 917877c listens on 5555 (struct_demo on TCP, the others on UDP)
-TRANSPORT = {"c_demo": "udp", "struct_demo": "tcp", "cpp_demo": "udp", "hello_xcp_cpp": "udp"}
+TRANSPORT = {"c_demo": "udp", "struct_demo": "tcp", "cpp_demo": "udp", "hello_xcp_cpp": "udp",
+             "multi_thread_demo": "udp"}
 pytestmark = [pytest.mark.xdist_group("xcplite-demos"), pytest.mark.timeout(600),
               pytest.mark.skipif(DEMOS is None, reason=f"needs ${ENV}: a folder of built XCPlite demos "
                                                          "(benchmarks/xcplite_demos.sh builds them)")]
@@ -127,7 +128,7 @@ def test_struct_demo_structures_on_two_events_over_tcp(tmp_path: Path) -> None:
         assert set(element[counter > 16] % 8) == {2}
 
 
-def test_cpp_demo_and_hello_xcp_cpp_parameters_in_their_segments(tmp_path: Path) -> None:
+def test_cpp_demo_parameters_in_three_segments_and_five_base_pointers(tmp_path: Path) -> None:
     with running("cpp_demo", tmp_path / "cpp") as xcp:
         got = daq("calibrate", *xcp, "--get", "kParameters.counter_max,SigGen2.ampl,SigGen1.lookup.values")
         assert got.returncode == 0, got.stderr
@@ -135,8 +136,28 @@ def test_cpp_demo_and_hello_xcp_cpp_parameters_in_their_segments(tmp_path: Path)
                                            "SigGen1.lookup.values = [0, 0.5, 1, 0.5, 0, -0.5, -1, -0.5, 0, 0, 0]"]
         run, _ = _record(xcp, tmp_path / "cpp.mcap", "counter,temperature,SigGen1.value_")
         assert set(np.diff(run.signals["mainloop"].values[:, 0].astype(np.int64)) % 1001) == {1}
+
+
+def test_hello_xcp_cpp_map_of_x_4_by_y_8(tmp_path: Path) -> None:
     with running("hello_xcp_cpp", tmp_path / "hello") as xcp:
         got = daq("calibrate", *xcp, "--get", "params.map,params.curve")
         assert got.returncode == 0, got.stderr
         cpp_map = [list(range(8)), list(range(11, 19)), list(range(21, 29)), list(range(31, 39))]
         assert got.stdout.splitlines()[0] == f"params.map = {np.array(cpp_map).T.tolist()}"
+
+
+def test_multi_thread_demo_eight_events_and_a_threads_array(tmp_path: Path) -> None:
+    """Eight threads, each its own event and its stack variables on it (task_3.array: 256 doubles)."""
+    with running("multi_thread_demo", tmp_path / "ecu") as xcp:
+        names = ",".join(f"task_{i}.counter,task_{i}.channel1" for i in range(1, 9))
+        run, said = _record(xcp, tmp_path / "m.mcap", names + ",task_3.array")
+        assert sorted(run.signals) == [f"task_{i}" for i in range(1, 9)]
+        for i in range(1, 9):
+            batch = run.signals[f"task_{i}"]
+            counter = batch.values[:, batch.names.index(f"task_{i}.counter")].astype(np.int64)
+            assert len(counter) > 100
+            if "DTO packets lost" not in said:
+                assert set(np.diff(counter) % 1025) == {1}  # params.counter_max 1024, inclusive
+        assert len(run.signals["task_3"].names) == 2 + 256
+        got = daq("calibrate", *xcp, "--set", "params.filter=0.5", "--get", "params.filter,params.period")
+        assert got.returncode == 0 and got.stdout.splitlines() == ["params.filter = 0.5", "params.period = 3 s"]
