@@ -8,7 +8,7 @@ on every start). What comes back is checked against each demo's own source: init
 
 XCPlite 917877c checks its server threads once right after start-up and exits with "XCP Server failed" when
 its transmit thread is not running yet (a race on a loaded machine): a demo that exits at once is started
-again (at most 10 times), which is the demo's behaviour, not the recorder's.
+again (at most 50 times), which is the demo's behaviour, not the recorder's.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from tests.helpers.processes import daq
 ENV = "COLDPHASE_XCPLITE_DEMOS"
 DEMOS = Path(os.environ.get(ENV, "")) if os.environ.get(ENV) else None
 FIXTURES = REPO / "tests" / "fixtures" / "xcplite_demos"
+STARTS = 50  # a demo that exits at once (see above) is started again this often; each try costs ~0.1 s
 PORT = 5555  # every demo of 917877c listens on 5555 (struct_demo on TCP, the others on UDP)
 TRANSPORT = {"c_demo": "udp", "struct_demo": "tcp", "cpp_demo": "udp", "hello_xcp_cpp": "udp",
              "multi_thread_demo": "udp"}
@@ -58,13 +59,13 @@ def running(demo: str, folder: Path) -> Iterator[list[str]]:
     a2l = shutil.copy(FIXTURES / f"{demo}.a2l", folder / f"{demo}.a2l")
     with open(f"/tmp/coldphase-xcplite-{PORT}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        for _ in range(10):
+        for _ in range(STARTS):
             process = subprocess.Popen([str(binary)], cwd=folder, stdout=(folder / "slave.log").open("a"),
                                        stderr=subprocess.STDOUT)
             if _alive_after(process, 3.0):
                 break
         else:
-            pytest.fail(f"{demo} exited at start 10 times: {(folder / 'slave.log').read_text()[-300:]}")
+            pytest.fail(f"{demo} exited at start {STARTS} times: {(folder / 'slave.log').read_text()[-300:]}")
         try:
             yield ["--a2l", str(a2l), "--xcp", TRANSPORT[demo], "--xcp-host", "127.0.0.1", "--xcp-port", str(PORT)]
         finally:
