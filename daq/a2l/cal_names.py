@@ -103,6 +103,12 @@ def _leaf(a2l: Any, node: _Node, extension: int) -> A2lCharacteristic:
         what = f"an array of {node.dims[0]}" if node.dims else "a structure, or not a TYPEDEF_CHARACTERISTIC"
         raise BadInputError(f"{node.name} in {a2l.path.name} is {what}: name one parameter, e.g. "
                             f"{(parameter_leaves(tables_of(a2l), node) or [node.name])[0]}")
+    tables = tables_of(a2l)
+    if node.typedef in tables.twice_defined:  # an invalid A2L (names are unique): read, but not silently
+        tables.twice_defined.discard(node.typedef)  # said once
+        print(f"note: {a2l.path.name} defines TYPEDEF_CHARACTERISTIC {node.typedef} more than once: the first "
+              f"is used (limits [{row[5]:g}, {row[6]:g}]) for {node.name} and every other parameter of it",
+              file=sys.stderr)
     placed = _Placed(node.address, extension, False, "axis_descr._typedef_characteristic_rid")
     return _build(a2l, node.name, row, placed)
 
@@ -171,8 +177,12 @@ def _build(a2l: Any, name: str, row: tuple, placed: _Placed) -> A2lCharacteristi
     unit = tables.units.get(unit_id) or compu.unit or ""
     layout = tables.layouts[deposit][1]
     shape = tuple(reversed(dims)) if kind != "VALUE" else ()
+    # A MAP's axes are C-like (x the outer index: XCPlite's uint8_t map[4][8] is declared x 4, y 8), but a
+    # VAL_BLK's MATRIX_DIM names x first as the fastest (XCPlite declares float m[4][8] MATRIX_DIM 8 4, as
+    # CANape reads it): ROW_DIR means x fastest there, so the two kinds read the index mode the other way round.
+    first_fastest = (layout == "COLUMN_DIR") != (kind == "VAL_BLK")
     c = A2lCharacteristic(name, kind, address, placed.extension, datatype, shape, float(lower), float(upper), str(unit),
-                          placed.read_only, compu, description or "", dims, layout == "COLUMN_DIR", axes)
+                          placed.read_only, compu, description or "", dims, first_fastest, axes)
     c.big_endian = _big_endian(tables, owner, row[10], f"{name} in {origin}")
     c.segment = segment_of(declared_segments(a2l), address, c.size)
     return c
