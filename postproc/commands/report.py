@@ -13,12 +13,16 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from coldphase.dbc_option import add_dbc_option
 from coldphase.errors import DiskFullError
 from coldphase.output_options import add_force_quiet, refuse_existing
 from postproc.cycle_options import add_cycle_options, cycle_of
 from postproc.model_options import add_model_options, model_options
+
+if TYPE_CHECKING:
+    from postproc.figure_worker import FigureDrawers
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -77,25 +81,36 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    refuse_existing([args.out / "report.html", args.out / "summary.json"], args.force)
+    from postproc.figure_worker import FigureDrawers
+
+    drawers = FigureDrawers()  # forked first: they import matplotlib while this process imports the analysis
+    try:
+        return _analyse_and_write(args, drawers)
+    finally:
+        drawers.stop()
+
+
+def _analyse_and_write(args: argparse.Namespace, drawers: FigureDrawers) -> int:
     from coldphase import dbcs
     from postproc.config import AnalysisConfig
     from postproc.pipeline import channels
     from postproc.run import analyse
     from postproc.progress import progress_bar
-    from postproc.report.html import write_html
+    from postproc.report.html import figure_names, write_html
     from postproc.report.summary import write_csvs, write_summary
 
-    refuse_existing([args.out / "report.html", args.out / "summary.json"], args.force)
     config = AnalysisConfig(engine_path=args.engine, hot_path=args.hot, ecu_path=args.ecu, cycle=cycle_of(args),
                             channel_map=channels.map_at(args.channels), dbc=dbcs.checked(args.dbc),
                             options=model_options(args))
     with progress_bar(not args.quiet) as report:
         outcome = analyse(args.run, config, progress=report, validate_against=args.validate_against)
         report("writing the report", 1.0)
+        drawers.draw(outcome, figure_names(outcome))
         try:
             args.out.mkdir(parents=True, exist_ok=True)
-            written = [write_html(outcome, args.out), write_summary(outcome, args.out),
-                       *write_csvs(outcome, args.out)]
+            written = [write_summary(outcome, args.out), *write_csvs(outcome, args.out)]
+            written.insert(0, write_html(outcome, args.out, drawers.collect()))
         except OSError as error:
             raise DiskFullError(f"cannot write the report into {args.out}: {error.strerror or error}") from None
     if not args.quiet:

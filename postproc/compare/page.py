@@ -10,7 +10,8 @@ import numpy as np
 
 from postproc.compare.result import Group
 from postproc.compare.stats import REAL, Difference
-from postproc.report.render import STYLE, img, plt, png, table
+from postproc.report.figure import plt, png
+from postproc.report.render import STYLE, img, table
 from postproc.report.labels import EFFECT_LABELS
 from postproc.results.analysis import EFFECTS
 

@@ -12,7 +12,8 @@ import numpy as np
 import pandas as pd
 
 from postproc.fleet import copert, trips
-from postproc.report.render import COLOURS, plt, png
+from postproc.report.figure import plt, png
+from postproc.report.render import COLOURS
 from postproc.batch.schema import FLEET_DISTANCES_KM
 from postproc.report.labels import EFFECT_LABELS
 from postproc.results.analysis import EFFECTS

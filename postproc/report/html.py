@@ -7,11 +7,11 @@ URIs, so the file opens offline, in any browser, years from now.
 from __future__ import annotations
 
 import datetime as _dt
+from collections.abc import Mapping
 from html import escape
 from importlib.metadata import version
 from pathlib import Path
 
-from postproc.report import plots
 from postproc.report.render import STYLE, img as _img, table as _table
 from postproc.report.validation import validation_section
 from postproc.report.residual import section as residual_section
@@ -97,7 +97,24 @@ def _phases(a: Analysis) -> str:
                                  "in the cycle's definition.</p>")
 
 
-def _per_phase(o: Outcome) -> str:
+def figure_names(o: Outcome) -> tuple[str, ...]:
+    """The figures this page shows, by the names plots.draw takes: what a process drawing them elsewhere draws."""
+    names = ["increase_over_time", "contributions_by_distance", "cold_vs_hot_inputs", "phases"]
+    names += ["per_phase"] if len(o.derived.per_phase) >= 2 else []
+    return tuple(names + (["residual"] if o.residual is not None else []))
+
+
+def _drawn(o: Outcome, given: Mapping[str, bytes] | None) -> dict[str, bytes]:
+    """Every figure of the page: those ``given`` (drawn in another process), the others drawn here."""
+    figures = dict(given or {})
+    missing = [name for name in figure_names(o) if name not in figures]
+    if missing:
+        from postproc.report import plots  # here: a page whose figures were drawn elsewhere needs no matplotlib
+        figures.update((name, plots.draw(name, o)) for name in missing)
+    return figures
+
+
+def _per_phase(o: Outcome, figures: Mapping[str, bytes]) -> str:
     """Table 1 per phase (results/distances.py's per_phase): where in the cycle the cold penalty sits."""
     if len(o.derived.per_phase) < 2:
         return ""
@@ -111,7 +128,7 @@ def _per_phase(o: Outcome) -> str:
     head = ["phase", "time [s]", "km", "cold bag [g]", "hot bag [g]", "measured [%]"]
     head += [EFFECT_LABELS[e] + " [%]" for e in EFFECTS] + ["model [%]"]
     return ("<h2>Table 1 per phase</h2>" + _table(head, rows)
-            + _img(plots.per_phase(o), "each phase's cold penalty by effect")
+            + _img(figures["per_phase"], "each phase's cold penalty by effect")
             + '<p class="note">Each phase of the cold test against the same phase of the hot repeat, in % of that '
               "phase's hot bag, with each share's interval: the cold penalty sits in the first phase, the last "
               "shows what is left.</p>")
@@ -156,9 +173,10 @@ def _calibration(a: Analysis) -> str:
             f'<p class="note">Uploaded over XCP when the recording started; the ECU ran on {page}.</p>')
 
 
-def render(o: Outcome) -> str:
+def render(o: Outcome, drawn: Mapping[str, bytes] | None = None) -> str:
+    """The page; ``drawn``: PNGs of figure_names(o) already drawn elsewhere (postproc/figure_worker.py)."""
     a = o.analysis
-    figures = {name: draw(o) for name, draw in plots.FIGURES.items()}
+    figures = _drawn(o, drawn)
     notes = "".join(f"<li>{escape(n)}</li>" for n in a.notes) or "<li>nothing to report</li>"
     files = escape(a.cold_path.name if a.cold_path == a.hot_path else f"{a.cold_path.name} + {a.hot_path.name}")
     cycle = a.cycle
@@ -180,14 +198,14 @@ points at the same time in phase; the increase is against the hot bag. The part 
 from the cold phase running at other operating points is not in the paper's model: it is its own row below the
 model total (hot map along the cold phase's points minus along the hot phase's), not added to it.</p>
 {_lacks(o)}
-{_per_phase(o)}
+{_per_phase(o, figures)}
 <h2>Increase over the cold phase (the paper's Fig. 7)</h2>
 {_img(figures["increase_over_time"], "cumulative increase per effect over time")}
 <h2>Contributions at {len(o.derived.per_distance)} driven distances (the paper's Fig. 8)</h2>
 {_img(figures["contributions_by_distance"], "stacked contributions at six distances and the share pie")}
 {_per_distance(o)}
 <p class="note">Over the first d km: each effect's extra fuel in % of the hot phase's fuel over the same stretch.</p>
-{residual_section(o)}
+{residual_section(o, figures.get("residual"))}
 {validation_section(o.validation)}
 <h2>Cold against hot: what drives each effect</h2>
 {_img(figures["cold_vs_hot_inputs"], "oil and coolant temperature, spark retard and EVO, cold and hot")}
@@ -208,7 +226,7 @@ Fuel cut-off means no fuel.</p>
 """
 
 
-def write_html(o: Outcome, out: Path) -> Path:
+def write_html(o: Outcome, out: Path, drawn: Mapping[str, bytes] | None = None) -> Path:
     path = out / REPORT_NAME
-    path.write_text(render(o), encoding="utf-8")
+    path.write_text(render(o, drawn), encoding="utf-8")
     return path

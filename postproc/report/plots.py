@@ -9,8 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from postproc import names
-from postproc.report.render import COLOURS, plt, png
+from postproc.report.figure import plt, png
+from postproc.report.render import COLOURS
 from postproc.report.labels import EFFECT_LABELS
+from postproc.report.residual_plots import residual_figure
 from postproc.results.analysis import EFFECTS, Outcome
 
 COLD, HOT = "#2d6cb5", "#c8462f"
@@ -146,3 +148,13 @@ FIGURES = {
     "cold_vs_hot_inputs": cold_vs_hot_inputs,
     "phases": phases_against_schedule,
 }  # per_phase only for a cycle of several phases (html.py)
+
+
+def draw(name: str, o: Outcome) -> bytes:
+    """One of the figures report.html shows (html.figure_names), by its name: wherever it is drawn, the same PNG."""
+    if name == "per_phase":
+        return per_phase(o)
+    if name == "residual":
+        assert o.residual is not None  # named only where the loop has a result (html.figure_names)
+        return residual_figure(o.residual)
+    return FIGURES[name](o)

@@ -1,25 +1,15 @@
-"""What every page draws with: the figures' backend and PNG export, the colours, the style, tables and images.
+"""What every page renders with: the colours, the style, tables and inlined images.
 
 The report, its residual section and the fleet page all render through this module, so a
-figure or a table looks the same on every page and matplotlib's backend is chosen once
-(Agg: no display needed, a PNG per figure).
+figure or a table looks the same on every page; the figures' backend and PNG export are in
+figure.py, so writing a page's text imports no matplotlib.
 """
 
 from __future__ import annotations
 
 import base64
-import io
 from html import escape
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  # after use("Agg"): pyplot's backend is chosen when it loads
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402  # (as above)
-from matplotlib.transforms import Bbox  # noqa: E402  # (as above)
-
-DPI = 110
-PNG_LEVEL = 1  # zlib's fastest: 0.06 s less over a report's figures (of 0.18 s at 6), 7 % more bytes, same pixels
 COLOURS = {"lubricant": "#c7843b", "catalyst_ignition": "#b8433a", "catalyst_evvt": "#e39a8f",
            "engine_hardware": "#4f7bb0"}  # one colour per effect of the paper's model, on every page
 
@@ -41,24 +31,6 @@ ul.quality li { margin: 0.15em 0; }
 @media print { body { max-width: none; margin: 0; } table, img, .key { break-inside: avoid; }
                h2 { break-after: avoid; } }
 """
-
-
-def png(figure: plt.Figure) -> bytes:
-    """The figure as PNG bytes, cropped to what it draws, closed (a report draws many and keeps none).
-
-    ``bbox_inches="tight"`` would draw the figure once without output to find the crop and then again into the
-    PNG; the crop comes from the artists' extents at the PNG's dpi as well, so it is measured without that first
-    draw (the same box, the same pixels) and the figure is drawn once."""
-    canvas = figure.canvas
-    assert isinstance(canvas, FigureCanvasAgg)  # pyplot's canvas on the Agg backend chosen above
-    figure.set_dpi(DPI)
-    crop: Bbox | str = "tight"  # a layout engine places the axes in a draw, so that first draw is needed
-    if figure.get_layout_engine() is None:  # every figure here: tight_layout() ran once, by hand, if at all
-        crop = figure.get_tightbbox(canvas.get_renderer()).padded(matplotlib.rcParams["savefig.pad_inches"])
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches=crop, pil_kwargs={"compress_level": PNG_LEVEL})
-    plt.close(figure)
-    return buffer.getvalue()
 
 
 def img(png: bytes, alt: str) -> str:

@@ -12,7 +12,6 @@ from html import escape
 from typing import Any
 
 from postproc.report.render import table as _table
-from postproc.report.residual_plots import residual_figure
 from postproc.residual.result import ResidualResult
 from postproc.report.labels import row_label
 from postproc.results.analysis import Outcome
@@ -66,13 +65,16 @@ def _table1(o: Outcome, r: ResidualResult) -> str:
     return "<h3>Table 1 with the effects the loop added</h3>" + _table(head, rows, classes)
 
 
-def section(o: Outcome) -> str:
-    """The report's residual section, an <h2> and what follows it."""
+def section(o: Outcome, figure: bytes | None = None) -> str:
+    """The report's residual section, an <h2> and what follows it; ``figure`` its PNG where already drawn."""
     r = o.residual
     head = "<h2>Residual: what the paper's model leaves, and what explains it</h2>"
     if r is None:
         return f'{head}<p class="note">No residual: {escape(str(o.residual_error))}.</p>'
-    png = base64.b64encode(residual_figure(r)).decode()
+    if figure is None:
+        from postproc.report.residual_plots import residual_figure  # here: only where not drawn elsewhere
+        figure = residual_figure(r)
+    png = base64.b64encode(figure).decode()
     op_pct = f"{r.operating_points_pct:+.2f}"
     shape = "".join(f"<li>{escape(s)}</li>" for s in r.shape)
     verdict = (f"<p><b>The residual is not explained.</b></p><ul>{shape}</ul>" if r.unexplained else

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from postproc.report.render import plt, png
+from postproc.report.figure import plt, png
 from postproc.residual.result import ResidualResult
 
 BEFORE, AFTER, SHIFT = "#9a9a9a", "#1b1b1b", "#7fa6c9"
