@@ -1,37 +1,83 @@
 """``postproc report`` as its console script runs it: a report of an .mcap run imports python-can without its MF4
-logger, so no asammdf, and writes the same bytes as a report in a process that has asammdf loaded; the cyclic
-garbage collector the command pauses is running again for its caller."""
+logger, so no asammdf, and the report process itself no matplotlib (its figures are drawn by two forked processes,
+postproc/figure_worker.py); it writes the same bytes as a report in a process that has asammdf loaded, and the same
+figures when its drawers die and it draws them itself; the cyclic garbage collector the command pauses is running
+again for its caller."""
 
 from __future__ import annotations
 
+import base64
 import gc
+import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.helpers.paths import REPO
 
 OUTPUTS = ("summary.json", "cold_phase.csv", "hot_phase.csv", "effects.csv", "phases.csv")
+FIGURES = ("increase_over_time", "contributions_by_distance", "cold_vs_hot_inputs", "phases", "residual")
+
+
+def _pngs(report: Path) -> list[bytes]:
+    return [base64.b64decode(m) for m in re.findall(r'src="data:image/png;base64,([^"]*)"', report.read_text())]
+
+
+@pytest.fixture(scope="module")
+def light(ftp_runs: dict[float, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The report of the console script's process, which prints what it imported."""
+    out = tmp_path_factory.mktemp("light") / "report"
+    script = ("import gc, sys; from postproc.cli import main; code = main(); "
+              "print(sorted(m for m in ('asammdf', 'can', 'matplotlib', 'pandas') if sys.modules.get(m)), "
+              "gc.isenabled()); sys.exit(code)")
+    done = subprocess.run([sys.executable, "-c", script, "report", str(ftp_runs[25.0]), "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, timeout=180, cwd=REPO)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "['can', 'pandas'] True"  # no asammdf, no matplotlib in the report's process
+    assert done.stderr == ""  # --quiet: nor from its drawers
+    return out
 
 
 def test_a_report_of_an_mcap_run_imports_no_asammdf_and_writes_the_same_bytes(ftp_runs: dict[float, Path],
-                                                                               tmp_path: Path):
-    run = ftp_runs[25.0]
-    light, heavy = tmp_path / "light", tmp_path / "heavy"
-    script = ("import gc, sys; from postproc.cli import main; code = main(); "
-              "print(sorted(m for m in ('asammdf', 'can', 'pandas') if sys.modules.get(m)), gc.isenabled()); "
-              "sys.exit(code)")
-    done = subprocess.run([sys.executable, "-c", script, "report", str(run), "--out", str(light), "--quiet"],
-                          capture_output=True, text=True, timeout=180, cwd=REPO)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "['can', 'pandas'] True"
-
+                                                                               light: Path, tmp_path: Path):
+    heavy = tmp_path / "heavy"
     import asammdf  # noqa: F401  # the heavy process: this one, with python-can's MF4 logger possible
     from postproc.cli import main
 
     assert gc.isenabled()
-    assert main(["report", str(run), "--out", str(heavy), "--quiet"]) == 0
+    assert main(["report", str(ftp_runs[25.0]), "--out", str(heavy), "--quiet"]) == 0
     assert gc.isenabled()
     for name in OUTPUTS:
         assert (light / name).read_bytes() == (heavy / name).read_bytes(), name
     assert (light / "report.html").stat().st_size > 300_000  # its figures inlined
+    assert _pngs(light / "report.html") == _pngs(heavy / "report.html")
+
+
+def test_drawers_that_die_leave_the_report_whole_with_the_same_figures(ftp_runs: dict[float, Path], light: Path,
+                                                                      tmp_path: Path,
+                                                                      monkeypatch: pytest.MonkeyPatch):
+    from postproc import figure_worker
+    from postproc.cli import main
+    from postproc.report import plots
+
+    def dies(inbox: object, outbox: object) -> None:  # each forked drawer, before it draws anything
+        os._exit(9)
+
+    drawn_here: list[str] = []
+    draw = plots.draw
+
+    def counted(name: str, o: object) -> bytes:
+        drawn_here.append(name)
+        return draw(name, o)  # type: ignore[arg-type]  # the Outcome, passed through
+
+    monkeypatch.setattr(figure_worker, "_serve", dies)
+    monkeypatch.setattr(plots, "draw", counted)
+    out = tmp_path / "fallback"
+    assert main(["report", str(ftp_runs[25.0]), "--out", str(out), "--quiet"]) == 0
+    assert sorted(drawn_here) == sorted(FIGURES)  # every figure drawn in this process
+    for name in OUTPUTS:
+        assert (light / name).read_bytes() == (out / name).read_bytes(), name
+    assert _pngs(light / "report.html") == _pngs(out / "report.html")  # the drawers' PNGs, byte for byte
