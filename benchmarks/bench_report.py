@@ -4,8 +4,9 @@
    ~605k frames and ~190k ECU samples), R times each for this tree ("after") and for a
    copy of an earlier commit's tree ("before", `git archive REF`, run with PYTHONPATH),
    alternating: the median wall time (Python's start-up and imports included) and the
-   children's CPU, their ratio, and whether both wrote the same summary.json and CSVs
-   (paths aside).
+   children's CPU (the report's two figure drawers included: it reaps them), their ratio, and
+   whether both wrote the same summary.json and CSVs (paths aside). With ``--busy N``, N
+   processes spinning on the CPU beside it the whole time: the report on a loaded machine.
 2. In process, with user CPU seconds of this process (best of R, so other jobs on the
    machine do not count; see ``_user_s``): ``analyse()`` on recordings of 1, 4 and 16 FTP-75s back to
    back (the first cold phase and the last hot phase are analysed, the whole file is
@@ -23,14 +24,17 @@ cost per hour of recording at 16 x within 1.5 x of 1 x (issue 3; the 1 x file st
 runs from the CPU's cache; quadratic growth would be 16 x). The machine may be shared: the
 medians of alternating runs, and the CPU beside the wall time, say how far that counts.
 
-    python benchmarks/bench_report.py [--before REF] [--runs 5] [--scales 1,4,16] [--repeat R] [--parts N [--callgrind]]
+    python benchmarks/bench_report.py [--before REF] [--runs 5] [--busy N] [--scales 1,4,16] [--repeat R]
+                                      [--parts N [--callgrind]]
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import base64
 import os
+import re
 import resource
 import statistics
 import subprocess
@@ -141,15 +145,33 @@ def same_outputs(a: Path, b: Path, b_tree: Path | None) -> bool:
     return text(a, None) == text(b, b_tree)
 
 
-def before_and_after(run: Path, tmp: Path, ref: str, runs: int) -> tuple[float, bool]:
+def busy(n: int) -> list[subprocess.Popen]:
+    """``n`` processes spinning on the CPU (at the report's priority): the machine loaded by others' jobs."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
+def inlined_pngs(report: Path) -> list[bytes]:
+    """The figures report.html inlines, as PNG bytes, in the page's order."""
+    return [base64.b64decode(m) for m in re.findall(r'src="data:image/png;base64,([^"]*)"', report.read_text())]
+
+
+def before_and_after(run: Path, tmp: Path, ref: str, runs: int, load: int = 0) -> tuple[float, bool]:
     """Both trees' medians, side by side; the after median and whether both wrote the same numbers."""
     base = tree_of(ref, tmp / "before-tree")
     trees = {"after": None} if base is None else {"before": base, "after": None}
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in trees}
-    for k in range(runs):
-        for name, tree in trees.items():  # a folder of its own each time: no report is written over another
-            out = tmp / name if k == 0 else tmp / f"{name}-{k}"
-            times[name].append(report_subprocess(run, out, tree))
+    spinners = busy(load)
+    try:
+        for k in range(runs):
+            for name, tree in trees.items():  # a folder of its own each time: no report is written over another
+                out = tmp / name if k == 0 else tmp / f"{name}-{k}"
+                times[name].append(report_subprocess(run, out, tree))
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
+    if load:
+        print(f"  with {load} process(es) spinning on the CPU beside each report")
     medians = {name: (statistics.median(w for w, _ in t), statistics.median(c for _, c in t))
                for name, t in times.items()}
     for name, (wall, cpu) in medians.items():
@@ -159,9 +181,11 @@ def before_and_after(run: Path, tmp: Path, ref: str, runs: int) -> tuple[float, 
     same = True
     if base is not None:
         same = same_outputs(tmp / "after", tmp / "before", base)
+        pngs = [inlined_pngs(tmp / name / "report.html") for name in ("after", "before")]
         print(f"  after / before: {medians['after'][0] / medians['before'][0]:.2f} wall, "
               f"{medians['after'][1] / medians['before'][1]:.2f} CPU; summary.json and CSVs "
-              f"{'the same' if same else 'DIFFERENT'}")
+              f"{'the same' if same else 'DIFFERENT'}; the {len(pngs[0])} figures' PNGs "
+              f"{'the same bytes' if pngs[0] == pngs[1] else 'DIFFERENT'}")
     else:
         print(f"  no '{ref}' to compare with (not a git checkout?): after only")
     print(f"  target: median wall < {TARGET_REPORT_S:g} s")
@@ -230,6 +254,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", default="main", metavar="REF", help="the commit to compare with (git archive)")
     parser.add_argument("--runs", type=int, default=5, help="whole-process reports of each tree")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="N processes spinning on the CPU during the whole-process reports (a loaded machine)")
     parser.add_argument("--scales", default="1,4,16")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--parts", type=int, default=0, metavar="N",
@@ -241,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         source = write_run(simulate(SimConfig(ambient_degc=25.0, seed=1)), tmp / "ftp75.mcap")[0]
-        wall, same = before_and_after(source, tmp, args.before, args.runs)
+        wall, same = before_and_after(source, tmp, args.before, args.runs, args.busy)
         if args.parts:
             parts(source, tmp, args.before, args.parts, args.callgrind)
         hours = (read_run(source).frames.timestamp_ns[-1] - read_run(source).frames.timestamp_ns[0]) / 3.6e12

@@ -1,11 +1,12 @@
 """The report's figures drawn on the machine's other core while the report process reads and analyses the run.
 
 Why: a report's figures are ~45 % of its CPU (matplotlib laying out and rasterising text), its matplotlib import
-~10 % more, and neither needs anything of the analysis but its result. So right at the start the report forks
-one process, which imports matplotlib and what the result's types are made of while the report imports the
-rest and analyses; that process forks a second once its imports are done (sharing them), and when the Outcome
-comes (pickled over a pipe) the two draw half of the figures each while the report writes summary.json and the
-CSVs. Forked, not spawned: a spawned process would import Python and numpy again (multiprocessing's 'spawn').
+~10 % more, and neither needs anything of the analysis but its result. So once the report has imported what the
+result's types are made of, it forks one process, which imports matplotlib while the report reads and analyses;
+that process forks a second once its imports are done (sharing them). The facts and what follows from them come
+(pickled over a pipe) before the residual loop runs, and the two drawers draw their figures (all but the
+residual one) while it runs; then the loop's result, and the residual figure is drawn while the report writes
+summary.json and the CSVs. Forked, not spawned: a spawned process would import Python and numpy again.
 
 Whatever goes wrong here costs only time: a drawer that dies, an Outcome that does not pickle, or no fork on
 this system, and the report draws what is missing itself (html.write_html), the same PNGs. A drawer never
@@ -19,36 +20,41 @@ import os
 import pickle
 import signal
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, Pipe
 from typing import Any
 
 from postproc.residual.candidates import LIBRARY, Candidate
-from postproc.results.analysis import Outcome
+from postproc.results.analysis import Analysis, Derived, Outcome
 
 # What each figure costs to draw (CPU s, measured on the demo's FTP-75), to give the two drawers equal halves.
 COST_S = {"increase_over_time": 0.21, "contributions_by_distance": 0.25, "cold_vs_hot_inputs": 0.50,
           "phases": 0.32, "per_phase": 0.20, "residual": 0.65}
+LATE = "residual"  # the one figure of the residual loop's result: every other one is drawn while the loop runs
 WAIT_S = 300.0  # a drawer's figures later than this: drawn here (no drawer takes a tenth of it)
+NamedFigures = Callable[[Outcome], Sequence[str]]
 
 
 @dataclass
 class _Lane:
-    """One drawer as the report sees it: the pipe the Outcome goes down and the one its PNGs come back on."""
+    """One drawer as the report sees it: the pipe its work goes down and the one its PNGs come back on."""
 
-    outbox: Connection  # report -> drawer
-    inbox: Connection  # drawer -> report
+    outbox: Connection  # report -> drawer: (pickled part of the Outcome, figure names, last?) messages
+    inbox: Connection  # drawer -> report: one pickled {name: PNG}
+    names: tuple[str, ...] = ()  # what it has been asked to draw
+    late: tuple[str, ...] = ()  # what it will be asked to draw once the loop's result is there
 
 
 class FigureDrawers:
-    """Two forked drawers; ``draw`` hands them the Outcome, ``collect`` takes their PNGs (what they have)."""
+    """Two forked drawers: ``early`` hands them the facts and what follows from them (the figures of those are
+    drawn while the residual loop runs), ``draw`` the whole Outcome, ``collect`` takes their PNGs."""
 
     def __init__(self) -> None:
         self.lanes: list[_Lane] = []
         self.pids: list[int] = []
-        self.names: list[tuple[str, ...]] = []
         self._sender: threading.Thread | None = None
+        self._facts_sent = False
         self._fork()
 
     def _fork(self) -> None:
@@ -67,26 +73,48 @@ class FigureDrawers:
             back[1].close()
             self.lanes.append(_Lane(to[1], back[0]))
 
-    def draw(self, outcome: Outcome, names: Sequence[str]) -> None:
-        """Sends the Outcome to both drawers (a thread writes it: a pipe holds 64 kB, the Outcome ~7 MB)."""
+    def early(self, analysis: Analysis, derived: Derived, named: NamedFigures) -> None:
+        """Sends the facts and what follows from them, with the names of their figures (``named`` of an Outcome
+        without the loop's result), and keeps the residual figure for the less loaded drawer."""
         if not self.lanes:
             return
+        names = named(Outcome(analysis=analysis, derived=derived, residual=None, residual_error="not yet",
+                              loop_table=()))
+        halves = _halves([*names, LATE])
+        for lane, half in zip(self.lanes, halves):
+            lane.names = tuple(n for n in half if n != LATE)
+            lane.late = tuple(n for n in half if n == LATE)
+        self._send(("facts", analysis, derived), [(lane.names, False) for lane in self.lanes])
+        self._facts_sent = True
+
+    def draw(self, outcome: Outcome, names: Sequence[str]) -> None:
+        """Sends the whole Outcome (or, after ``early``, the loop's result) with what is left of ``names``."""
+        if not self.lanes:
+            return
+        if self._facts_sent:  # only the loop's result is new: each drawer has the facts
+            asked = {n for lane in self.lanes for n in (*lane.names, *lane.late)}
+            left = [tuple(n for n in lane.late if n in names) for lane in self.lanes]
+            left[0] += tuple(n for n in names if n not in asked)
+            part: tuple[Any, ...] = ("rest", outcome.residual, outcome.residual_error, outcome.loop_table,
+                                     outcome.validation)
+        else:
+            left = _halves(names)
+            part = ("outcome", outcome)
+        for lane, half in zip(self.lanes, left):
+            lane.names += half
+        self._send(part, [(half, True) for half in left])
+
+    def _send(self, part: tuple[Any, ...], work: list[tuple[tuple[str, ...], bool]]) -> None:
+        """Pickles ``part`` once and sends it with each lane's work, from a thread (a pipe holds 64 kB, the
+        facts ~7 MB), after what was sent before; a part that does not pickle ends the drawers."""
         try:
-            payload = _dumps(outcome)
-        except Exception:  # an Outcome that does not pickle (a new field's type): drawn here, the same figures
+            payload = _dumps(part)
+        except Exception:  # a new field's type that does not pickle: the report draws, the same figures
             self.stop()
             return
-        self.names = _halves(names)
-        messages = [pickle.dumps((payload, half)) for half in self.names]
-        self._sender = threading.Thread(target=self._send, args=(messages,), daemon=True)
+        messages = [pickle.dumps((payload, names, last)) for names, last in work]
+        self._sender = threading.Thread(target=_send_after, args=(self._sender, self.lanes, messages), daemon=True)
         self._sender.start()
-
-    def _send(self, messages: list[bytes]) -> None:
-        for lane, message in zip(self.lanes, messages):
-            try:
-                lane.outbox.send_bytes(message)
-            except OSError:  # that drawer is gone: its figures are drawn in the report
-                pass
 
     def collect(self, wait_s: float = WAIT_S) -> dict[str, bytes]:
         """The PNGs both drawers sent, by figure name; a drawer that died or did not answer gave none."""
@@ -117,6 +145,16 @@ class FigureDrawers:
             except (ChildProcessError, ProcessLookupError):
                 pass
         self.pids = []
+
+
+def _send_after(before: threading.Thread | None, lanes: list[_Lane], messages: list[bytes]) -> None:
+    if before is not None:
+        before.join()
+    for lane, message in zip(lanes, messages):
+        try:
+            lane.outbox.send_bytes(message)
+        except OSError:  # that drawer is gone (or the report closed the pipe): its figures are drawn in the report
+            pass
 
 
 def _halves(names: Sequence[str]) -> list[tuple[str, ...]]:
@@ -154,15 +192,29 @@ def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
 
 
 def _serve(inbox: Connection, outbox: Connection) -> None:
-    """One drawer's work: the Outcome and the names it draws in, their PNGs out."""
+    """One drawer's work: parts of the Outcome and the names to draw with them in, all their PNGs out at the end."""
     from postproc.report import plots
 
-    try:
-        payload, names = pickle.loads(inbox.recv_bytes())
-    except EOFError:  # the report ended without an Outcome (an error, or nothing to draw)
-        return
-    outcome = _loads(payload)
-    outbox.send_bytes(pickle.dumps({name: plots.draw(name, outcome) for name in names}))
+    drawn: dict[str, bytes] = {}
+    facts: tuple[Analysis, Derived] | None = None
+    last = False
+    while not last:
+        try:
+            payload, names, last = pickle.loads(inbox.recv_bytes())
+        except EOFError:  # the report ended without an Outcome (an error, or nothing to draw)
+            return
+        part = _loads(payload)
+        if part[0] == "facts":
+            facts = part[1], part[2]
+            outcome = Outcome(analysis=part[1], derived=part[2], residual=None, residual_error="not yet",
+                              loop_table=())
+        elif part[0] == "rest" and facts is not None:
+            outcome = Outcome(analysis=facts[0], derived=facts[1], residual=part[1], residual_error=part[2],
+                              loop_table=part[3], validation=part[4])
+        else:
+            outcome = part[1]
+        drawn.update((name, plots.draw(name, outcome)) for name in names)
+    outbox.send_bytes(pickle.dumps(drawn))
 
 
 class _Pickler(pickle.Pickler):
@@ -177,11 +229,11 @@ class _Unpickler(pickle.Unpickler):
         return next(c for c in LIBRARY if c.name == pid)
 
 
-def _dumps(outcome: Outcome) -> bytes:
+def _dumps(part: tuple[Any, ...]) -> bytes:
     buffer = io.BytesIO()
-    _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(outcome)
+    _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(part)
     return buffer.getvalue()
 
 
-def _loads(payload: bytes) -> Outcome:
+def _loads(payload: bytes) -> tuple[Any, ...]:
     return _Unpickler(io.BytesIO(payload)).load()

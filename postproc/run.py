@@ -47,7 +47,7 @@ from postproc.residual.facts import LoopFacts
 from postproc.residual.loop import close_loop
 from postproc.residual.result import ResidualResult
 from postproc.residual.thresholds import LoopOptions
-from postproc.results.analysis import Analysis, Outcome
+from postproc.results.analysis import Analysis, Derived, Outcome
 from postproc.results.derive import derive, loop_facts, outcome
 from postproc.results.intervals import sampling_halfwidth_g, scenario_curves
 from postproc.results.quality import model_notes
@@ -97,10 +97,13 @@ def _naming_file(path: Path) -> Iterator[None]:
 
 
 def analyse(run_path: str | Path, config: AnalysisConfig = AnalysisConfig(),
-            progress: Progress | None = None, *, validate_against: Path | None = None) -> Outcome:
+            progress: Progress | None = None, *, validate_against: Path | None = None,
+            derived: Callable[[Analysis, Derived], None] | None = None) -> Outcome:
     """The paper's cold-phase analysis of one recording with its hot repeat (FTP-75: phase 1 against
     phase 3), or of a cold and a separate hot file, as ``config`` asks (postproc/config.py);
-    ``validate_against`` the same test recorded with catalyst heating off (postproc/validate.py)."""
+    ``validate_against`` the same test recorded with catalyst heating off (postproc/validate.py);
+    ``derived`` is given the facts and what follows from them before the residual loop runs (the report's
+    figures of them are drawn meanwhile, postproc/figure_worker.py)."""
     report = progress or silent
     cold_path = Path(run_path)
     engine = load_engine(config.engine_path)
@@ -115,12 +118,15 @@ def analyse(run_path: str | Path, config: AnalysisConfig = AnalysisConfig(),
     inputs = _inputs(phases, engine, bags)
     modelled = _models(phases, inputs, engine, config.options)
     analysis = _analysis(phases, inputs, modelled, bags)
-    return _outcome(analysis, config.loop, validate_against, report)
+    return _outcome(analysis, config.loop, validate_against, report, derived)
 
 
-def _outcome(analysis: Analysis, loop: LoopOptions, validate_against: Path | None, report: Progress) -> Outcome:
+def _outcome(analysis: Analysis, loop: LoopOptions, validate_against: Path | None, report: Progress,
+             early: Callable[[Analysis, Derived], None] | None) -> Outcome:
     """The one Outcome: the facts, what follows from them, the residual loop's result, the validation."""
     derived = derive(analysis)
+    if early is not None:
+        early(analysis, derived)
     report("closing the loop", 0.95)
     residual = residual_or_error(loop_facts(analysis, derived), loop)
     validation = None

@@ -104,7 +104,8 @@ def _analyse_and_write(args: argparse.Namespace, drawers: FigureDrawers) -> int:
                             channel_map=channels.map_at(args.channels), dbc=dbcs.checked(args.dbc),
                             options=model_options(args))
     with progress_bar(not args.quiet) as report:
-        outcome = analyse(args.run, config, progress=report, validate_against=args.validate_against)
+        outcome = analyse(args.run, config, progress=report, validate_against=args.validate_against,
+                          derived=lambda facts, derived: drawers.early(facts, derived, figure_names))
         report("writing the report", 1.0)
         drawers.draw(outcome, figure_names(outcome))
         try:
