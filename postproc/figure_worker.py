@@ -174,7 +174,6 @@ def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the report's to handle: it ends the drawers
         from postproc.report import plots  # noqa: F401  # matplotlib and the figures, while the report analyses
-        import postproc.run  # noqa: F401  # what the Outcome's types are made of: unpickled without imports
         second = os.fork()
         lane = lanes[0] if second else lanes[1]
         for other in lanes:
