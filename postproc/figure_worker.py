@@ -28,9 +28,10 @@ from typing import Any
 from postproc.residual.candidates import LIBRARY, Candidate
 from postproc.results.analysis import Analysis, Derived, Outcome
 
-# What each figure costs to draw (CPU s, measured on the demo's FTP-75), to give the two drawers equal halves.
-COST_S = {"increase_over_time": 0.21, "contributions_by_distance": 0.25, "cold_vs_hot_inputs": 0.50,
-          "phases": 0.32, "per_phase": 0.20, "residual": 0.65}
+# What each figure costs to draw, G instructions on the demo's FTP-75 (bench_report.py --parts 1 --callgrind;
+# per_phase, of a WLTC, estimated), to give the two drawers equal halves.
+COST = {"increase_over_time": 0.87, "contributions_by_distance": 0.92, "cold_vs_hot_inputs": 1.79, "phases": 1.10,
+        "per_phase": 0.9, "residual": 2.15}
 LATE = "residual"  # the one figure of the residual loop's result: every other one is drawn while the loop runs
 WAIT_S = 300.0  # a drawer's figures later than this: drawn here (no drawer takes a tenth of it)
 NamedFigures = Callable[[Outcome], Sequence[str]]
@@ -158,14 +159,12 @@ def _send_after(before: threading.Thread | None, lanes: list[_Lane], messages: l
 
 
 def _halves(names: Sequence[str]) -> list[tuple[str, ...]]:
-    """The figures in two sets of about equal cost, the dearest first (a greedy split is enough for six)."""
-    halves: list[list[str]] = [[], []]
-    costs = [0.0, 0.0]
-    for name in sorted(names, key=lambda n: -COST_S.get(n, 0.3)):
-        k = costs.index(min(costs))
-        halves[k].append(name)
-        costs[k] += COST_S.get(name, 0.3)
-    return [tuple(h) for h in halves]
+    """The figures in two sets of about equal cost: of every split (at most 2^6), the one whose dearer half costs
+    least (a greedy split put the inputs, phases and Fig. 7 against the residual and Fig. 8: 3.8 against 3.1)."""
+    cost = [COST.get(n, 1.0) for n in names]
+    best = min(range(2 ** len(names)), key=lambda mask: max(
+        sum(c for k, c in enumerate(cost) if mask >> k & 1), sum(c for k, c in enumerate(cost) if not mask >> k & 1)))
+    return [tuple(n for k, n in enumerate(names) if best >> k & 1 == side) for side in (1, 0)]
 
 
 def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
