@@ -7,6 +7,9 @@
    children's CPU (the report's two figure drawers included: it reaps them), their ratio, and
    whether both wrote the same summary.json and CSVs (paths aside). With ``--busy N``, N
    processes spinning on the CPU beside it the whole time: the report on a loaded machine.
+   The report forks its figure drawers only where a core is idle when it starts
+   (postproc/figure_worker.py); COLDPHASE_FIGURE_DRAWERS=always or never in the environment
+   decides for it.
 2. In process, with user CPU seconds of this process (best of R, so other jobs on the
    machine do not count; see ``_user_s``): ``analyse()`` on recordings of 1, 4 and 16 FTP-75s back to
    back (the first cold phase and the last hot phase are analysed, the whole file is
@@ -146,8 +149,9 @@ def same_outputs(a: Path, b: Path, b_tree: Path | None) -> bool:
 
 
 def busy(n: int) -> list[subprocess.Popen]:
-    """``n`` processes spinning on the CPU (at the report's priority): the machine loaded by others' jobs."""
-    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+    """``n`` processes spinning on the CPU (at the report's priority): the machine loaded by others' jobs, each in a
+    session of its own (Linux's autogroup shares the CPU between sessions, as between other users' jobs)."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"], start_new_session=True) for _ in range(n)]
 
 
 def inlined_pngs(report: Path) -> list[bytes]:

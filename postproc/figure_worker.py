@@ -8,9 +8,11 @@ that process forks a second once its imports are done (sharing them). The facts 
 residual one) while it runs; then the loop's result, and the residual figure is drawn while the report writes
 summary.json and the CSVs. Forked, not spawned: a spawned process would import Python and numpy again.
 
-Whatever goes wrong here costs only time: a drawer that dies, an Outcome that does not pickle, or no fork on
-this system, and the report draws what is missing itself (html.write_html), the same PNGs. A drawer never
-writes to the terminal: it ends by ``os._exit`` (no atexit handlers, no flush of buffers it inherited).
+Only where a core is idle when the report starts (_worth_forking): beside other sessions' work the drawers win
+nothing and cost CPU. Whatever goes wrong here costs only time: a drawer that dies, an Outcome that does not
+pickle, or no fork on this system, and the report draws what is missing itself (html.write_html), the same
+PNGs. A drawer never writes to the terminal: it ends by ``os._exit`` (no atexit handlers, no flush of buffers it
+inherited).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, Pipe
+from pathlib import Path
 from typing import Any
 
 from postproc.residual.candidates import LIBRARY, Candidate
@@ -33,6 +36,7 @@ from postproc.results.analysis import Analysis, Derived, Outcome
 COST = {"increase_over_time": 0.87, "contributions_by_distance": 0.92, "cold_vs_hot_inputs": 1.79, "phases": 1.10,
         "per_phase": 0.9, "residual": 2.15}
 LATE = "residual"  # the one figure of the residual loop's result: every other one is drawn while the loop runs
+WHEN_VARIABLE = "COLDPHASE_FIGURE_DRAWERS"  # idle (default), always, never: see _worth_forking
 WAIT_S = 300.0  # a drawer's figures later than this: drawn here (no drawer takes a tenth of it)
 NamedFigures = Callable[[Outcome], Sequence[str]]
 
@@ -59,7 +63,7 @@ class FigureDrawers:
         self._fork()
 
     def _fork(self) -> None:
-        if not hasattr(os, "fork"):
+        if not hasattr(os, "fork") or not _worth_forking(os.environ.get(WHEN_VARIABLE, "idle")):
             return
         ends = [(Pipe(duplex=False), Pipe(duplex=False)) for _ in range(2)]  # (to drawer, from drawer) a lane
         pid = os.fork()
@@ -156,6 +160,22 @@ def _send_after(before: threading.Thread | None, lanes: list[_Lane], messages: l
             lane.outbox.send_bytes(message)
         except OSError:  # that drawer is gone (or the report closed the pipe): its figures are drawn in the report
             pass
+
+
+def _worth_forking(when: str) -> bool:
+    """``idle`` (the default): only where a core has nothing runnable right now, by /proc/loadavg's count of
+    runnable tasks (this process among them). Linux shares the CPU between sessions (autogroup), so beside another
+    session's work the drawers get no more CPU than the report alone would, and forking costs ~15 % more CPU
+    (copied pages, two processes' caches): under load the report draws its figures itself, as before.
+    ``always``/``never`` (COLDPHASE_FIGURE_DRAWERS) for the tests and the benchmark."""
+    if when in ("always", "never"):
+        return when == "always"
+    try:
+        runnable = int(Path("/proc/loadavg").read_text().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):  # no /proc: a core may be free, and a drawer costs only time
+        return True
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return runnable - 1 < cores - 1
 
 
 def _halves(names: Sequence[str]) -> list[tuple[str, ...]]:

@@ -1,7 +1,7 @@
 """``postproc report`` as its console script runs it: a report of an .mcap run imports python-can without its MF4
 logger, so no asammdf, and the report process itself no matplotlib (its figures are drawn by two forked processes,
-postproc/figure_worker.py); it writes the same bytes as a report in a process that has asammdf loaded, and the same
-figures when its drawers die and it draws them itself; the cyclic garbage collector the command pauses is running
+postproc/figure_worker.py); it writes the same bytes as a report in a process that has asammdf loaded and draws its
+figures itself, and the same when its drawers die; the cyclic garbage collector the command pauses is running
 again for its caller."""
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import pytest
 from tests.helpers.paths import REPO
 
 OUTPUTS = ("summary.json", "cold_phase.csv", "hot_phase.csv", "effects.csv", "phases.csv")
+DRAWERS = {"COLDPHASE_FIGURE_DRAWERS": "always"}  # forked even on a loaded machine (by default only where idle)
 FIGURES = ("increase_over_time", "contributions_by_distance", "cold_vs_hot_inputs", "phases", "residual")
 
 
@@ -34,7 +35,7 @@ def light(ftp_runs: dict[float, Path], tmp_path_factory: pytest.TempPathFactory)
               "print(sorted(m for m in ('asammdf', 'can', 'matplotlib', 'pandas') if sys.modules.get(m)), "
               "gc.isenabled()); sys.exit(code)")
     done = subprocess.run([sys.executable, "-c", script, "report", str(ftp_runs[25.0]), "--out", str(out), "--quiet"],
-                          capture_output=True, text=True, timeout=180, cwd=REPO)
+                          capture_output=True, text=True, timeout=180, cwd=REPO, env=os.environ | DRAWERS)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "['can', 'pandas'] True"  # no asammdf, no matplotlib in the report's process
     assert done.stderr == ""  # --quiet: nor from its drawers
@@ -42,8 +43,10 @@ def light(ftp_runs: dict[float, Path], tmp_path_factory: pytest.TempPathFactory)
 
 
 def test_a_report_of_an_mcap_run_imports_no_asammdf_and_writes_the_same_bytes(ftp_runs: dict[float, Path],
-                                                                               light: Path, tmp_path: Path):
+                                                                               light: Path, tmp_path: Path,
+                                                                               monkeypatch: pytest.MonkeyPatch):
     heavy = tmp_path / "heavy"
+    monkeypatch.setenv("COLDPHASE_FIGURE_DRAWERS", "never")  # the figures drawn in this process: the same bytes
     import asammdf  # noqa: F401  # the heavy process: this one, with python-can's MF4 logger possible
     from postproc.cli import main
 
@@ -73,6 +76,7 @@ def test_drawers_that_die_leave_the_report_whole_with_the_same_figures(ftp_runs:
         drawn_here.append(name)
         return draw(name, o)  # type: ignore[arg-type]  # the Outcome, passed through
 
+    monkeypatch.setenv("COLDPHASE_FIGURE_DRAWERS", "always")
     monkeypatch.setattr(figure_worker, "_serve", dies)
     monkeypatch.setattr(plots, "draw", counted)
     out = tmp_path / "fallback"
@@ -81,3 +85,14 @@ def test_drawers_that_die_leave_the_report_whole_with_the_same_figures(ftp_runs:
     for name in OUTPUTS:
         assert (light / name).read_bytes() == (out / name).read_bytes(), name
     assert _pngs(light / "report.html") == _pngs(out / "report.html")  # the drawers' PNGs, byte for byte
+
+
+def test_drawers_are_forked_as_asked_and_not_at_all_when_told_not_to(monkeypatch: pytest.MonkeyPatch):
+    from postproc import figure_worker
+
+    for when, forked in (("never", False), ("always", True)):
+        monkeypatch.setenv("COLDPHASE_FIGURE_DRAWERS", when)
+        drawers = figure_worker.FigureDrawers()
+        assert (len(drawers.pids), len(drawers.lanes)) == ((1, 2) if forked else (0, 0))
+        drawers.stop()  # a report that ends before its Outcome: the drawer killed and reaped
+        assert drawers.pids == [] and drawers.lanes == []
