@@ -138,16 +138,21 @@ class FigureDrawers:
     def stop(self, ended: bool = False) -> None:
         """Closes the pipes and reaps the drawer: ``ended``, both answered and it is exiting (reaped, so its CPU
         and the second's count in this process' children); otherwise (a report that failed) it is killed."""
+        for pid in self.pids if not ended else ():
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        if self._sender is not None:  # its writes end before the pipes close (each drawer reads all it is sent
+            self._sender.join(WAIT_S)  # or is gone), so no write can reach a descriptor number opened again
         for lane in self.lanes:
             lane.outbox.close()
             lane.inbox.close()
         self.lanes = []
         for pid in self.pids:
             try:
-                if not ended:
-                    os.kill(pid, signal.SIGKILL)
                 os.waitpid(pid, 0)
-            except (ChildProcessError, ProcessLookupError):
+            except ChildProcessError:
                 pass
         self.pids = []
 
