@@ -111,23 +111,21 @@ def test_candump_screen_output_is_refused_naming_it(tmp_path):
         read_run(log)
 
 
-def test_a_busmaster_log_named_log_is_refused_naming_it(tmp_path):
-    """BUSMASTER's own text log, as a Civic's trace in ElDominio/CANBUSlogs begins (its first lines)."""
-    log = tmp_path / "vsslog.log"
-    log.write_text("***BUSMASTER Ver 3.2.0***\n***PROTOCOL CAN***\n***NOTE: PLEASE DO NOT EDIT THIS DOCUMENT***\n"
-                   "***[START LOGGING SESSION]***\n***START DATE AND TIME 19:1:2023 13:17:43:000***\n"
-                   "13:17:43:1234 Rx 1 0x1DC s 4 02 00 00 2C\n")
-    with pytest.raises(BadInputError, match="a BUSMASTER log .* not candump -l's"):
+BUSMASTER_LOG = ("***BUSMASTER Ver 3.2.0***\n***PROTOCOL CAN***\n***NOTE: PLEASE DO NOT EDIT THIS DOCUMENT***\n"
+                 "***[START LOGGING SESSION]***\n***START DATE AND TIME 19:1:2023 13:17:43:000***\n"
+                 "13:17:43:1234 Rx 1 0x1DC s 4 02 00 00 2C\n")
+CANHACKER_TRACE = ("@ TEXT @ 3 @ 64 @ 0 @ 10094 @ 20672 @ 00:00:20.672 @\r"
+                   "15,316000\t1\t00000004\t30B\t8\t10 2E 02 00 08 00 00 14\t00000000\t .      \r")
+
+
+@pytest.mark.parametrize("name, text, match", [
+    ("vsslog.log", BUSMASTER_LOG, "a BUSMASTER log .* not candump -l's"),  # as a Civic's in ElDominio/CANBUSlogs
+    ("atlas.trc", CANHACKER_TRACE, "a CANHacker trace .* not PEAK's TRC")])  # as rusefi/can-log-tools' atlas.trc
+def test_another_tools_text_log_under_our_suffix_is_refused_naming_the_tool(tmp_path, name, text, match):
+    log = tmp_path / name
+    log.write_text(text)
+    with pytest.raises(BadInputError, match=match):
         read_run(log)
-
-
-def test_a_canhacker_trace_named_trc_is_refused_naming_it(tmp_path):
-    """CANHacker's .trc (as rusefi/can-log-tools' atlas.trc): one header line, tab-separated rows."""
-    trace = tmp_path / "atlas.trc"
-    trace.write_text("@ TEXT @ 3 @ 64 @ 0 @ 10094 @ 20672 @ 00:00:20.672 @\r"
-                     "15,316000\t1\t00000004\t30B\t8\t10 2E 02 00 08 00 00 14\t00000000\t .      \r")
-    with pytest.raises(BadInputError, match="a CANHacker trace .* not PEAK's TRC"):
-        read_run(trace)
 
 
 TRC_11 = """;$FILEVERSION=1.1
