@@ -105,7 +105,7 @@ class RunStream:
         if sidecar.is_file():  # the lab's bag results are added there after the run (read_run's rule)
             attachments[TEST_NAME] = sidecar.read_bytes()
         databases = dbcs.for_run(attachments, notes, sum(first.frame_counts.values()), options=self.dbc)
-        attachments = _with_databases_used(attachments, self.dbc)
+        attachments = _with_databases_used(attachments, self.dbc, databases)
         cover = coverage(databases, first.frame_counts, first.special)
         notes.extend(cover.notes)
         sources = {**_can_sources(databases, cover), **first.rasters}
@@ -140,13 +140,14 @@ class RunStream:
                 pending.clear()
 
 
-def _with_databases_used(attachments: dict[str, bytes], options: Sequence[DbcOption]) -> dict[str, bytes]:
+def _with_databases_used(attachments: dict[str, bytes], options: Sequence[DbcOption],
+                         databases: dbcs.Databases) -> dict[str, bytes]:
     """The run's attachments with the user's --dbc files, which decoded the export, in place of the run's own
-    DBC (kept when every --dbc is for one channel: it decodes the others). ``ch2-body.dbc`` for ``2:body.dbc``."""
+    DBC (kept where it decodes some messages: every --dbc for one channel). ``ch2-body.dbc`` for ``2:body.dbc``."""
     if not options:
         return attachments
     out = dict(attachments)
-    if any(option.channel is None for option in options):
+    if not any(bound.contract for bound in databases.bound):  # the run's own DBC's messages are the contract's
         out.pop(DBC_NAME, None)
     for option in options:
         name = option.path.name if option.channel is None else f"ch{option.channel}-{option.path.name}"
