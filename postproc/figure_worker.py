@@ -1,12 +1,14 @@
 """The report's figures drawn on the machine's other core while the report process reads and analyses the run.
 
 Why: a report's figures are ~45 % of its CPU (matplotlib laying out and rasterising text), its matplotlib import
-~10 % more, and neither needs anything of the analysis but its result. So once the report has imported what the
-result's types are made of, it forks one process, which imports matplotlib while the report reads and analyses;
-that process forks a second once its imports are done (sharing them). The facts and what follows from them come
-(pickled over a pipe) before the residual loop runs, and the two drawers draw their figures (all but the
-residual one) while it runs; then the loop's result, and the residual figure is drawn while the report writes
-summary.json and the CSVs. Forked, not spawned: a spawned process would import Python and numpy again.
+~10 % more, and neither needs anything of the analysis but its result. So the report forks one process as soon
+as its command line is read, before it imports anything of the analysis: on the idle core that process imports
+what the figures need (numpy, pandas, the result's types, matplotlib) and draws one small figure that loads the
+fonts and fills matplotlib's caches (the first figure of a process costs ~0.3 s more than the next), while the
+report imports and analyses; then it forks a second drawer, which inherits all of it. The facts and what follows
+from them come (pickled over a pipe) before the residual loop runs, and the two drawers draw their figures (all
+but the residual one) while it runs; then the loop's result, and the residual figure is drawn while the report
+writes summary.json and the CSVs. Forked, not spawned: a spawned process would start Python again.
 
 Only where a core is idle when the report starts (_worth_forking): beside other sessions' work the drawers win
 nothing and cost CPU. Whatever goes wrong here costs only time: a drawer that dies, an Outcome that does not
@@ -26,10 +28,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, Pipe
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from postproc.residual.candidates import LIBRARY, Candidate
-from postproc.results.analysis import Analysis, Derived, Outcome
+from postproc.pandas_import import import_pandas_without_pyarrow
+
+if TYPE_CHECKING:  # imported where used: this module loads before the fork, which comes before the analysis' imports
+    from postproc.residual.candidates import Candidate
+    from postproc.results.analysis import Analysis, Derived, Outcome
 
 # What each figure costs to draw, G instructions on the demo's FTP-75 (bench_report.py --parts 1 --callgrind;
 # per_phase, of a WLTC, estimated), to give the two drawers equal halves.
@@ -38,7 +43,7 @@ COST = {"increase_over_time": 0.87, "contributions_by_distance": 0.92, "cold_vs_
 LATE = "residual"  # the one figure of the residual loop's result: every other one is drawn while the loop runs
 WHEN_VARIABLE = "COLDPHASE_FIGURE_DRAWERS"  # idle (default), always, never: see _worth_forking
 WAIT_S = 300.0  # a drawer's figures later than this: drawn here (no drawer takes a tenth of it)
-NamedFigures = Callable[[Outcome], Sequence[str]]
+NamedFigures = Callable[["Outcome"], Sequence[str]]
 
 
 @dataclass
@@ -58,7 +63,7 @@ class FigureDrawers:
     def __init__(self) -> None:
         self.lanes: list[_Lane] = []
         self.pids: list[int] = []
-        self._sender: threading.Thread | None = None
+        self._senders: list[threading.Thread] = []  # one a lane and a part, each after its lane's earlier one
         self._facts_sent = False
         self._fork()
 
@@ -83,6 +88,8 @@ class FigureDrawers:
         without the loop's result), and keeps the residual figure for the less loaded drawer."""
         if not self.lanes:
             return
+        from postproc.results.analysis import Outcome
+
         names = named(Outcome(analysis=analysis, derived=derived, residual=None, residual_error="not yet",
                               loop_table=()))
         halves = _halves([*names, LATE])
@@ -110,16 +117,21 @@ class FigureDrawers:
         self._send(part, [(half, True) for half in left])
 
     def _send(self, part: tuple[Any, ...], work: list[tuple[tuple[str, ...], bool]]) -> None:
-        """Pickles ``part`` once and sends it with each lane's work, from a thread (a pipe holds 64 kB, the
-        facts ~7 MB), after what was sent before; a part that does not pickle ends the drawers."""
+        """Pickles ``part`` once and sends it with each lane's work, from a thread a lane (a pipe holds 64 kB, the
+        facts ~7 MB, the loop's result more than 64 kB), after what that lane was sent before. A lane each: a drawer
+        reads its next message only when its figures are drawn, and one sender for both made the other drawer
+        wait for that (0.9 s of a 3.3 s report). A part that does not pickle ends the drawers."""
         try:
             payload = _dumps(part)
         except Exception:  # a new field's type that does not pickle: the report draws, the same figures
             self.stop()
             return
-        messages = [pickle.dumps((payload, names, last)) for names, last in work]
-        self._sender = threading.Thread(target=_send_after, args=(self._sender, self.lanes, messages), daemon=True)
-        self._sender.start()
+        before: list[threading.Thread | None] = [*self._senders[-len(self.lanes):]] or [None] * len(self.lanes)
+        for lane, earlier, (names, last) in zip(self.lanes, before, work):
+            sender = threading.Thread(target=_send_after, args=(earlier, lane, pickle.dumps((payload, names, last))),
+                                      daemon=True)
+            sender.start()
+            self._senders.append(sender)
 
     def collect(self, wait_s: float = WAIT_S) -> dict[str, bytes]:
         """The PNGs both drawers sent, by figure name; a drawer that died or did not answer gave none."""
@@ -143,8 +155,9 @@ class FigureDrawers:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-        if self._sender is not None:  # its writes end before the pipes close (each drawer reads all it is sent
-            self._sender.join(WAIT_S)  # or is gone), so no write can reach a descriptor number opened again
+        for sender in self._senders:  # their writes end before the pipes close (each drawer reads all it is sent
+            sender.join(WAIT_S)  # or is gone), so no write can reach a descriptor number opened again
+        self._senders = []
         for lane in self.lanes:
             lane.outbox.close()
             lane.inbox.close()
@@ -157,14 +170,13 @@ class FigureDrawers:
         self.pids = []
 
 
-def _send_after(before: threading.Thread | None, lanes: list[_Lane], messages: list[bytes]) -> None:
+def _send_after(before: threading.Thread | None, lane: _Lane, message: bytes) -> None:
     if before is not None:
         before.join()
-    for lane, message in zip(lanes, messages):
-        try:
-            lane.outbox.send_bytes(message)
-        except OSError:  # that drawer is gone (or the report closed the pipe): its figures are drawn in the report
-            pass
+    try:
+        lane.outbox.send_bytes(message)
+    except OSError:  # that drawer is gone (or the report closed the pipe): its figures are drawn in the report
+        pass
 
 
 def _worth_forking(when: str) -> bool:
@@ -197,7 +209,10 @@ def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
     code = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the report's to handle: it ends the drawers
-        from postproc.report import plots  # noqa: F401  # matplotlib and the figures, while the report analyses
+        import_pandas_without_pyarrow()  # as the report itself does (postproc/commands/report.py)
+        from postproc.report import figure, plots  # noqa: F401  # matplotlib and the figures, while the report analyses
+
+        figure.warm_up()  # once, before the second drawer is forked: both draw their first figure warm
         second = os.fork()
         lane = lanes[0] if second else lanes[1]
         for other in lanes:
@@ -217,6 +232,7 @@ def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
 def _serve(inbox: Connection, outbox: Connection) -> None:
     """One drawer's work: parts of the Outcome and the names to draw with them in, all their PNGs out at the end."""
     from postproc.report import plots
+    from postproc.results.analysis import Outcome
 
     drawn: dict[str, bytes] = {}
     facts: tuple[Analysis, Derived] | None = None
@@ -243,18 +259,26 @@ def _serve(inbox: Connection, outbox: Connection) -> None:
 class _Pickler(pickle.Pickler):
     """The Outcome's candidates by name: each is a module's constant holding lambdas, which do not pickle."""
 
+    def __init__(self, file: io.BytesIO) -> None:
+        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
+        from postproc.residual.candidates import LIBRARY, Candidate
+
+        self.library, self.candidate = LIBRARY, Candidate
+
     def persistent_id(self, obj: Any) -> str | None:
-        return obj.name if isinstance(obj, Candidate) and obj in LIBRARY else None
+        return obj.name if isinstance(obj, self.candidate) and obj in self.library else None
 
 
 class _Unpickler(pickle.Unpickler):
     def persistent_load(self, pid: Any) -> Candidate:
+        from postproc.residual.candidates import LIBRARY
+
         return next(c for c in LIBRARY if c.name == pid)
 
 
 def _dumps(part: tuple[Any, ...]) -> bytes:
     buffer = io.BytesIO()
-    _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(part)
+    _Pickler(buffer).dump(part)
     return buffer.getvalue()
 
 

@@ -19,7 +19,7 @@ from matplotlib.transforms import Bbox  # noqa: E402  # (as above)
 DPI = 110
 PNG_LEVEL = 1  # zlib's fastest: 0.06 s less over a report's figures (of 0.18 s at 6), 7 % more bytes, same pixels
 
-__all__ = ["DPI", "PNG_LEVEL", "plt", "png"]
+__all__ = ["DPI", "PNG_LEVEL", "plt", "png", "warm_up"]
 
 
 def png(figure: plt.Figure) -> bytes:
@@ -38,3 +38,18 @@ def png(figure: plt.Figure) -> bytes:
     figure.savefig(buffer, format="png", dpi=DPI, bbox_inches=crop, pil_kwargs={"compress_level": PNG_LEVEL})
     plt.close(figure)
     return buffer.getvalue()
+
+
+def warm_up() -> None:
+    """Draws a small figure, with what every report figure has (ticks, labels, a legend, tight_layout), and
+    discards it: a process' first figure loads the fonts and fills matplotlib's caches (~0.3 s more than the next
+    one), which a figure drawer (postproc/figure_worker.py) does before its work arrives. Nothing it leaves
+    changes a later figure's pixels (bench_report.py compares the PNGs' bytes)."""
+    figure, axis = plt.subplots(figsize=(3, 2))
+    axis.plot([0.0, 1.0], [0.0, 1.0], label="warm-up")
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel("fuel [%]")
+    axis.set_title("warm-up", fontsize=10)
+    axis.legend(fontsize=9)
+    figure.tight_layout()
+    png(figure)

@@ -1,8 +1,8 @@
 """``postproc report`` as its console script runs it: a report of an .mcap run imports python-can without its MF4
-logger, so no asammdf, and the report process itself no matplotlib (its figures are drawn by two forked processes,
-postproc/figure_worker.py); it writes the same bytes as a report in a process that has asammdf loaded and draws its
-figures itself, and the same when its drawers die; the cyclic garbage collector the command pauses is running
-again for its caller."""
+logger, so no asammdf, pandas without pyarrow (postproc/pandas_import.py), and the report process itself no
+matplotlib (its figures are drawn by two forked processes, postproc/figure_worker.py); it writes the same bytes as
+a report in a process that has asammdf (and so pyarrow) loaded and draws its figures itself, and the same when its
+drawers die; the cyclic garbage collector the command pauses is running again for its caller."""
 
 from __future__ import annotations
 
@@ -32,12 +32,12 @@ def light(ftp_runs: dict[float, Path], tmp_path_factory: pytest.TempPathFactory)
     """The report of the console script's process, which prints what it imported."""
     out = tmp_path_factory.mktemp("light") / "report"
     script = ("import gc, sys; from postproc.cli import main; code = main(); "
-              "print(sorted(m for m in ('asammdf', 'can', 'matplotlib', 'pandas') if sys.modules.get(m)), "
+              "print(sorted(m for m in ('asammdf', 'can', 'matplotlib', 'pandas', 'pyarrow') if sys.modules.get(m)), "
               "gc.isenabled()); sys.exit(code)")
     done = subprocess.run([sys.executable, "-c", script, "report", str(ftp_runs[25.0]), "--out", str(out), "--quiet"],
                           capture_output=True, text=True, timeout=180, cwd=REPO, env=os.environ | DRAWERS)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "['can', 'pandas'] True"  # no asammdf, no matplotlib in the report's process
+    assert done.stdout.strip() == "['can', 'pandas'] True"  # no asammdf, pyarrow or matplotlib in the report
     assert done.stderr == ""  # --quiet: nor from its drawers
     return out
 
