@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from daq import commands
-from coldphase.can_import import import_can_without_mf4
+from coldphase.lean_imports import import_can_without_mf4
 from coldphase.cli import run
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from coldphase.can_import import import_can_without_mf4
+from coldphase.lean_imports import import_can_without_mf4
 from coldphase.cli import run
 from postproc import commands
 

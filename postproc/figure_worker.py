@@ -30,7 +30,7 @@ from multiprocessing.connection import Connection, Pipe
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from postproc.pandas_import import import_pandas_without_pyarrow
+from coldphase.lean_imports import import_pandas_without_pyarrow
 
 if TYPE_CHECKING:  # imported where used: this module loads before the fork, which comes before the analysis' imports
     from postproc.residual.candidates import Candidate

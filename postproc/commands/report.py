@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     refuse_existing([args.out / "report.html", args.out / "summary.json"], args.force)
     from postproc.figure_worker import FigureDrawers
-    from postproc.pandas_import import import_pandas_without_pyarrow
+    from coldphase.lean_imports import import_pandas_without_pyarrow
 
     drawers = FigureDrawers()  # forked first: they import matplotlib while this process imports the analysis
     import_pandas_without_pyarrow()

@@ -1,5 +1,5 @@
 """``postproc report`` as its console script runs it: a report of an .mcap run imports python-can without its MF4
-logger, so no asammdf, pandas without pyarrow (postproc/pandas_import.py), and the report process itself no
+logger, so no asammdf, pandas without pyarrow (coldphase/lean_imports.py), and the report process itself no
 matplotlib (its figures are drawn by two forked processes, postproc/figure_worker.py); it writes the same bytes as
 a report in a process that has asammdf (and so pyarrow) loaded and draws its figures itself, and the same when its
 drawers die; the cyclic garbage collector the command pauses is running again for its caller."""
