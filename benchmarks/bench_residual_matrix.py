@@ -31,6 +31,7 @@ from pathlib import Path
 
 LIBRARY_EFFECTS = ("cold_enrichment", "alternator_recharge", "gearbox_oil_drag")
 OUTSIDE = "post_injection"
+WINDOW_ONLY = "its gain came from the window"  # residual/loop.py's reason for a look-alike it withdraws
 TRUTH_ROWS = ("lubricant", "catalyst_ignition", "catalyst_evvt", "engine_hardware", "operating_points")
 
 
@@ -79,6 +80,10 @@ def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...], engin
     return {"seed": seed, "ambient": ambient, "effects": list(effects), "added": sorted(added),
             "missed": sorted(present - added), "false": sorted(added - present), "joint_holds": joint_holds,
             "narrow_false": sorted(n for n in added - present if named[n].get("separable", True)),
+            "false_intervals": {n: _false_entry(named[n]) for n in added - present},
+            "lookalike": {n: e["window_shape"]["statistic"] for n, e in named.items() if "window_shape" in e},
+            "withdrawn_by_window": sorted(n for n, c in s["candidates"].items()
+                                          if c["status"] == "not added" and WINDOW_ONLY in c["reason"]),
             "shares": {n: (named[n]["share_pct"], truth.get(n), named[n].get("share_interval_pct"))
                        for n in added & present},
             "flagged": s["outside_library_flagged"], "unexplained": s["unexplained"], "drift": s["drift"],
@@ -86,27 +91,44 @@ def one(folder: Path, seed: int, ambient: float, effects: tuple[str, ...], engin
             "window": s["window_statistic"], "window_pct": s["window_pct"], "outside_truth": truth.get(OUTSIDE, 0.0)}
 
 
+def _false_entry(e: dict) -> dict:
+    """A false add's share, interval and pair; ``held``: its interval holds 0 or it is named not separable from the
+    effect outside the library (the catalyst-heating window's probe), so no narrow number is put down to it."""
+    lo, hi = e.get("share_interval_pct", (e["share_pct"], e["share_pct"]))
+    partner = e.get("not_separable_from")
+    return {"share": e["share_pct"], "interval": [lo, hi], "partner": partner, "joint": e.get("joint_interval_pct"),
+            "held": lo <= 0.0 <= hi or (partner is not None and "outside the library" in partner)}
+
+
 def _line(row: dict) -> str:
     shares = ", ".join(f"{n} {v[0]:+.2f} (truth {v[1]:+.2f}" + (f", [{v[2][0]:+.2f}, {v[2][1]:+.2f}]" if v[2] else "")
                        + ")" for n, v in row["shares"].items())
     return (f"s{row['seed']} {row['ambient']:+4.0f} {'+'.join(row['effects']) or 'none':55s} added {shares or '-'}; "
-            f"missed {','.join(row['missed']) or '-'}; false {','.join(row['false']) or '-'}; "
+            f"missed {','.join(row['missed']) or '-'}; false {_falses(row) or '-'}; "
             f"drift {row['drift']:.2f}, absorbed {row['absorbed']:+.2f}, window {row['window'] or 0:.1f}"
             f"{' FLAGGED' if row['flagged'] else ''}")
 
 
+def _falses(row: dict) -> str:
+    return ", ".join(f"{n} {v['share']:+.2f} [{v['interval'][0]:+.2f}, {v['interval'][1]:+.2f}]"
+                     + (f" with {v['partner']}" if v["partner"] else "") for n, v in row["false_intervals"].items())
+
+
 def summarise(rows: list[dict]) -> dict:
-    from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE, MAX_WINDOW
+    from postproc.residual.thresholds import MAX_DRIFT, MAX_LOOKALIKE, MAX_MOVE, MAX_WINDOW
 
     without = [r for r in rows if OUTSIDE not in r["effects"]]
     outside = [r for r in rows if OUTSIDE in r["effects"]]
     present = sum(len(set(r["effects"]) - {OUTSIDE}) for r in rows)
     found = sum(len(set(r["effects"]) & set(r["added"])) for r in rows)
     drag = [r for r in rows if "gearbox_oil_drag" in r["effects"]]
+    held = sum(all(v["held"] for v in r["false_intervals"].values()) for r in outside)
     drag_ok = sum("gearbox_oil_drag" in r["added"] or r["joint_holds"].get("gearbox_oil_drag", False) for r in drag)
     return {"found": f"{found}/{present}", "false": sum(len(r["false"]) for r in rows),
             "false_with_outside": sum(len(r["false"]) for r in outside),
             "narrow_false_with_outside": sum(len(r["narrow_false"]) for r in outside),
+            "outside_runs_false_adds_held": f"{held}/{len(outside)}",
+            "drag_interval_holds_truth": f"{sum(_holds(r, 'gearbox_oil_drag') for r in drag)}/{len(drag)}",
             "drag_found_or_not_separable": f"{drag_ok}/{len(drag)}",
             "flagged_outside": f"{sum(r['flagged'] for r in outside)}/{len(outside)}",
             "flagged_without": f"{sum(r['flagged'] for r in without)}/{len(without)}",
@@ -116,8 +138,20 @@ def summarise(rows: list[dict]) -> dict:
             "flagged_without_if_widths_halved": sum(r["flagged"] or 2.0 * r["move"] > MAX_MOVE for r in without),
             "flagged_outside_if_widths_halved": sum(r["flagged"] or 2.0 * r["move"] > MAX_MOVE for r in outside),
             "max_window_without": max(r["window"] or 0.0 for r in without),
+            "max_lookalike_without": max((v for r in without for v in r["lookalike"].values()), default=0.0),
+            "bar_lookalike": MAX_LOOKALIKE,
+            "withdrawn_by_window_with_outside": sum(len(r["withdrawn_by_window"]) for r in outside),
+            "withdrawn_by_window_without": sum(len(r["withdrawn_by_window"]) for r in without),
             "min_window_outside": min(r["window"] or 0.0 for r in outside), "bar_window": MAX_WINDOW,
             "outside_truth_pt": [round(r["outside_truth"], 2) for r in outside]}
+
+
+def _holds(row: dict, name: str) -> bool:
+    """The found share's interval holds its truth, or the pair's joint interval holds the pair's."""
+    if row["joint_holds"].get(name):
+        return True
+    share = row["shares"].get(name)
+    return bool(share and share[2] and share[2][0] <= share[1] <= share[2][1])
 
 
 def main() -> int:

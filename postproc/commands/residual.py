@@ -16,8 +16,8 @@ from coldphase.dbc_option import add_dbc_option
 from coldphase.errors import EXIT_USAGE, DataError, DiskFullError, UserError
 from coldphase.output_options import add_force, refuse_existing
 from postproc.model_options import add_model_options, model_options
-from postproc.residual.thresholds import (ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_MOVE, MAX_RMS_PCT,
-                                          MAX_WINDOW, LoopOptions)
+from postproc.residual.thresholds import (ADD_BAR, MAX_ABSORBED_PCT, MAX_DRIFT, MAX_FINAL_PCT, MAX_LOOKALIKE, MAX_MOVE,
+                                          MAX_RMS_PCT, MAX_WINDOW, LoopOptions)
 
 if TYPE_CHECKING:
     from postproc.residual.result import ResidualResult
@@ -63,6 +63,11 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="where the engine file lacks something: how far a probe while the ECU heats the catalyst "
                         "lowers the bins' error beside the readings (in units of their noise) above which an effect "
                         f"outside the library is suspected (default {MAX_WINDOW:g})")
+    p.add_argument("--max-lookalike", type=float, default=MAX_LOOKALIKE, metavar="X",
+                   help="in a run flagged as holding an effect outside the library: how far splitting an added "
+                        "candidate at the catalyst-heating window lowers the bins' error (in units of their noise) "
+                        "above which its fuel there is not its own: withdrawn, or named not separable from the "
+                        f"outside effect (default {MAX_LOOKALIKE:g})")
     p.add_argument("--json", type=Path, metavar="FILE", help="also write the result (summary.json's 'residual')")
     p.add_argument("--csv", type=Path, metavar="FILE", help="also write the residual curves per row")
     add_force(p, "--json and --csv")
@@ -81,8 +86,10 @@ def _check(args: argparse.Namespace) -> None:
         raise UserError("--max-drift must be positive (a multiple of the noise of what is left)", EXIT_USAGE)
     if not args.max_move > 0.0:
         raise UserError("--max-move must be positive (a multiple of the rows' 95 % half-width)", EXIT_USAGE)
-    if not args.max_window > 0.0:
-        raise UserError("--max-window must be positive (a multiple of the bins' noise variance)", EXIT_USAGE)
+    for name in ("max_window", "max_lookalike"):
+        if not getattr(args, name) > 0.0:
+            raise UserError(f"--{name.replace('_', '-')} must be positive (a multiple of the bins' noise variance)",
+                            EXIT_USAGE)
 
 
 def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
@@ -106,7 +113,7 @@ def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
         print(f"  evidence: {note}")
     for e in r.added:
         print(f"  + {e.candidate.name}: {e.candidate.coefficient} = {e.coefficient:.3f} +- {e.sigma:.3f} "
-              f"({e.reading}); share {e.share_pct:+.2f} +- {e.share_sigma_pct:.2f} pt")
+              f"({e.reading}); share {e.share_text()}")
     for o in r.outcomes:
         if o.status != "added":
             print(f"  - {o.candidate.name}: {o.status}: {o.reason}")
@@ -135,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
                             dbc=dbcs.checked(args.dbc),
                             options=model_options(args),
                             loop=LoopOptions(args.min_gain, args.max_rms, args.max_final, args.max_absorbed,
-                                             args.max_drift, args.max_move, args.max_window))
+                                             args.max_drift, args.max_move, args.max_window, args.max_lookalike))
     with progress_bar(not args.quiet) as report:
         outcome = analyse(args.run, config, progress=report)
         result = outcome.residual

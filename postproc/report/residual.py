@@ -32,7 +32,7 @@ def _effects(o: Outcome, r: ResidualResult) -> str:
         return ""
     measured = o.derived.shares_pct["measured"]
     rows = [[escape(e.candidate.label), escape(e.candidate.coefficient), f"{e.coefficient:.3f} +- {e.sigma:.3f}",
-             escape(e.reading), f"{e.share_pct:+.2f} +- {e.share_sigma_pct:.2f}",
+             escape(e.reading), escape(e.share_text()),
              f"{e.share_pct / measured * 100.0:.0f} %", escape(e.candidate.physics)] for e in r.added]
     return _table(["effect", "coefficient", "value", "reads as", "share [pt of hot bag]",
                    "of the measured penalty", "signature"], rows)

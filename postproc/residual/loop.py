@@ -16,13 +16,14 @@ import numpy as np
 from postproc.residual.candidates import LIBRARY, Candidate, MissingSignal, PhasePair
 from postproc.residual.curve import operating_points_g_s, residual_of
 from postproc.residual.held_off import held_off_lockup
+from postproc.residual.lookalike import WindowShape, outside_window, window_shape
 from postproc.residual.joint import CHOSEN, JointFit, joint_fit, reading_shares_pct, scenario_rows_g_s
 from postproc.residual.result import AddedEffect, CandidateOutcome, ResidualResult
-from postproc.residual.separable import profile
+from postproc.residual.separable import Separability, profile
 from postproc.residual.shape import describe, moved_spans
 from postproc.residual.facts import LoopFacts
 from postproc.residual.thresholds import LoopOptions
-from postproc.residual.window import fit_with_probe, window_test
+from postproc.residual.window import PROBE, fit_with_probe, window_test
 
 MIN_SIGNAL_PCT = 0.1  # points of the hot bag: a signature that cannot move the curve by this is not in play
 
@@ -92,7 +93,7 @@ class _Run:
     a: LoopFacts
     signatures: dict[str, np.ndarray]
     by_name: dict[str, Candidate]
-    untested: list[CandidateOutcome]  # "not recorded" and "no signal"
+    untested: list[CandidateOutcome]  # "not recorded", "no signal", and "not added" by the window (lookalike.py)
     loop: LoopOptions
     library: tuple[Candidate, ...]
 
@@ -107,16 +108,40 @@ def _with_profiled(r: _Run, fit: JointFit) -> JointFit:
     return joint_fit(r.a, r.signatures, r.by_name, r.loop.min_gain, profiled=rejected_absent)
 
 
+def _closed(r: _Run) -> tuple[ResidualResult, JointFit]:
+    """The joint fit, what its profile lets in beside it, and the result of the fit kept."""
+    first = joint_fit(r.a, r.signatures, r.by_name, r.loop.min_gain)
+    fit = _with_profiled(r, first)
+    result = _assemble(r, fit)
+    if fit.profiled and result.outside_library:  # the profile's test holds where what is left is noise, not here
+        return _assemble(r, first, withdrawn=fit.profiled), first
+    return result, fit
+
+
+def _window_only(r: _Run, fit: JointFit, result: ResidualResult) -> dict[str, str]:
+    """In a flagged run, each candidate whose fuel does not follow its signal at the window (lookalike.py) and whose
+    absence the bins outside the window do not reject: its gain came from the window. Name -> why it is withdrawn."""
+    out = {}
+    for name, shape in result.window_shapes.items():
+        held = outside_window(r.a, fit, name) if shape.statistic > r.loop.max_lookalike else None
+        if held is not None and not held.separable:
+            lo, hi = held.share_interval_pct
+            out[name] = (f"{shape.sentence(r.loop.max_lookalike)}; the bins outside the window do not reject "
+                         f"its absence ([{lo:+.2f}, {hi:+.2f}] pt): its gain came from the window, which holds an "
+                         f"effect outside the library, so not added")
+    return out
+
+
 def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[Candidate, ...] = LIBRARY
                ) -> ResidualResult:
     """Find, explain and close the residual of one analysed run, from its facts (which it only reads)."""
     signatures, untested = candidate_signatures(PhasePair(a), a.bags.hot_g, library)
     r = _Run(a, signatures, {c.name: c for c in library}, untested, loop, library)
-    first = joint_fit(a, signatures, r.by_name, loop.min_gain)
-    fit = _with_profiled(r, first)
-    result = _assemble(r, fit)
-    if fit.profiled and result.outside_library:  # the profile's test holds where what is left is noise, not here
-        result = _assemble(r, first, withdrawn=fit.profiled)
+    result, fit = _closed(r)
+    while result.outside_library and (gone := _window_only(r, fit, result)):  # each pass withdraws one or more
+        r = replace(r, signatures={n: s for n, s in r.signatures.items() if n not in gone},
+                    untested=r.untested + [CandidateOutcome(r.by_name[n], "not added", why) for n, why in gone.items()])
+        result, fit = _closed(r)
     return replace(result, shape=describe(a, result)) if result.unexplained else result
 
 
@@ -126,30 +151,46 @@ def _profiled(a: LoopFacts, fit: JointFit, added: list[AddedEffect], beside: Joi
             replace(e, separability=profile(a, beside, e.candidate.name, e.in_row_pct)) for e in added]
 
 
-def _widened(e: AddedEffect, alone: AddedEffect) -> AddedEffect:
-    """The profile beside the probe, its interval also holding what the bins allowed without it (and the share)."""
-    s, t = e.separability, alone.separability
-    if s is None or t is None:
+def _widened(e: AddedEffect, held: list[Separability | None]) -> AddedEffect:
+    """Its profile (beside the probe), its interval also holding what the other profiles allowed (and the share)."""
+    s = e.separability
+    if s is None:
         return e
-    lo, hi = s.share_interval_pct
-    interval = (min(lo, t.share_interval_pct[0], e.share_pct), max(hi, t.share_interval_pct[1], e.share_pct))
-    return replace(e, separability=replace(s, share_interval_pct=interval))
+    ends = [*s.share_interval_pct, e.share_pct] + [v for t in held if t is not None for v in t.share_interval_pct]
+    return replace(e, separability=replace(s, share_interval_pct=(min(ends), max(ends))))
 
 
-def _beside_outside(a: LoopFacts, fit: JointFit, result: ResidualResult, notes: list[str]
+def _again(a: LoopFacts, fit: JointFit, beside: JointFit, e: AddedEffect, lookalike: bool) -> AddedEffect:
+    """Profiled beside the probe, holding what it had alone; a look-alike (its fuel does not follow its signal at the
+    window, lookalike.py) named not separable from the probe, holding what the bins outside the window give it."""
+    name = e.candidate.name
+    again = replace(e, separability=profile(a, beside, name, e.in_row_pct, partner=PROBE if lookalike else None))
+    return _widened(again, [e.separability] + ([outside_window(a, fit, name, e.in_row_pct)] if lookalike else []))
+
+
+def _beside_outside(r: _Run, fit: JointFit, result: ResidualResult, notes: list[str]
                     ) -> tuple[ResidualResult, list[str]]:
     """A flagged run: each profiled effect profiled again beside residual/window.py's probe, whose fuel it may have
     taken, so its share does not come out as a narrow number where it may be the outside one's (issue 30)."""
+    a, bar = r.a, r.loop.max_lookalike
     beside = fit_with_probe(a, fit)
     profiled = [e for e in result.added if e.separability is not None]
     if beside is None or not profiled:
         return result, notes
     alone = {e.separability.sentence(e.candidate.name) for e in profiled if e.separability is not None}
-    again = {e.candidate.name: _widened(e, old) for e, old in zip(_profiled(a, fit, profiled, beside), profiled)}
+    shapes = {n: w for n, w in result.window_shapes.items() if w.statistic > bar}
+    notes = notes + [f"{n}: {w.sentence(bar)}" for n, w in shapes.items()]
+    again = {e.candidate.name: _again(a, fit, beside, e, e.candidate.name in shapes) for e in profiled}
     added = [again.get(e.candidate.name, e) for e in result.added]
     notes = [n for n in notes if n not in alone] + [e.separability.sentence(e.candidate.name) for e in again.values()
                                                     if e.separability is not None]
     return replace(result, added=added), notes
+
+
+def _shapes(a: LoopFacts, fit: JointFit) -> dict[str, WindowShape]:
+    """The split test at the window of every chosen candidate without direct evidence, where it can run."""
+    shapes = {n: window_shape(a, fit, n) for n in fit.chosen if n not in fit.forced}
+    return {n: w for n, w in shapes.items() if w is not None}
 
 
 def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> ResidualResult:
@@ -162,6 +203,7 @@ def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> Residu
     notes += [e.separability.sentence(e.candidate.name) for e in added if e.separability is not None]
     notes += [f"{n}: its profile rejects its absence, but the run holds an effect outside the library (what is left "
               f"is not the noise that test assumes): not added" for n in withdrawn]
+    notes += [f"{o.candidate.name}: {o.reason}" for o in r.untested if o.status == "not added"]
     if fit.chosen:  # a candidate the run cannot test leaves its fuel to whichever look-alike was tested
         notes += [f"{o.candidate.name} could not be tested ({o.reason}): {', '.join(fit.chosen)} may stand in part "
                   f"for it" for o in outcomes if o.status == "not recorded"]
@@ -182,12 +224,13 @@ def _assemble(r: _Run, fit: JointFit, withdrawn: tuple[str, ...] = ()) -> Residu
                             max_final_pct=r.loop.max_final_pct, max_absorbed_pct=r.loop.max_absorbed_pct,
                             max_drift=r.loop.max_drift, max_move=r.loop.max_move, intervals_pct=a.intervals_pct,
                             window=window_test(a, fit), max_window=r.loop.max_window,
+                            window_shapes=_shapes(a, fit), max_lookalike=r.loop.max_lookalike,
                             lack_sigma_g=a.lack_sigma_g,
                             reading=fit.weights, reading_shares_pct=reading_shares_pct(a, fit.weights),
                             central_shares_pct=reading_shares_pct(a, {CHOSEN: 1.0}), notes=notes)
     if not result.outside_library:
         return result
-    result, notes = _beside_outside(a, fit, result, notes)
+    result, notes = _beside_outside(r, fit, result, notes)
     notes = notes + [result.absorbed_sentence()] + [  # what entered without signals of its own may stand for it
         f"{e.candidate.name} entered without signals that show its fuel by themselves: it may stand in part for "
         f"the effect outside the library" for e in added if e.candidate.name not in fit.forced]

@@ -18,6 +18,7 @@ import pandas as pd
 from postproc.residual.candidates import Candidate
 from postproc.residual.curve import Residual
 from postproc.residual.bins import bin_grams, bin_starts
+from postproc.residual.lookalike import WindowShape
 from postproc.residual.separable import Separability
 from postproc.residual.window import WindowTest
 
@@ -47,6 +48,19 @@ class AddedEffect:
     @property
     def reading(self) -> str:
         return self.candidate.read(self.coefficient, self.sigma)
+
+    def share_text(self) -> str:
+        """Its share as the report and the command line print it: with its profile's interval where it has one, and
+        the pair's sum where the data cannot tell it from a look-alike, never a bare +- sigma that is narrower."""
+        s = self.separability
+        if s is None:
+            return f"{self.share_pct:+.2f} +- {self.share_sigma_pct:.2f} pt"
+        lo, hi = s.share_interval_pct
+        text = f"{self.share_pct:+.2f} pt [{lo:+.2f}, {hi:+.2f}]"
+        if s.separable or s.joint_interval_pct is None or s.joint_pct is None:
+            return text
+        jlo, jhi = s.joint_interval_pct
+        return text + f", not separable from {s.partner}: their sum {s.joint_pct:+.2f} [{jlo:+.2f}, {jhi:+.2f}] pt"
 
 
 @dataclass(frozen=True)
@@ -86,6 +100,8 @@ class ResidualResult:
     max_move: float = float("inf")
     window: WindowTest | None = None  # the probe while the ECU heats the catalyst (residual/window.py)
     max_window: float = float("inf")
+    window_shapes: dict[str, WindowShape] = field(default_factory=dict)  # chosen, no direct evidence -> split test
+    max_lookalike: float = float("inf")
     intervals_pct: dict[str, tuple[float, float]] = field(default_factory=dict)  # Table 1's 95 % [lo, hi] per row
     lack_sigma_g: float = 0.0  # what the engine file's lacks leave open on the cumulative excess (facts.py), g
     reading: dict[str, float] = field(default_factory=dict)  # scenario -> weight in the model's reading
@@ -209,6 +225,15 @@ class ResidualResult:
         seconds = np.diff(np.append(starts, flow_g_s.size)) * dt
         return starts * dt + seconds / 2.0, bin_grams(flow_g_s, dt) / seconds
 
+    def _shape_entry(self, name: str) -> dict:
+        """summary.json's split test at the catalyst-heating window (residual/lookalike.py), where it ran."""
+        w = self.window_shapes.get(name)
+        if w is None:
+            return {}
+        return {"window_shape": {"statistic": round(w.statistic, 4), "inside_pct": round(w.inside_pct, 4),
+                                 "predicted_pct": round(w.predicted_pct, 4),
+                                 "lookalike": w.statistic > self.max_lookalike}}
+
     def summary(self) -> dict:
         """The ``"residual"`` entry of summary.json."""
         before, after = self.before, self.after
@@ -229,7 +254,7 @@ class ResidualResult:
                          "reading": e.reading, "share_pct": round(e.share_pct, 4),
                          "share_sigma_pct": round(e.share_sigma_pct, 4),
                          "in_operating_points_pct": round(e.in_row_pct, 4)} | e.pair_entry()
-                        for e in self.added],
+                        | self._shape_entry(e.candidate.name) for e in self.added],
             "candidates": {o.candidate.name: {"status": o.status, "reason": o.reason,
                                               "gain": None if o.candidate.name not in self.gains
                                               else round(self.gains[o.candidate.name], 4)}

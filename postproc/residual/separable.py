@@ -54,14 +54,19 @@ def _shares(a: LoopFacts, fit: JointFit, c: np.ndarray, pct_per_unit: dict[str, 
     return shares | {n: float(c[n_mix + j]) * pct_per_unit[n] for j, n in enumerate(fit.chosen)}
 
 
-def profile(a: LoopFacts, fit: JointFit, name: str, in_row_pct: float = 0.0) -> Separability:
+def profile(a: LoopFacts, fit: JointFit, name: str, in_row_pct: float = 0.0, *, bins: np.ndarray | None = None,
+            partner: str | None = None) -> Separability:
     """The profile of ``name``'s coefficient beside the chosen set (it joins it if it is not in it);
-    ``in_row_pct`` the part of its share already in the operating-points row (constant along the profile)."""
+    ``in_row_pct`` the part of its share already in the operating-points row (constant along the profile);
+    ``bins`` a mask of the bins fitted (all by default: residual/lookalike.py holds the window's out);
+    ``partner`` named not separable from it whatever the profile (lookalike.py: the window's fuel is not its own)."""
     d = fit.design
     assert d is not None
     if name not in fit.chosen:
         fit = replace(fit, chosen=tuple(n for n in d.cols if n in fit.chosen or n == name))
     x, y, low, high, n_mix = d(fit.chosen)
+    if bins is not None:
+        x, y = x[bins], y[bins]
     j = n_mix + fit.chosen.index(name)
     best = solve(x, y, low, high, n_mix)
     sse_best = float(np.sum((y - x @ best) ** 2))
@@ -77,11 +82,13 @@ def profile(a: LoopFacts, fit: JointFit, name: str, in_row_pct: float = 0.0) -> 
     accepted.append(_shares(a, fit, best, d.pct_per_unit))
     own = np.array([s[name] for s in accepted]) + in_row_pct
     interval = (float(own.min()), float(own.max()))
-    if least > low[j] + AT_BOUND * (high[j] - low[j]):  # the bins reject its lower bound
+    if partner is None and least > low[j] + AT_BOUND * (high[j] - low[j]):  # the bins reject its lower bound
         return Separability(share_interval_pct=interval, separable=True)
-    others = [k for k in (*KEYS, *fit.chosen) if k != name]
-    slope = {k: float(np.polyfit(own, [s[k] for s in accepted], 1)[0]) if np.ptp(own) > 0 else 0.0 for k in others}
-    partner = min(slope, key=slope.__getitem__)
+    if partner is None:
+        others = [k for k in (*KEYS, *fit.chosen) if k != name]
+        slope = {k: float(np.polyfit(own, [s[k] for s in accepted], 1)[0]) if np.ptp(own) > 0 else 0.0
+                 for k in others}
+        partner = min(slope, key=slope.__getitem__)
     joint = own + np.array([s[partner] for s in accepted])
     return Separability(share_interval_pct=interval, separable=False, partner=partner, joint_pct=float(joint[-1]),
                         joint_interval_pct=(float(joint.min()), float(joint.max())))

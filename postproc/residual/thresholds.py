@@ -28,6 +28,11 @@ MAX_WINDOW = 11.0  # residual/window.py's statistic, judged where the engine fil
 #                    rounded up, as an engine the model was not built with has more floor in the window (the external
 #                    set only validates it, docs/residual.md). With a full file not judged: the pinned readings
 #                    cannot take the model's own floor there either (up to 12.4 on the simulator without any effect)
+MAX_LOOKALIKE = 11.0  # residual/lookalike.py's split test, judged in a run flagged above: how far splitting an added
+#                       candidate's column at the catalyst-heating window lowers the bins' squared error, in units of
+#                       their noise variance. The simulator's runs without an effect outside the library
+#                       (bench_residual_matrix.py, full file, 36 runs with drag added) reach 5.4, the 4 with drag added
+#                       beside post_injection 18.4-82.1; the bar is twice the null rounded up, as for MAX_WINDOW
 MAX_ABSORBED_PCT = float("inf")  # a fixed bar on that move in pt of the cold excess: off unless --max-absorbed sets
 #                                  one (it ignores how open each row is)
 
@@ -43,3 +48,4 @@ class LoopOptions:
     max_drift: float = MAX_DRIFT
     max_move: float = MAX_MOVE
     max_window: float = MAX_WINDOW
+    max_lookalike: float = MAX_LOOKALIKE

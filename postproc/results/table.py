@@ -73,7 +73,7 @@ def loop_table(a: Analysis, rows: tuple[TableRow, ...], r: ResidualResult | None
         total_g += (e.share_pct - e.in_row_pct) * hot / 100.0
         out.append(TableRow(key=e.candidate.name, fuel_g=total_g, increase_pct=(total_g / hot - 1.0) * 100.0,
                             candidate=e.candidate.label,
-                            note=f"{e.share_pct:+.2f} +- {e.share_sigma_pct:.2f} pt; {e.reading}{inside}"))
+                            note=f"{e.share_text()}; {e.reading}{inside}"))
     gap = (total_g / a.bags.cold_g - 1.0) * 100.0
     out[-1] = replace(out[-1], note=out[-1].note + f"; model cold phase after the loop, {abs(gap):.2f} % "
                                                    f"{'below' if gap < 0 else 'above'} the cold bag")

@@ -22,7 +22,8 @@ BESIDE = {"drag_alternator_10C": (1, 10.0, ("alternator_recharge", "gearbox_oil_
           "drag_enrichment_-7C": (1, -7.0, ("cold_enrichment", "gearbox_oil_drag")),
           "post_injection_10C": (1, 10.0, ("post_injection",)),
           "post_injection_-7C": (1, -7.0, ("post_injection",)),
-          "post_injection_25C": (1, 25.0, ("post_injection",))}  # drag takes part of its fuel
+          "post_injection_25C": (1, 25.0, ("post_injection",)),  # drag takes part of its fuel: withdrawn
+          "post_injection_25C_seed2": (2, 25.0, ("post_injection",))}  # drag held outside the window: named with it
 
 
 def one_run(path: Path, seed: int, ambient_degc: float, effect: str) -> dict:

@@ -75,6 +75,7 @@ def test_bad_input_is_one_line_and_an_exit_code(matrix, tmp_path, capsys, argv, 
     ("--max-absorbed", "-1", "--max-absorbed must be positive"), ("--max-drift", "0", "--max-drift must be positive"),
     ("--max-move", "-1", "--max-move must be positive"), ("--max-move", "0", "--max-move must be positive"),
     ("--max-window", "-1", "--max-window must be positive"),
+    ("--max-lookalike", "0", "--max-lookalike must be positive"),
 ])
 def test_a_bad_bar_is_a_usage_error_in_one_line(tmp_path, capsys, option, value, message):
     """The loop's bars are options: out of range is exit 2 (README's exit table), judged before the run is read."""
