@@ -261,7 +261,10 @@ def damaged(path: Path, encoding: str, line: int | None, message: str) -> str:
     where = re.search(r'/include\s+"?' + re.escape(named.group(1)), text) if named else None
     if line is None and where:
         line = text.count("\n", 0, where.start()) + 1
-    return f"{path}:{line if line is not None else '?'}: damaged A2L: {message}"
+    at = f"{path}:{line if line is not None else '?'}"
+    if named:  # not damaged: a file it includes (often the ECU's AML, shipped beside its A2L) is not there
+        return f"{at}: the A2L includes {named.group(1)!r}, which is not in {path.parent}: put it beside the A2L"
+    return f"{at}: damaged A2L: {message}"
 
 
 def pya2l_session(database: Path) -> Any:

@@ -182,5 +182,5 @@ def test_a_missing_include_names_its_line(tmp_path: Path) -> None:
     shutil.copy(STANDARD / "xcp_on_can.a2l", tmp_path / "alone.a2l")  # no XCP_104.aml beside it
     result = daq("a2l", "info", str(tmp_path / "alone.a2l"))
     assert result.returncode == 3
-    assert result.stderr == f"daq: error: {tmp_path / 'alone.a2l'}:4: damaged A2L: Could not locate include file " \
-                            f"'XCP_104.aml'.\n"
+    assert result.stderr == f"daq: error: {tmp_path / 'alone.a2l'}:4: the A2L includes 'XCP_104.aml', which is not " \
+                            f"in {tmp_path}: put it beside the A2L\n"
