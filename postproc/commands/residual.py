@@ -75,21 +75,20 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+POSITIVE_BARS = {"max_rms": "points of the hot bag", "max_final": "points of the hot bag",
+                 "max_absorbed": "points of the hot bag", "max_drift": "a multiple of the noise of what is left",
+                 "max_move": "a multiple of the rows' 95 % half-width",
+                 "max_window": "a multiple of the bins' noise variance",
+                 "max_lookalike": "a multiple of the bins' noise variance"}  # option -> the unit its message names
+
+
 def _check(args: argparse.Namespace) -> None:
     """The bars are options: one out of range is a usage error (exit 2), as argparse's own are."""
     if not 0.0 < args.min_gain < 1.0:
         raise UserError("--min-gain must be between 0 and 1 (a share of the out-of-sample error)", EXIT_USAGE)
-    for name in ("max_rms", "max_final", "max_absorbed"):
+    for name, unit in POSITIVE_BARS.items():
         if not getattr(args, name) > 0.0:
-            raise UserError(f"--{name.replace('_', '-')} must be positive (points of the hot bag)", EXIT_USAGE)
-    if not args.max_drift > 0.0:
-        raise UserError("--max-drift must be positive (a multiple of the noise of what is left)", EXIT_USAGE)
-    if not args.max_move > 0.0:
-        raise UserError("--max-move must be positive (a multiple of the rows' 95 % half-width)", EXIT_USAGE)
-    for name in ("max_window", "max_lookalike"):
-        if not getattr(args, name) > 0.0:
-            raise UserError(f"--{name.replace('_', '-')} must be positive (a multiple of the bins' noise variance)",
-                            EXIT_USAGE)
+            raise UserError(f"--{name.replace('_', '-')} must be positive ({unit})", EXIT_USAGE)
 
 
 def _print(r: ResidualResult, table: list[tuple[str, TableRow]]) -> None:
