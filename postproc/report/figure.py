@@ -14,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  # after use("Agg"): pyplot's backend is chosen when it loads
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402  # (as above)
+from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402  # (as above)
 from matplotlib.transforms import Bbox  # noqa: E402  # (as above)
 
 DPI = 110
@@ -31,6 +32,8 @@ def png(figure: plt.Figure) -> bytes:
     canvas = figure.canvas
     assert isinstance(canvas, FigureCanvasAgg)  # pyplot's canvas on the Agg backend chosen above
     figure.set_dpi(DPI)
+    if isinstance(figure.get_layout_engine(), PlaceHolderLayoutEngine):  # what tight_layout() leaves behind
+        figure.set_layout_engine(None)  # it places nothing, but savefig() would draw once more for any engine
     crop: Bbox | str = "tight"  # a layout engine places the axes in a draw, so that first draw is needed
     if figure.get_layout_engine() is None:  # every figure here: tight_layout() ran once, by hand, if at all
         crop = figure.get_tightbbox(canvas.get_renderer()).padded(matplotlib.rcParams["savefig.pad_inches"])
