@@ -72,8 +72,11 @@ def lap(name, start=[time.process_time()]):
     laps.append((name, now - start[0]))
     start[0] = now
 import postproc.cli
-if hasattr(postproc.cli, "import_can_without_mf4"):  # a tree whose postproc process starts that way
-    postproc.cli.import_can_without_mf4()
+try:  # what the postproc process does before its command (coldphase/cli.py), in a tree that has it
+    from coldphase.lean_imports import import_can_without_mf4
+except ImportError:
+    import_can_without_mf4 = getattr(postproc.cli, "import_can_without_mf4", lambda: None)
+import_can_without_mf4()
 import postproc.run, postproc.report.html, postproc.report.summary, coldphase.dbcs
 lap("imports")
 outcome = postproc.run.analyse(sys.argv[1])

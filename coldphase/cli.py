@@ -14,6 +14,7 @@ import sys
 from types import ModuleType
 
 from coldphase.errors import EXIT_INTERRUPTED, UserError
+from coldphase.lean_imports import import_can_without_mf4
 
 EXIT_BROKEN_PIPE = 141  # what a shell reports for a command ended by SIGPIPE (128 + 13)
 
@@ -42,9 +43,13 @@ def _named_command(names: list[str], argv: list[str]) -> str | None:
 
 
 def run(prog: str, description: str, commands: ModuleType, argv: list[str] | None = None) -> int:
-    """Parse, dispatch to the subcommand's ``func(args)``, and turn user errors into one line."""
+    """Parse, dispatch to the subcommand's ``func(args)``, and turn user errors into one line. A command whose
+    parser sets ``imports_can_itself`` loads python-can when it is ready to (``postproc report`` forks its figure
+    drawers first, which never need it)."""
     parser = build_parser(prog, description, commands, sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    if argv is None and not getattr(args, "imports_can_itself", False):  # the `daq`/`postproc` process itself:
+        import_can_without_mf4()  # MF4 goes through asammdf's own API, so python-can loads without its MF4 logger
     try:
         return int(args.func(args) or 0)
     except UserError as error:

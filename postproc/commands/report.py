@@ -51,7 +51,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="the same test recorded with catalyst heating off (daq calibrate --set CatHeatEnable=0): "
                         "the catalyst rows against the measured difference of the two cold phases")
     add_force_quiet(p, "DIR's report.html and summary.json")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, imports_can_itself=True)
 
 
 @contextmanager
@@ -83,9 +83,10 @@ def run(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     refuse_existing([args.out / "report.html", args.out / "summary.json"], args.force)
     from postproc.figure_worker import FigureDrawers
-    from coldphase.lean_imports import import_pandas_without_pyarrow
+    from coldphase.lean_imports import import_can_without_mf4, import_pandas_without_pyarrow
 
     drawers = FigureDrawers()  # forked first: they import matplotlib while this process imports the analysis
+    import_can_without_mf4()  # after the fork (imports_can_itself): a drawer needs neither python-can nor cantools
     import_pandas_without_pyarrow()
     try:
         return _analyse_and_write(args, drawers)

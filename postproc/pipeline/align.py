@@ -13,8 +13,7 @@ import numpy as np
 import pandas as pd
 
 from postproc import names
-from postproc.pipeline.decode import GAP_S
-from postproc.pipeline.types import Series
+from postproc.pipeline.types import GAP_S, Series
 
 DT_S = 0.1
 PERIOD_SAMPLES = 10_000  # enough to know a signal's period; a long log need not be sorted for it

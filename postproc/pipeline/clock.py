@@ -16,8 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from coldphase.errors import DataError
-from postproc.pipeline.decode import GAP_S
-from postproc.pipeline.types import ClockFit
+from postproc.pipeline.types import GAP_S, ClockFit
 
 STEP_S = 0.01  # the common grid: the CAN engine speed's 10 ms period, the ECU's fastest raster
 WINDOWS = 8  # lags measured along the run, for the drift

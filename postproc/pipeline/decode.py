@@ -20,9 +20,8 @@ from coldphase.codec import decode_signal, extract_raw
 from coldphase.dbcs import Bound, Databases
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FrameBatch, SignalBatch, payload_lengths
 from postproc import names
-from postproc.pipeline.types import Decoded, FrameQuality, MessageQuality, Series
+from postproc.pipeline.types import GAP_S, Decoded, FrameQuality, MessageQuality, Series
 
-GAP_S = 2.0
 CHECKSUM_SUFFIX = "_Checksum"
 COUNTER_SUFFIX = "_Counter"
 

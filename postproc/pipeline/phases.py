@@ -18,8 +18,7 @@ import pandas as pd
 
 from coldphase.errors import DataError
 from postproc import names
-from postproc.pipeline.decode import GAP_S
-from postproc.pipeline.types import Phase, Series
+from postproc.pipeline.types import GAP_S, Phase, Series
 from postproc.schedule import KMH_PER_MPS, Cycle
 
 MIN_CORRELATION = 0.9

@@ -12,17 +12,20 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from coldphase import dbcs
 from coldphase.errors import DataError
 from coldphase.records import FrameBatch, SignalBatch
 from coldphase.shipped import SIM_SOURCE, SIM_VEHICLE
 from postproc.schedule import Cycle
 
+if TYPE_CHECKING:  # a figure drawer unpickles these types without cantools (postproc/figure_worker.py)
+    from coldphase import dbcs
+
+GAP_S = 2.0  # a silence longer than this (key-off, a recorder stop) is a gap, not lost frames (decode.py)
 Progress = Callable[[str, float], None]  # (what is being done, overall fraction done 0..1)
 
 

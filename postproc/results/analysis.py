@@ -21,9 +21,7 @@ import pandas as pd
 from postproc.engine_file import EngineData
 from postproc.models.cold_phase import EFFECTS, ModelInputs, ModelResult
 from postproc.models.data_map import DataMap
-from postproc.pipeline.clock import ClockFit
-from postproc.pipeline.decode import FrameQuality
-from postproc.pipeline.types import Bags, MeasuredFuel, Phase
+from postproc.pipeline.types import Bags, ClockFit, FrameQuality, MeasuredFuel, Phase
 from postproc.residual.result import ResidualResult
 from postproc.results.closure import Closure
 from postproc.pipeline.diagnostics import COLD_START_MAX_EXCESS_K

@@ -1,6 +1,7 @@
 """``postproc report`` as its console script runs it: a report of an .mcap run imports python-can without its MF4
 logger, so no asammdf, pandas without pyarrow (coldphase/lean_imports.py), and the report process itself no
-matplotlib (its figures are drawn by two forked processes, postproc/figure_worker.py); it writes the same bytes as
+matplotlib (its figures are drawn by two forked processes, postproc/figure_worker.py, which import neither
+python-can nor cantools); it writes the same bytes as
 a report in a process that has asammdf (and so pyarrow) loaded and draws its figures itself, and the same when its
 drawers die; the cyclic garbage collector the command pauses is running again for its caller."""
 
@@ -31,14 +32,24 @@ def _pngs(report: Path) -> list[bytes]:
 def light(ftp_runs: dict[float, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The report of the console script's process, which prints what it imported."""
     out = tmp_path_factory.mktemp("light") / "report"
-    script = ("import gc, sys; from postproc.cli import main; code = main(); "
-              "print(sorted(m for m in ('asammdf', 'can', 'matplotlib', 'pandas', 'pyarrow') if sys.modules.get(m)), "
-              "gc.isenabled()); sys.exit(code)")
+    drawers = out.parent / "drawers"
+    drawers.mkdir()
+    script = ("import gc, os, sys; from postproc import figure_worker; from postproc.cli import main\n"
+              "HEAVY = ('asammdf', 'can', 'cantools', 'matplotlib', 'pandas', 'pyarrow')\n"
+              "def loaded(): return sorted(m for m in HEAVY if sys.modules.get(m))\n"
+              "serve = figure_worker._serve\n"
+              "def served(inbox, outbox):  # each drawer, once its figures are sent: what it had to import\n"
+              "    serve(inbox, outbox)\n"
+              f"    open(os.path.join({str(drawers)!r}, str(os.getpid())), 'w').write(repr(loaded()))\n"
+              "figure_worker._serve = served\n"
+              "code = main(); print(loaded(), gc.isenabled()); sys.exit(code)")
     done = subprocess.run([sys.executable, "-c", script, "report", str(ftp_runs[25.0]), "--out", str(out), "--quiet"],
                           capture_output=True, text=True, timeout=180, cwd=REPO, env=os.environ | DRAWERS)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "['can', 'pandas'] True"  # no asammdf, pyarrow or matplotlib in the report
+    assert done.stdout.strip() == "['can', 'cantools', 'pandas'] True"  # no asammdf, pyarrow or matplotlib
     assert done.stderr == ""  # --quiet: nor from its drawers
+    # the drawers, forked before the report imports python-can and cantools, never need them
+    assert [p.read_text() for p in drawers.iterdir()] == ["['matplotlib', 'pandas']"] * 2
     return out
 
 
