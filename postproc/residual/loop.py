@@ -19,7 +19,7 @@ from postproc.residual.held_off import held_off_lockup
 from postproc.residual.lookalike import WindowShape, outside_window, window_shape
 from postproc.residual.joint import CHOSEN, JointFit, joint_fit, reading_shares_pct, scenario_rows_g_s
 from postproc.residual.result import AddedEffect, CandidateOutcome, ResidualResult
-from postproc.residual.separable import Separability, profile
+from postproc.residual.separable import Separability, held_by_lacks, profile
 from postproc.residual.shape import describe, moved_spans
 from postproc.residual.facts import LoopFacts
 from postproc.residual.thresholds import LoopOptions
@@ -146,9 +146,15 @@ def close_loop(a: LoopFacts, loop: LoopOptions = LoopOptions(), library: tuple[C
 
 
 def _profiled(a: LoopFacts, fit: JointFit, added: list[AddedEffect], beside: JointFit) -> list[AddedEffect]:
-    """Each added effect without direct evidence with its profile, everything else refitted as in ``beside``."""
-    return [e if e.candidate.name in fit.forced else
-            replace(e, separability=profile(a, beside, e.candidate.name, e.in_row_pct)) for e in added]
+    """Each added effect without direct evidence with its profile, everything else refitted as in ``beside``, and
+    named with what the engine file lacks where the lacks could hold its share (separable.held_by_lacks)."""
+    return [e if e.candidate.name in fit.forced else _with_profile(a, beside, e) for e in added]
+
+
+def _with_profile(a: LoopFacts, beside: JointFit, e: AddedEffect) -> AddedEffect:
+    name = e.candidate.name
+    s = profile(a, beside, name, e.in_row_pct)
+    return replace(e, separability=held_by_lacks(a, beside, name, e.share_pct, s, e.in_row_pct))
 
 
 def _widened(e: AddedEffect, held: list[Separability | None]) -> AddedEffect:
@@ -164,7 +170,8 @@ def _again(a: LoopFacts, fit: JointFit, beside: JointFit, e: AddedEffect, lookal
     """Profiled beside the probe, holding what it had alone; a look-alike (its fuel does not follow its signal at the
     window, lookalike.py) named not separable from the probe, holding what the bins outside the window give it."""
     name = e.candidate.name
-    again = replace(e, separability=profile(a, beside, name, e.in_row_pct, partner=PROBE if lookalike else None))
+    s = profile(a, beside, name, e.in_row_pct, partner=PROBE if lookalike else None)
+    again = replace(e, separability=held_by_lacks(a, beside, name, e.share_pct, s, e.in_row_pct))
     return _widened(again, [e.separability] + ([outside_window(a, fit, name, e.in_row_pct)] if lookalike else []))
 
 

@@ -43,6 +43,8 @@ class AddedEffect:
         if not s.separable and s.joint_interval_pct is not None and s.joint_pct is not None:
             out |= {"not_separable_from": s.partner, "joint_share_pct": round(s.joint_pct, 4),
                     "joint_interval_pct": [round(v, 4) for v in s.joint_interval_pct]}
+        if s.lacks_open_pct is not None:
+            out |= {"not_separable_from": s.partner, "lacks_open_pct": round(s.lacks_open_pct, 4)}
         return out
 
     @property
@@ -57,6 +59,8 @@ class AddedEffect:
             return f"{self.share_pct:+.2f} +- {self.share_sigma_pct:.2f} pt"
         lo, hi = s.share_interval_pct
         text = f"{self.share_pct:+.2f} pt [{lo:+.2f}, {hi:+.2f}]"
+        if s.lacks_open_pct is not None:
+            return text + f", not told from {s.partner} ({s.lacks_open_pct:.2f} pt open)"
         if s.separable or s.joint_interval_pct is None or s.joint_pct is None:
             return text
         jlo, jhi = s.joint_interval_pct

@@ -21,6 +21,8 @@ import numpy as np
 from postproc.residual.facts import LoopFacts
 from postproc.residual.joint import KEYS, JointFit, reading_shares_pct, solve
 
+LACKS_PARTNER = "what the engine file lacks"
+LACK_Z = 1.96  # the lacks' sigma on the cumulative excess at 95 %, as Table 1's intervals take them
 PROFILE_POINTS = 25
 PROFILE_CHI2 = 3.84  # chi-square, one degree of freedom, 95 %
 AT_BOUND = 0.05  # of the bounds' span: an interval reaching this near the lower bound reaches it
@@ -32,12 +34,18 @@ class Separability:
 
     share_interval_pct: tuple[float, float]
     separable: bool
-    partner: str | None = None  # a row of Table 1 (the model's reading) or another candidate
+    partner: str | None = None  # a row of Table 1 (the model's reading), another candidate, or LACKS_PARTNER
     joint_pct: float | None = None
     joint_interval_pct: tuple[float, float] | None = None
+    lacks_open_pct: float | None = None  # where its partner is LACKS_PARTNER: what the lacks leave open (held_by_lacks)
 
     def sentence(self, name: str) -> str:
         lo, hi = self.share_interval_pct
+        if self.lacks_open_pct is not None:
+            return (f"{name} not told from what the engine file lacks: the class defaults that stand in for it "
+                    f"leave {self.lacks_open_pct:.2f} pt of the cumulative excess open (95 %), more than {name}'s "
+                    f"share, and may misfit where it takes fuel; its interval reaches its lower bound, "
+                    f"[{lo:+.2f}, {hi:+.2f}] pt")
         if self.separable or self.joint_interval_pct is None:
             return f"{name}: the bins hold its share within [{lo:+.2f}, {hi:+.2f}] pt"
         jlo, jhi = self.joint_interval_pct
@@ -92,3 +100,22 @@ def profile(a: LoopFacts, fit: JointFit, name: str, in_row_pct: float = 0.0, *, 
     joint = own + np.array([s[partner] for s in accepted])
     return Separability(share_interval_pct=interval, separable=False, partner=partner, joint_pct=float(joint[-1]),
                         joint_interval_pct=(float(joint.min()), float(joint.max())))
+
+
+def held_by_lacks(a: LoopFacts, fit: JointFit, name: str, share_pct: float, s: Separability,
+                  in_row_pct: float = 0.0) -> Separability:
+    """A separable candidate without direct evidence, where the engine file lacks something: where its share is
+    within what the lacks leave open on the cumulative excess (LACK_Z x ``a.lack_sigma_g``, results/weighted.py),
+    its interval reaches its lower bound and it is named with the lacks. The profile's bins see the model's
+    readings only as the class defaults put them, and those misfit in shapes a candidate can fill: on the
+    simulator's thin engine files (bench_residual_matrix.py --engine-variant ua-i / disp-fuel-ua, 72 runs each
+    without drag) gearbox drag entered where there was none in 9 / 22 runs, each time with an interval without 0."""
+    open_pct = LACK_Z * a.lack_sigma_g / a.bags.hot_g * 100.0
+    if not s.separable or open_pct <= 0.0 or share_pct > open_pct:
+        return s
+    d = fit.design
+    assert d is not None
+    least = d.bounds_of(name)[0] * d.pct_per_unit[name] + in_row_pct
+    lo, hi = s.share_interval_pct
+    return replace(s, share_interval_pct=(min(lo, least), max(hi, share_pct)), separable=False,
+                   partner=LACKS_PARTNER, lacks_open_pct=open_pct)

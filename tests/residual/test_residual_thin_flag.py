@@ -18,6 +18,7 @@ import tomlkit
 from postproc.config import AnalysisConfig
 from postproc.engine_file import DEFAULT_ENGINE
 from postproc.report.residual import section
+from postproc.residual.separable import LACK_Z, LACKS_PARTNER
 from postproc.residual.thresholds import MAX_DRIFT, MAX_MOVE, MAX_WINDOW
 from postproc.run import analyse
 
@@ -87,3 +88,41 @@ def test_with_a_full_file_the_window_is_measured_but_not_judged(matrix_analysis)
     r = matrix_analysis("seed1_25C", "none").residual
     assert r.lack_sigma_g == 0.0 and r.window is not None
     assert not r.window_fires and replace(r, max_window=-1.0).window_fires is False
+
+
+def _drag_named_with_the_lacks(path, thin_engine, truth_pt: float) -> None:
+    o = analyse(path, AnalysisConfig(engine_path=thin_engine))
+    r = o.residual
+    open_pct = LACK_Z * r.lack_sigma_g / o.analysis.bags.hot_g * 100.0
+    assert open_pct > 2.0  # the ua-i file leaves several pt open
+    profiled = [e for e in r.added if e.separability is not None]
+    assert [e.candidate.name for e in profiled] == ["gearbox_oil_drag"]  # present or not, it enters here
+    (drag,) = profiled
+    assert drag.share_pct < open_pct
+    entry = drag.pair_entry()
+    lo, hi = entry["share_interval_pct"]
+    assert lo <= 0.0 <= hi and entry["not_separable_from"] == LACKS_PARTNER
+    assert entry["lacks_open_pct"] == pytest.approx(open_pct, abs=1e-3)
+    assert f"not told from {LACKS_PARTNER} ({open_pct:.2f} pt open)" in drag.share_text()
+    assert any(n.startswith("gearbox_oil_drag not told from what the engine file lacks") for n in r.notes)
+    assert lo <= truth_pt <= hi
+
+
+def test_with_a_thin_file_a_drag_where_there_is_none_reaches_zero_named_with_the_lacks(matrix, thin_engine):
+    """The ua-i file's class defaults misfit in shapes gearbox drag can fill: at seed 2, 25 degC it entered where
+    there is none, with an interval that held no 0. Within what the lacks leave open on the cumulative excess,
+    its interval reaches 0 and it is named with them (residual/separable.py: held_by_lacks)."""
+    run = matrix[("seed2_25C", "none")]
+    _drag_named_with_the_lacks(run["path"], thin_engine, run["truth"].get("gearbox_oil_drag", 0.0))
+
+
+def test_with_a_thin_file_a_true_drag_is_named_with_the_lacks_its_interval_holding_its_truth(beside, thin_engine):
+    run = beside["drag_alternator_10C"]
+    assert run["truth"]["gearbox_oil_drag"] > 1.0
+    _drag_named_with_the_lacks(run["path"], thin_engine, run["truth"]["gearbox_oil_drag"])
+
+
+def test_with_the_full_file_no_share_is_named_with_lacks(beside):
+    entry = next(e for e in beside["drag_alternator_10C"]["loop"]["effects"] if e["name"] == "gearbox_oil_drag")
+    assert "share_interval_pct" in entry and "lacks_open_pct" not in entry  # profiled, and the file lacks nothing
+    assert entry.get("not_separable_from") != LACKS_PARTNER
