@@ -5,7 +5,8 @@
    copy of an earlier commit's tree ("before", `git archive REF`, run with PYTHONPATH),
    alternating: the median wall time (Python's start-up and imports included) and the
    children's CPU (the report's two figure drawers included: it reaps them), their ratio, and
-   whether both wrote the same summary.json and CSVs (paths aside). With ``--busy N``, N
+   whether both wrote the same summary.json and CSVs (paths aside). Both trees are byte-compiled first, as an
+   installed one is (``byte_compiled``). With ``--busy N``, N
    processes spinning on the CPU beside it the whole time: the report on a loaded machine.
    The report forks its figure drawers only where a core is idle when it starts
    (postproc/figure_worker.py); COLDPHASE_FIGURE_DRAWERS=always or never in the environment
@@ -59,6 +60,7 @@ from postproc.run import analyse
 TARGET_REPORT_S = 2.0
 ROOT = Path(__file__).resolve().parents[1]
 OUTPUTS = ("summary.json", "cold_phase.csv", "hot_phase.csv", "effects.csv", "phases.csv")
+PACKAGES = ("coldphase", "daq", "postproc")
 LINEARITY_LIMIT = 1.5
 BATCH = 10_000
 # One report's parts in a fresh process (section 3), through the public functions both trees have.
@@ -143,6 +145,15 @@ def tree_of(ref: str, into: Path) -> Path | None:
     return into
 
 
+def byte_compiled(tree: Path) -> Path:
+    """The tree's modules byte-compiled, as pip compiles a wheel's when it installs it and scripts/setup.sh an
+    editable checkout's: where PYTHONDONTWRITEBYTECODE is set (this machine's environment) an uncompiled tree
+    compiles its ~150 modules again in every process, ~0.15 s of CPU in a report and its drawers."""
+    packages = [str(tree / p) for p in PACKAGES if (tree / p).is_dir()]
+    subprocess.run([sys.executable, "-m", "compileall", "-q", *packages], check=True, capture_output=True)
+    return tree
+
+
 def same_outputs(a: Path, b: Path, b_tree: Path | None) -> bool:
     """Byte for byte, but for the engine file's path, which names the tree it came from."""
     def text(folder: Path, tree: Path | None) -> list[str]:
@@ -165,7 +176,8 @@ def inlined_pngs(report: Path) -> list[bytes]:
 def before_and_after(run: Path, tmp: Path, ref: str, runs: int, load: int = 0) -> tuple[float, bool]:
     """Both trees' medians, side by side; the after median and whether both wrote the same numbers."""
     base = tree_of(ref, tmp / "before-tree")
-    trees = {"after": None} if base is None else {"before": base, "after": None}
+    byte_compiled(ROOT)
+    trees = {"after": None} if base is None else {"before": byte_compiled(base), "after": None}
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in trees}
     spinners = busy(load)
     try:

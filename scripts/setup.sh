@@ -35,6 +35,9 @@ spec="."
 [ -n "$extras" ] && spec=".[${extras}]"
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -e "$spec"
+# An editable install leaves the sources uncompiled (pip compiles a wheel's modules when it installs it); where
+# PYTHONDONTWRITEBYTECODE is set, every command would compile its ~150 modules again (~0.15 s of a report).
+.venv/bin/python -m compileall -q coldphase daq postproc >/dev/null
 if [ "$with_vm" = 1 ] && [ -x tests/vm/ci-setup.sh ]; then
     bash tests/vm/ci-setup.sh
 fi
