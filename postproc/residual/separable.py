@@ -108,8 +108,8 @@ def held_by_lacks(a: LoopFacts, fit: JointFit, name: str, share_pct: float, s: S
     within what the lacks leave open on the cumulative excess (LACK_Z x ``a.lack_sigma_g``, results/weighted.py),
     its interval reaches its lower bound and it is named with the lacks. The profile's bins see the model's
     readings only as the class defaults put them, and those misfit in shapes a candidate can fill: on the
-    simulator's thin engine files (bench_residual_matrix.py --engine-variant ua-i / disp-fuel-ua, 72 runs each
-    without drag) gearbox drag entered where there was none in 9 / 22 runs, each time with an interval without 0."""
+    simulator's thin engine files (bench_residual_matrix.py --engine-variant ua-i / disp-fuel-ua, 81 runs each)
+    gearbox drag entered in 9 / 22 of the 45 runs without it, each time with an interval without 0."""
     open_pct = LACK_Z * a.lack_sigma_g / a.bags.hot_g * 100.0
     if not s.separable or open_pct <= 0.0 or share_pct > open_pct:
         return s
