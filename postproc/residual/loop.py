@@ -151,9 +151,11 @@ def _profiled(a: LoopFacts, fit: JointFit, added: list[AddedEffect], beside: Joi
     return [e if e.candidate.name in fit.forced else _with_profile(a, beside, e) for e in added]
 
 
-def _with_profile(a: LoopFacts, beside: JointFit, e: AddedEffect) -> AddedEffect:
+def _with_profile(a: LoopFacts, beside: JointFit, e: AddedEffect, partner: str | None = None) -> AddedEffect:
+    """Its profile beside ``beside`` (``partner``: named not separable from it whatever the profile), and where the
+    engine file's lacks could hold its share, named with them (separable.held_by_lacks)."""
     name = e.candidate.name
-    s = profile(a, beside, name, e.in_row_pct)
+    s = profile(a, beside, name, e.in_row_pct, partner=partner)
     return replace(e, separability=held_by_lacks(a, beside, name, e.share_pct, s, e.in_row_pct))
 
 
@@ -169,10 +171,9 @@ def _widened(e: AddedEffect, held: list[Separability | None]) -> AddedEffect:
 def _again(a: LoopFacts, fit: JointFit, beside: JointFit, e: AddedEffect, lookalike: bool) -> AddedEffect:
     """Profiled beside the probe, holding what it had alone; a look-alike (its fuel does not follow its signal at the
     window, lookalike.py) named not separable from the probe, holding what the bins outside the window give it."""
-    name = e.candidate.name
-    s = profile(a, beside, name, e.in_row_pct, partner=PROBE if lookalike else None)
-    again = replace(e, separability=held_by_lacks(a, beside, name, e.share_pct, s, e.in_row_pct))
-    return _widened(again, [e.separability] + ([outside_window(a, fit, name, e.in_row_pct)] if lookalike else []))
+    again = _with_profile(a, beside, e, partner=PROBE if lookalike else None)
+    outside = [outside_window(a, fit, e.candidate.name, e.in_row_pct)] if lookalike else []
+    return _widened(again, [e.separability, *outside])
 
 
 def _beside_outside(r: _Run, fit: JointFit, result: ResidualResult, notes: list[str]
