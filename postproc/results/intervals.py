@@ -39,7 +39,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.special import ndtri
 
 from postproc.engine_file import EngineData, FuelMap
 from postproc.models.cold_phase import EFFECTS, ModelInputs, PhaseInputs, run_model, wall_temperatures
@@ -155,13 +154,13 @@ def share_intervals(scenarios: dict[str, dict[str, float]], weights: weighted.We
                                    leave_out=leave_out)
         bags = key == "engine_hardware" and leave_out != BAGS
         if bags:  # eq. 10 is not scaled to the hot bag: every reading moves with 1/hot bag
-            relative = float(ndtri(0.5 * (1.0 + level))) * BAG_NOISE_PCT / 100.0
+            relative = weighted.STANDARD_NORMAL.inv_cdf(0.5 * (1.0 + level)) * BAG_NOISE_PCT / 100.0
             lo, hi = lo * (1.0 - relative), hi * (1.0 + relative)
         if key in EFFECTS:  # a paper effect costs fuel: below zero only where a scenario itself is
             lo = max(lo, min(0.0, min(values.values())))
         if bags and closing is not None:  # the bags' own estimate, with their noise
             closing_pct, measured_pct = closing
-            z = float(ndtri(0.5 * (1.0 + level)))
+            z = weighted.STANDARD_NORMAL.inv_cdf(0.5 * (1.0 + level))
             sigma = BAG_NOISE_PCT * np.sqrt(2.0) * (1.0 + measured_pct / 100.0)
             lo, hi = min(lo, max(closing_pct - z * sigma, 0.0)), max(hi, closing_pct + z * sigma)
         out[key] = (float(lo), float(hi))

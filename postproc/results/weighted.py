@@ -29,15 +29,17 @@ lack) can be left out (``leave_out``), so that what each costs in width can be m
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
 Z95 = 1.96
 LEVELS = (0.50, 0.80, 0.95)
 NOISE_PREFIXES = ("i=", "map, ", "data map")
+STANDARD_NORMAL = NormalDist()
 POSTERIOR_NOISE = ("i=", "data map")  # inputs measured with an error, at -1.96 and +1.96 sigma (in that order)
 THETA = np.linspace(-4.0, 4.0, 161)  # such an input's deviation from its value, in units of its sigma
 READINGS = "readings"  # the term of the readings' mixture: left out, only the chosen reading stays
@@ -172,12 +174,19 @@ def interval(values: dict[str, float], weights: Weights, *, floor_pt: float, rel
 
 
 def _quantile(mu: np.ndarray, w: np.ndarray, sigma: float, p: float) -> float:
-    """The p quantile of the mixture sum w N(mu, sigma^2), by bisection (scipy has no mixture quantile)."""
-    z = float(ndtri(p))
+    """The p quantile of the mixture sum w N(mu, sigma^2), by bisection (scipy has no mixture quantile).
+
+    The normal's cdf and its inverse are the standard library's (``math.erfc``, ``NormalDist``), not
+    scipy.special's: importing that costs ~0.2 s of a report before its first figure can be drawn, for a
+    mixture of a few readings (~6) that plain floats evaluate as fast."""
+    z = STANDARD_NORMAL.inv_cdf(p)
     lo, hi = float(mu.min() + z * sigma) - 1e-9, float(mu.max() + z * sigma) + 1e-9
+    pairs = list(zip(w.tolist(), mu.tolist()))
+    scale = sigma * math.sqrt(2.0)  # cdf((x - m) / sigma) = erfc((m - x) / (sigma sqrt 2)) / 2
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if float((w * ndtr((mid - mu) / sigma)).sum()) < p else (lo, mid)
+        below = sum(wk * 0.5 * math.erfc((m - mid) / scale) for wk, m in pairs)
+        lo, hi = (mid, hi) if below < p else (lo, mid)
     return 0.5 * (lo + hi)
 
 
