@@ -81,6 +81,24 @@ def check_file(path: Path) -> None:
         raise BadInputError(f"cannot read {path}: {os_reason(error)}") from error
     if size == 0:
         raise BadInputError(f"{path} is empty")
+    if size < LFS_POINTER_MAX:
+        _refuse_lfs_pointer(path)
+
+
+LFS_POINTER = b"version https://git-lfs.github.com/spec/"  # Git LFS's pointer file, in place of the file
+LFS_POINTER_MAX = 1024  # a pointer is three short lines
+
+
+def _refuse_lfs_pointer(path: Path) -> None:
+    """A clone without git-lfs holds a three-line pointer where the log or MDF file should be; every
+    format's parser would call it damaged, so it is named for what it is, with the real file's size."""
+    with open(path, "rb") as file:
+        head = file.read(LFS_POINTER_MAX)
+    if head.startswith(LFS_POINTER):
+        size = next((line.split()[1] for line in head.decode(errors="replace").splitlines()
+                     if line.startswith("size ") and len(line.split()) == 2), "?")
+        raise BadInputError(f"{path}: a Git LFS pointer to a file of {size} bytes, not the file itself: "
+                            "fetch it with 'git lfs pull' in its clone")
 
 
 def dbc_text(dbc: str | Path | None) -> str | None:

@@ -26,10 +26,21 @@ RESTORE_POINT = 115  # binlog's restore points: not in the header's object count
 CAN_FRAMES = {1, 73, 86, 100, 101}  # CAN_MESSAGE(2), CAN_ERROR_EXT, CAN_FD_MESSAGE(_64): python-can reads these
 ERROR_FRAMES = {2, 104}  # CAN_ERROR, CAN_FD_ERROR_64: python-can drops these
 LOOSE_FRAMES = {1, 86}  # CAN_MESSAGE(2) outside a log container (an old or converted file): python-can skips them
+# What a file without CAN frames holds, by object type as Vector's binlog numbers them (the ObjectType
+# enum of Vector's binlog headers): each bus by its family, 55 and 56 J1708, not LIN, where they sit among LIN's.
+_FAMILIES = {
+    "LIN": (*range(11, 22), 42, 43, 54, *range(57, 65), 75, 87, 88, 89, 105), "J1708": (55, 56),
+    "MOST": (*range(22, 26), *range(32, 40), *range(67, 71), *range(76, 86), 95),
+    "FlexRay": (29, 30, 40, 41, 45, *range(47, 51), 66), "Ethernet": (71, 102, 103, 114, *range(120, 124)),
+    "environment variable": (6, 7, 8, 9), "AFDX": (97, 98, 106, 107, 109), "ARINC 429": (110, 111, 112, 113),
+    "WLAN": (93, 94), "data lost": (125, 126),
+}
 NAMES = {1: "CAN message", 86: "CAN message", 100: "CAN FD message", 101: "CAN FD message", 73: "error",
          2: "error", 104: "error", 3: "overload", 4: "CAN statistics", 31: "driver error", 74: "driver error",
-         44: "hardware sync", 65: "text", 71: "Ethernet", 120: "Ethernet", 72: "system variable", 92: "comment",
-         96: "marker", **{t: "LIN" for t in (*range(11, 22), *range(54, 65), 87, 88, 89, 105)}}
+         44: "hardware sync", 65: "text", 72: "system variable", 92: "comment", 96: "marker", 5: "trigger",
+         46: "GPS", 51: "realtime clock", 90: "serial", 91: "driver overrun", 99: "K-Line", 118: "test structure",
+         119: "diagnostic request", 124: "function bus", 127: "watermark", 128: "trigger condition",
+         129: "CAN setting change", **{t: name for name, types in _FAMILIES.items() for t in types}}
 
 
 def read(path: Path) -> RunData:

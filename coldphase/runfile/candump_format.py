@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 from coldphase.errors import BadInputError, os_reason
 from coldphase.runfile.base import Recovered, RunData
@@ -22,12 +23,41 @@ FRAME = re.compile(r"\(\s*\d+(?:\.\d*)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#\S*(?:\s+[RrT
 ERROR = re.compile(r"\(\s*(\d+(?:\.\d*)?)\)\s+(\S+)\s+ERROR(?:FRAME)?", re.IGNORECASE)
 SCREEN = re.compile(r"\S+\s+[0-9A-Fa-f]{1,8}\s+\[\d+\]")  # candump's screen output: "vcan0  0C8   [8]  F0 00 ..."
 LOG_LINE = "'(time) interface id#data'"
+ASC_DATE = re.compile(r"date\s+\S+\s+\S+\s+\d", re.IGNORECASE)  # "date Fre Dez 17 22:14:20 2021"
+ASC_BASE = re.compile(r"base\s+(hex|dec)\b", re.IGNORECASE)
 
 
 def read(path: Path) -> RunData:
     import can  # python-can's io package loads only for a log
 
+    other = _other_format(path)
+    if other is not None:  # read by the module of what it holds, which says so first
+        name, module = other
+        run = module.read(path)
+        run.notes.insert(0, f"{path.name} holds {name}, not candump -l's {LOG_LINE}: read as {module.KIND}")
+        return run
     return read_log(path, KIND, can.CanutilsLogReader, _by_hand)
+
+
+def _other_format(path: Path) -> tuple[str, Any] | None:
+    """A Vector ASC or PEAK TRC named .log (CANoe 8 logs an ASC to ``Log1.log`` when told so; a lab renames
+    files): python-can picks its reader by the suffix alone and fails on its first line, while the text
+    says what it is: an ASC begins with its 'date' line and has a 'base' line, a TRC with ';$FILEVERSION'."""
+    try:
+        with open(path, errors="replace") as file:
+            head = [line.strip() for line in file.read(4096).splitlines()]
+    except OSError as error:
+        raise BadInputError(f"cannot read {path}: {os_reason(error)}") from error
+    first = next((line for line in head if line), "")
+    if ASC_DATE.match(first) and any(ASC_BASE.match(line) for line in head[:8]):
+        from coldphase.runfile import asc_format
+
+        return "a Vector ASC log (its 'date' and 'base' header lines)", asc_format
+    if first.upper().startswith(";$FILEVERSION"):
+        from coldphase.runfile import trc_format
+
+        return "a PEAK trace (its ';$FILEVERSION' header)", trc_format
+    return None
 
 
 def _by_hand(path: Path) -> ByHand:

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from coldphase.errors import BadInputError, UserError
-from coldphase.runfile.base import RunData
+from coldphase.runfile.base import RunData, check_file
 
 TEXT_LOGS = (".asc", ".log", ".trc")  # python-can's compressed logs are its text formats
 
@@ -26,6 +26,7 @@ def read(path: Path, read_plain: Callable[[Path], RunData]) -> RunData:
     if inner.suffix.lower() not in TEXT_LOGS:
         raise BadInputError(f"{path}: a gzipped {inner.suffix or 'file'}; only gzipped CAN logs are read "
                             f"({', '.join(s + '.gz' for s in TEXT_LOGS)})")
+    check_file(path)
     with tempfile.TemporaryDirectory(prefix="coldphase-gz-") as folder:
         plain = Path(folder) / inner.name
         cut = _decompress(path, plain)
