@@ -19,6 +19,7 @@ from coldphase.runfile.canlog import ByHand, not_recoverable, read_log
 
 KIND = "candump"
 BUSMASTER_HEADER = "***BUSMASTER"  # BUSMASTER writes its own text log, also named .log
+MICROCHIP_HEADER = "Microchip Technology Inc."  # the CAN BUS Analyzer's log (SavvyCAN writes it too), named .log
 FRAME = re.compile(r"\(\s*\d+(?:\.\d*)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#\S*(?:\s+[RrTt])?")
 ERROR = re.compile(r"\(\s*(\d+(?:\.\d*)?)\)\s+(\S+)\s+ERROR(?:FRAME)?", re.IGNORECASE)
 SCREEN = re.compile(r"\S+\s+[0-9A-Fa-f]{1,8}\s+\[\d+\]")  # candump's screen output: "vcan0  0C8   [8]  F0 00 ..."
@@ -70,6 +71,10 @@ def _by_hand(path: Path) -> ByHand:
     if lines and lines[0].lstrip().startswith(BUSMASTER_HEADER):
         raise BadInputError(f"{path}: a BUSMASTER log (its {BUSMASTER_HEADER!r} header), not candump -l's "
                             f"{LOG_LINE}: BUSMASTER's format converter writes it as an ASC log, which is read")
+    if any(line.strip() == MICROCHIP_HEADER for line in lines[:4]):
+        raise BadInputError(f"{path}: a Microchip CAN BUS Analyzer log (its {MICROCHIP_HEADER!r} header), not "
+                            f"candump -l's {LOG_LINE}, and python-can reads no Microchip format: convert it to a "
+                            "candump -l, Vector ASC or PEAK TRC log and read that")
     kept, hand, other = [], ByHand(), []
     for number, line in enumerate(lines, 1):
         text = line.strip()

@@ -124,3 +124,11 @@ def test_a_candump_log_is_still_read_as_candump(tmp_path):
     path.write_text("(1581670628.161550) can0 123#\n(1581670628.161750) can1 123#12\n")
     run = read_run(path)
     assert run.notes == [] and run.frames.channel.tolist() == [0, 1] and run.frames.dlc.tolist() == [0, 1]
+
+
+def test_a_microchip_analyzer_log_named_dot_log_is_refused_naming_the_tool(tmp_path):
+    path = tmp_path / "MicrochipLog.log"  # as SavvyCAN's examples/MicrochipLog.log begins
+    path.write_text("//---------------------------------\nMicrochip Technology Inc.\nCAN BUS Analyzer\n"
+                    "SavvyCAN Exporter\nLogging Started: 23/9/2015 22:17:43\n")
+    with pytest.raises(BadInputError, match="a Microchip CAN BUS Analyzer log .* python-can reads no Microchip"):
+        read_run(path)
