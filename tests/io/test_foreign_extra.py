@@ -9,7 +9,8 @@ down (no fetched file is copied here):
 - a BLF of J1708 objects (Vector BLF's ``test_J1708Message.blf``): types 55 and 56 sit among LIN's
   numbers and were named LIN; LIN's checksum-info objects (type 42) were "type 42";
 - a CANoe 8.2 ASC saved as ``Log1.log`` (a BMW E65 log): python-can takes a ``.log`` for candump's
-  and refused it on its first line; a PEAK trace renamed ``.log`` likewise.
+  and refused it on its first line; a PEAK trace renamed ``.log`` likewise;
+- a Microchip CAN BUS Analyzer log named ``.log`` (SavvyCAN's examples): named in its one-line refusal.
 """
 
 from __future__ import annotations
