@@ -5,7 +5,9 @@ readers (id, extended/remote/error/FD flags, channel, payload, time to 1 us). MD
 numeric channel against asammdf's ``MDF.get()`` physical values (value-to-text channels as their
 texts). One table row per file: what it is, how much matched, or the project's one-line refusal,
 and a verdict; a summary line. The reference is python-can and asammdf, as the issue asks: a file
-python-can reads that coldphase refuses is flagged, one coldphase reads differently is DIFFERS.
+python-can reads that coldphase refuses is flagged, one coldphase reads differently is DIFFERS. A log
+holding another format than its suffix says (a CANoe ASC saved as ``Log1.log``), which coldphase reads
+by what it holds and says so in its first note, is compared with python-can's reader of that format.
 
     python benchmarks/bench_foreign.py [FOLDER] [--kinds can|mdf|all]
 
@@ -40,6 +42,7 @@ MDF_SUFFIXES = (".mf4", ".mdf")
 SKIP = {"README.md", "MANIFEST.tsv"}
 FLAGS = (FLAG_EXTENDED, FLAG_REMOTE, FLAG_ERROR, FLAG_FD)  # the flags compared (python-can's is_rx differs by tool)
 _DIGITS = re.compile(r"(\d+)$")
+HELD_AS = re.compile(r"^\S+ holds .*: read as (ASC|TRC)$")  # the reader's note on a log under another suffix
 
 
 @dataclass
@@ -105,12 +108,11 @@ def files(folder: Path, kinds: str) -> list[Path]:
 
 # ---- the reference: python-can's readers ------------------------------------------------------
 
-def _reader(path: Path) -> Any:
+def _reader(path: Path, suffix: str) -> Any:
     import gzip
 
     import can
 
-    suffix = log_suffix(path)
     source: Any = gzip.open(path, "rt") if path.suffix.lower() == ".gz" else path
     if suffix == ".asc":  # absolute times, as coldphase reads them (the log's start line + each offset)
         return can.ASCReader(source, relative_timestamp=False)
@@ -118,12 +120,13 @@ def _reader(path: Path) -> Any:
             ".mf4": can.MF4Reader}[suffix](source)
 
 
-def reference_messages(path: Path) -> tuple[list[Any], str]:
-    """python-can's messages (in time order, as coldphase keeps them) and its failure, if any."""
+def reference_messages(path: Path, suffix: str | None = None) -> tuple[list[Any], str]:
+    """python-can's messages (in time order, as coldphase keeps them) and its failure, if any; ``suffix``:
+    the reader of the format the file holds, where that is not its suffix's (an ASC saved as ``.log``)."""
     messages: list[Any] = []
     why = ""
     try:
-        reader = _reader(path)
+        reader = _reader(path, suffix or log_suffix(path))
         try:
             messages.extend(reader)
         finally:
@@ -215,8 +218,10 @@ def compare_file(path: Path, folder: Path) -> list[Row]:
         return [row]
     rows = []
     if kind != "MDF" or len(run.frames):
-        row = Row(name, "MF4 bus" if kind == "MDF" else kind)
-        messages, row.reference = reference_messages(path) if path.suffix.lower() != ".mdf" else ([], "")
+        held = next((m[1] for note in run.notes[:1] if (m := HELD_AS.search(note))), None)
+        row = Row(name, "MF4 bus" if kind == "MDF" else (f"{held} {path.suffix.lower()}" if held else kind))
+        suffix = f".{held.lower()}" if held else None
+        messages, row.reference = reference_messages(path, suffix) if path.suffix.lower() != ".mdf" else ([], "")
         compare_frames(row, run, messages)
         row.incomplete = not run.complete
         rows.append(row)

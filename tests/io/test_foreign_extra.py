@@ -133,3 +133,12 @@ def test_a_microchip_analyzer_log_named_dot_log_is_refused_naming_the_tool(tmp_p
                     "SavvyCAN Exporter\nLogging Started: 23/9/2015 22:17:43\n")
     with pytest.raises(BadInputError, match="a Microchip CAN BUS Analyzer log .* python-can reads no Microchip"):
         read_run(path)
+
+
+def test_the_benchmark_compares_an_asc_saved_as_dot_log_with_python_cans_asc_reader(tmp_path):
+    from tests.helpers.benchmarks import load_benchmark
+
+    bench = load_benchmark("bench_foreign")
+    (tmp_path / "Log1.log").write_text(CANOE_82_ASC)
+    [row] = bench.compare_file(tmp_path / "Log1.log", tmp_path)
+    assert (row.kind, row.verdict, row.equal, row.total, row.unmatched) == ("ASC .log", "ok", 5, 5, 0)
