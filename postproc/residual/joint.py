@@ -74,9 +74,9 @@ def reading_shares_pct(a: LoopFacts, weights: dict[str, float]) -> dict[str, flo
 
 
 def solve(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: int) -> np.ndarray:
-    # scipy.optimize here, not at the top: importing it costs ~0.2 s (its __init__ loads all of it), which a report
-    # pays while its figures are drawn (postproc/figure_worker.py) rather than before; its weights on their bounds
-    # (0 of 84 fits of the demo's run are inside them) leave numpy's unbounded lstsq no shortcut
+    # scipy.optimize here, not at the top: importing it costs ~0.3 s (its __init__ loads all of it, scipy.special
+    # too), which a report pays while its figures are drawn (postproc/figure_worker.py) rather than before; its
+    # weights on their bounds (0 of 84 fits of the demo's run are inside them) leave numpy's lstsq no shortcut
     from scipy.optimize import lsq_linear
 
     row = np.zeros((1, x.shape[1]))
