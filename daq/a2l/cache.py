@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from coldphase.errors import BadInputError, os_reason
-from daq.a2l.errors import captured_output, explain, parse_error, quiet_pya2l
+from daq.a2l.errors import a2ml_unclosed, captured_output, explain, parse_error, quiet_pya2l
 
 FORMAT = 2  # bump when what is stored changes (2: text decoded as UTF-8 where it is, transports by instance)
 KEEP = 8  # cache entries kept (a 50,000-measurement A2L takes ~17 MB)
@@ -232,6 +232,9 @@ def _import(path: Path, folder: Path) -> Any:
     finally:
         sys.excepthook = hook
     encoding = a2l_encoding(path)
+    unclosed = a2ml_unclosed(path.read_bytes().decode(encoding, errors="replace"))
+    if unclosed is not None:  # pya2ldb's AML parser would never return
+        raise BadInputError(f"{path}:{unclosed[0]}: damaged A2L: {unclosed[1]}")
     try:
         with captured_output() as log:  # also what pya2l prints through rich
             session = pya2l.import_a2l(str(path), progress_bar=False, loglevel="ERROR", output_dir=folder,
@@ -262,9 +265,22 @@ def damaged(path: Path, encoding: str, line: int | None, message: str) -> str:
     if line is None and where:
         line = text.count("\n", 0, where.start()) + 1
     at = f"{path}:{line if line is not None else '?'}"
+    unquoted = _unquoted_include(text, named.group(1)) if named else None
+    if unquoted is not None:
+        return f"{path}:{unquoted}"
     if named:  # not damaged: a file it includes (often the ECU's AML, shipped beside its A2L) is not there
         return f"{at}: the A2L includes {named.group(1)!r}, which is not in {path.parent}: put it beside the A2L"
     return f"{at}: damaged A2L: {message}"
+
+
+def _unquoted_include(text: str, read: str) -> str | None:
+    """"LINE: what is wrong" where pya2ldb (1.0.355) read an unquoted ``/include engine_ecu.a2l`` as ``read``:
+    it drops the name's first and last characters, as if they were quotes."""
+    for match in re.finditer(r'/include\s+([^"\s]+)', text):
+        if match.group(1)[1:-1] == read:
+            return (f"{text.count(chr(10), 0, match.start()) + 1}: pya2ldb reads the unquoted /include "
+                    f'{match.group(1)} as {read!r}: write it /include "{match.group(1)}"')
+    return None
 
 
 def pya2l_session(database: Path) -> Any:

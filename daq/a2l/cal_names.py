@@ -21,7 +21,7 @@ import numpy as np
 from coldphase.errors import BadInputError
 from daq.a2l.cal import KINDS, A2lCharacteristic, FormConversion
 from daq.a2l.cal_tables import CalTables, tables_of
-from daq.a2l.symbols import DATATYPES
+from daq.a2l.symbols import DATATYPES, MAX_DEPTH
 from daq.a2l.segments import declared_segments, segment_of
 
 _ACCESSOR = re.compile(r"\[(\d+)\]|\.([A-Za-z_]\w*)")
@@ -183,9 +183,20 @@ def _build(a2l: Any, name: str, row: tuple, placed: _Placed) -> A2lCharacteristi
     first_fastest = (layout == "COLUMN_DIR") != (kind == "VAL_BLK")
     c = A2lCharacteristic(name, kind, address, placed.extension, datatype, shape, float(lower), float(upper), str(unit),
                           placed.read_only, compu, description or "", dims, first_fastest, axes)
+    _refuse_bit_mask(tables, owner, row[10], c)
     c.big_endian = _big_endian(tables, owner, row[10], f"{name} in {origin}")
     c.segment = segment_of(declared_segments(a2l), address, c.size)
     return c
+
+
+def _refuse_bit_mask(tables: CalTables, owner: str, rid: int, c: A2lCharacteristic) -> None:
+    """A BIT_MASK that leaves bits out: its value is the masked bits, shifted down, and a write must keep the
+    others (read-modify-write), which is not done here; so it is refused rather than read whole."""
+    table = "characteristic" if owner.endswith("._characteristic_rid") else "typedef_characteristic"
+    mask, full = tables.bit_masks(table).get(rid), (1 << 8 * c.dtype.itemsize) - 1
+    if mask is not None and mask & full != full:
+        raise BadInputError(f"{c.name} in {tables.a2l.path.name} has a BIT_MASK 0x{mask:X}: a parameter of some "
+                            "bits of its memory is not calibrated here")
 
 
 _BYTE_ORDERS = {"MSB_LAST": False, "MSB_FIRST": True}
@@ -228,6 +239,9 @@ def parameter_leaves(tables: CalTables, node: _Node) -> list[str]:
                 for leaf in parameter_leaves(tables, _element(tables, node, index))]
     if characteristic:
         return [node.name]
+    if node.name.count(".") >= MAX_DEPTH:
+        raise BadInputError(f"{node.name}: structures nested deeper than {MAX_DEPTH} (a TYPEDEF_STRUCTURE that "
+                            "contains itself?)")
     return [leaf for member in _members(tables, node) for leaf in parameter_leaves(tables, member)]
 
 
@@ -242,8 +256,8 @@ def parameter_names(a2l: Any) -> list[str]:
     """CHARACTERISTICs in file order, then every INSTANCE's TYPEDEF_CHARACTERISTIC members."""
     db, tables = a2l.db, tables_of(a2l)
     names = [name for (name,) in db.execute("SELECT name FROM characteristic ORDER BY rid")]
-    for name, typedef, address, matrix in db.execute('SELECT name, "typedefName", address, matrix_dim_id '
-                                                     "FROM instance ORDER BY rid").fetchall():
+    for name, typedef, address, matrix in db.execute('SELECT name, "typedefName", address, matrix_dim_id FROM '
+                                                     "instance WHERE address_type_id IS NULL ORDER BY rid").fetchall():
         names += parameter_leaves(tables, _Node(name, int(address), typedef, _dims(tables, matrix)))
     return names
 

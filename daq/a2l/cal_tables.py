@@ -58,21 +58,25 @@ class CalTables:
 
     @cached_property
     def instances(self) -> dict[str, tuple]:
-        """INSTANCE name -> (typedefName, address, extension id, matrix_dim id)."""
+        """INSTANCE name -> (typedefName, address, extension id, matrix_dim id); a pointer (ADDRESS_TYPE) is not
+        one here: its address holds the address of the structure."""
         return _first(self._rows('SELECT name, "typedefName", address, ecu_address_extension_id, matrix_dim_id '
-                                 "FROM instance ORDER BY rid"))
+                                 "FROM instance WHERE address_type_id IS NULL ORDER BY rid"))
 
     @cached_property
     def structures(self) -> dict[str, tuple[int, int | None]]:
-        """TYPEDEF_STRUCTURE name -> (rid, size)."""
-        return _first(self._rows("SELECT name, rid, size FROM typedef_structure ORDER BY rid"))
+        """TYPEDEF_STRUCTURE name -> (rid, size); a pointer type (ADDRESS_TYPE) is not one here."""
+        return _first(self._rows("SELECT name, rid, size FROM typedef_structure WHERE address_type_id IS NULL "
+                                 "ORDER BY rid"))
 
     @cached_property
     def components(self) -> dict[int, list[tuple]]:
-        """TYPEDEF_STRUCTURE rid -> its STRUCTURE_COMPONENTs (name, typedefName, addressOffset, matrix_dim id)."""
+        """TYPEDEF_STRUCTURE rid -> its STRUCTURE_COMPONENTs (name, typedefName, addressOffset, matrix_dim id);
+        a pointer member (ADDRESS_TYPE) holds an address, not the parameters it points to: left out."""
         found: dict[int, list[tuple]] = defaultdict(list)
         for rid, *component in self._rows('SELECT _typedef_structure_rid, name, "typedefName", "addressOffset", '
-                                          "matrix_dim_id FROM structure_component ORDER BY rid"):
+                                          "matrix_dim_id FROM structure_component WHERE address_type_id IS NULL "
+                                          "ORDER BY rid"):
             found[rid].append(tuple(component))
         return found
 
@@ -147,6 +151,16 @@ class CalTables:
     def _byte_orders(self) -> dict[str, dict[int, str]]:
         return {table: _first(self._rows(f'SELECT t.rid, b."byteOrder" FROM {table} t JOIN byte_order b '  # noqa: S608 (fixed names)
                                          "ON b.rid = t.byte_order_id"))
+                for table in ("characteristic", "typedef_characteristic")}
+
+    def bit_masks(self, table: str) -> dict[int, int]:
+        """rid of a CHARACTERISTIC (``table`` "characteristic") or TYPEDEF_CHARACTERISTIC -> its BIT_MASK."""
+        return self._bit_masks[table]
+
+    @cached_property
+    def _bit_masks(self) -> dict[str, dict[int, int]]:
+        return {table: _first(self._rows(f"SELECT t.rid, b.mask FROM {table} t JOIN bit_mask b "  # noqa: S608 (fixed names)
+                                         "ON b.rid = t.bit_mask_id"))
                 for table in ("characteristic", "typedef_characteristic")}
 
     @cached_property

@@ -5,8 +5,11 @@ evaluated with numpy: pya2l's own function classes cannot be imported without it
 ORM (1.7 s, more than the cached start may take). The formulas are the standard's:
 LINEAR phys = a*int + b; RAT_FUNC int = (a*p^2 + b*p + c) / (d*p^2 + e*p + f), solved
 for p where it has one solution (a = d = 0); TAB_INTP interpolates between the pairs
-and holds the border values outside them; TAB_NOINTP takes the pair of the raw value
-(DEFAULT_VALUE_NUMERIC, else NaN, for the rest); TAB_VERB keeps the raw number (its
+and, outside them, gives the COMPU_TAB's DEFAULT_VALUE_NUMERIC where it has one (as pya2l
+does, and the ASAM demo A2L's comment asks), else holds the border values; TAB_NOINTP
+takes the pair of the raw value (DEFAULT_VALUE_NUMERIC, else NaN, for the rest). Whether
+a table interpolates is its COMPU_TAB's own ConversionType (what pya2l reads), also where
+the COMPU_METHOD that refers to it says the other; TAB_VERB keeps the raw number (its
 texts are listed by ``daq a2l info``). FORM goes through pya2l's ASAM formula
 interpreter, imported only when a FORM is measured. ``to_raw`` is the way back for a
 calibration write (``A2lDatabase.conversion``), so that ``daq calibrate`` need not import
@@ -51,7 +54,10 @@ class Conversion:
             return (c - f * x) / (e * x - b)
         if self.kind == "TAB_INTP":
             ins, outs = zip(*self.table)
-            return np.interp(x, ins, outs)
+            inside = np.interp(x, ins, outs)
+            if np.isnan(self.default):
+                return inside
+            return np.where((x < ins[0]) | (x > ins[-1]), self.default, inside)
         if self.kind == "TAB_NOINTP":
             keys, values = (np.array(v) for v in zip(*self.table))
             where = np.clip(np.searchsorted(keys, x), 0, len(keys) - 1)
@@ -109,7 +115,8 @@ class Conversion:
         if self.kind == "RAT_FUNC":
             return "RAT_FUNC " + " ".join(f"{c:g}" for c in self.coeffs)
         if self.kind in ("TAB_INTP", "TAB_NOINTP"):
-            return f"{self.kind} {len(self.table)} pairs"
+            default = "" if np.isnan(self.default) else f", default {self.default:g}"
+            return f"{self.kind} {len(self.table)} pairs{default}"
         if self.kind == "TAB_VERB":
             return "TAB_VERB " + ", ".join(f"{low:g}={text}" for low, _, text in self.texts[:6]) + (
                 ", ..." if len(self.texts) > 6 else "")
@@ -167,9 +174,11 @@ def _table(db: sqlite3.Connection, name: str, kind: str, unit: str, rid: int, wh
         raise BadInputError(f"{where} has no COMPU_TAB_REF")
     if kind == "TAB_VERB":
         return Conversion(name, kind, unit, texts=_verbal(db, ref[0], where))
-    tab = db.execute("SELECT rid, default_value_id FROM compu_tab WHERE name = ?", (ref[0],)).fetchone()
+    tab = db.execute('SELECT rid, "conversionType" FROM compu_tab WHERE name = ?', (ref[0],)).fetchone()
     if tab is None:
         raise BadInputError(f"{where}: COMPU_TAB {ref[0]} is not defined")
+    if tab[1] in ("TAB_INTP", "TAB_NOINTP"):
+        kind = tab[1]  # the table's own kind decides (ASAP2_Demo_V161's CM.TAB_NOINTP.DEFAULT_VALUE says TAB_INTP)
     pairs = tuple(sorted((float(a), float(b)) for a, b in db.execute(
         'SELECT "inVal", "outVal" FROM compu_tab_pair WHERE ct_rid = ?', (tab[0],))))
     if not pairs:

@@ -8,7 +8,9 @@ catches that output while it parses and ``parse_error`` reads the first error an
 it. pya2ldb's line is where its parser noticed (the next block after a missing ``/end``, a token
 after an open quote), so ``explain`` then looks at the file's block structure itself to name the
 block left open or the quote that runs on; hand-written because no library reports A2L
-structure errors with their lines (the same tokens as ``daq/a2l/scan.py``'s cut-out). ``quiet_pya2l``
+structure errors with their lines (the same tokens as ``daq/a2l/scan.py``'s cut-out). ``a2ml_unclosed``
+looks at the A2ML block before pya2ldb does: its AML parser (1.0.355) loops forever on a
+``taggedunion``/``struct`` whose ``{`` is not closed before ``/end A2ML``. ``quiet_pya2l``
 silences what pya2l logs itself, for the same reason: the error is named here in one line.
 """
 
@@ -94,6 +96,28 @@ def explain(text: str) -> tuple[int, str] | None:
     if stack:
         kind, block, line = stack[-1]
         return line, f"{kind} {block} has no /end {kind} (the file ends first)"
+    return None
+
+
+_A2ML = re.compile(r"/begin\s+A2ML\b(.*?)/end\s+A2ML", re.S)
+_A2ML_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|/\*.*?\*/|//[^\n]*|[{}]', re.S)
+
+
+def a2ml_unclosed(text: str) -> tuple[int, str] | None:
+    """The first ``{`` of an A2ML block that is not closed before its ``/end A2ML``, with its line
+    (ASAM MCD-2 MC 1.7, 3.3: every struct, taggedstruct, taggedunion and enum body is ``{ ... }``)."""
+    for block in _A2ML.finditer(text):
+        opened: list[int] = []
+        for token in _A2ML_TOKEN.finditer(block.group(1)):
+            if token.group(0) == "{":
+                opened.append(block.start(1) + token.start())
+            elif token.group(0) == "}" and opened:
+                opened.pop()
+        if opened:
+            line = text.count("\n", 0, opened[0]) + 1
+            end = text.count("\n", 0, block.end()) + 1
+            return line, (f"the A2ML's '{{' here has no '}}' before /end A2ML on line {end} "
+                          f"({len(opened)} left open)")
     return None
 
 

@@ -34,6 +34,7 @@ DATATYPES: dict[str, tuple[str, str]] = {
     "FLOAT32_IEEE": ("F32", "<f4"), "FLOAT64_IEEE": ("F64", "<f8"),
 }
 MAX_ELEMENTS = 4096  # one name may stand for this many variables (a whole array or structure)
+MAX_DEPTH = 32  # structures nested in structures: deeper is a TYPEDEF_STRUCTURE that contains itself
 
 # pya2l's IF_DATA parser drops repeated tagged values that are 0 (``if tmp_value:`` in
 # aml/ifdata_parser.py), so "EVENT 0x0000" vanishes from DAQ_EVENT lists; these short
@@ -169,8 +170,9 @@ def _step(db: sqlite3.Connection, node: _Node, index: int | None, member: str, r
                             f"give an index before .{member}")
     if node.type.struct_rid is None:
         raise BadInputError(f"{node.name} in {root.origin} is not a structure: it has no member {member}")
-    row = db.execute('SELECT "typedefName", "addressOffset", matrix_dim_id, layout_id FROM structure_component '
-                     'WHERE _typedef_structure_rid = ? AND name = ?', (node.type.struct_rid, member)).fetchone()
+    row = db.execute('SELECT "typedefName", "addressOffset", matrix_dim_id, layout_id, address_type_id FROM '
+                     "structure_component WHERE _typedef_structure_rid = ? AND name = ?",
+                     (node.type.struct_rid, member)).fetchone()
     if row is None:
         members = [m for (m,) in db.execute("SELECT name FROM structure_component WHERE _typedef_structure_rid = ?",
                                             (node.type.struct_rid,))]
@@ -179,7 +181,13 @@ def _step(db: sqlite3.Connection, node: _Node, index: int | None, member: str, r
 
 
 def _component(db: sqlite3.Connection, parent: _Node, member: str, row: tuple, root: _Root) -> _Node:
-    typedef, offset, matrix_id, layout_id = row
+    typedef, offset, matrix_id, layout_id, pointer = row
+    if pointer is not None:  # 1.7.1: the member holds an address, what it points to lies elsewhere
+        raise BadInputError(f"{parent.name}.{member} in {root.origin} has an ADDRESS_TYPE (a pointer): only direct "
+                            "addresses are measured")
+    if parent.name.count(".") >= MAX_DEPTH:
+        raise BadInputError(f"{parent.name} in {root.origin}: structures nested deeper than {MAX_DEPTH} (a "
+                            "TYPEDEF_STRUCTURE that contains itself?)")
     return _array(f"{parent.name}.{member}", parent.address + int(offset), _typedef(db, typedef, root.origin),
                   _dims(db, matrix_id), _column_major(db, layout_id))
 
@@ -198,8 +206,10 @@ def _expand(db: sqlite3.Connection, node: _Node, root: _Root) -> list[_Node]:
         return sorted(elements, key=lambda n: n.address)  # memory order (COLUMN_DIR differs from index order)
     if node.type.struct_rid is None:
         return [node]
-    members = db.execute('SELECT name, "typedefName", "addressOffset", matrix_dim_id, layout_id FROM '
-                         'structure_component WHERE _typedef_structure_rid = ? ORDER BY rid', (node.type.struct_rid,))
+    # a pointer member (ADDRESS_TYPE) is left out of its structure's scalars: it is measured by no name
+    members = db.execute('SELECT name, "typedefName", "addressOffset", matrix_dim_id, layout_id, address_type_id FROM '
+                         "structure_component WHERE _typedef_structure_rid = ? AND address_type_id IS NULL "
+                         "ORDER BY rid", (node.type.struct_rid,))
     leaves = [leaf for name, *row in list(members) for leaf in _expand(db, _component(db, node, name, tuple(row), root),
                                                                      root)]
     if len(leaves) > MAX_ELEMENTS:
@@ -221,10 +231,14 @@ class _ScalarRow(NamedTuple):
     conversion: str
     mask_id: int | None
     unit_id: int | None
+    bit_operation_id: int | None = None
 
 
 def _scalar(db: sqlite3.Connection, name: str, row: _ScalarRow, origin: str) -> _Type:
-    datatype, conversion, mask_id, unit_id = row
+    datatype, conversion, mask_id, unit_id, bit_operation = row
+    if bit_operation is not None:  # shifts and a sign extension that would otherwise be left out silently
+        raise BadInputError(f"{name} in {origin} has a BIT_OPERATION (shift, sign extension), which is not applied "
+                            "here: it is not measured")
     if datatype not in DATATYPES:
         raise BadInputError(f"{name} in {origin}: datatype {datatype} cannot be recorded "
                             f"(recordable: {', '.join(DATATYPES)})")
@@ -235,11 +249,11 @@ def _scalar(db: sqlite3.Connection, name: str, row: _ScalarRow, origin: str) -> 
 
 def _measurement_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_Node, _Root] | None:
     row = db.execute("SELECT rid, datatype, conversion, bit_mask_id, phys_unit_id, ecu_address_extension_id, "
-                     "matrix_dim_id, layout_id, _if_data_association_id, address_type_id FROM measurement "
-                     "WHERE name = ?", (name,)).fetchone()
+                     "matrix_dim_id, layout_id, _if_data_association_id, address_type_id, bit_operation_id "
+                     "FROM measurement WHERE name = ?", (name,)).fetchone()
     if row is None:
         return None
-    rid, datatype, conversion, mask_id, unit_id, ext_id, matrix_id, layout_id, if_data_id, pointer = row
+    rid, datatype, conversion, mask_id, unit_id, ext_id, matrix_id, layout_id, if_data_id, pointer, bit_op = row
     if pointer is not None:
         raise BadInputError(f"{name} in {origin} has an ADDRESS_TYPE (a pointer): only direct addresses are measured")
     address = _value(db, "SELECT address FROM ecu_address WHERE _measurement_rid = ?", rid)
@@ -247,7 +261,7 @@ def _measurement_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_
         raise BadInputError(f"{name} in {origin} has no ECU_ADDRESS")
     dims = _dims(db, matrix_id) or tuple(n for n in [_value(db, "SELECT number FROM array_size WHERE "
                                                             "_measurement_rid = ?", rid)] if n and n > 1)
-    scalar = _scalar(db, name, _ScalarRow(datatype, conversion, mask_id, unit_id), origin)
+    scalar = _scalar(db, name, _ScalarRow(datatype, conversion, mask_id, unit_id, bit_op), origin)
     node = _array(name, int(address), scalar, dims, _column_major(db, layout_id))
     return node, _Root(_extension(db, ext_id), default_events(db, if_data_id), origin)
 
@@ -257,11 +271,11 @@ def _characteristic_node(db: sqlite3.Connection, name: str, origin: str) -> tupl
     arrays it measures (``A2lCreateMeasurementArray``/``Matrix``) so, and CANape samples them. A VAL_BLK's
     MATRIX_DIM x y is indexed ``[y][x]``, x fastest for ROW_DIR (as ``daq/a2l/cal.py`` reads it)."""
     row = db.execute('SELECT type, address, deposit, conversion, phys_unit_id, ecu_address_extension_id, '
-                     "matrix_dim_id, number_id, _if_data_association_id FROM characteristic WHERE name = ?",
+                     "matrix_dim_id, number_id, _if_data_association_id, bit_mask_id FROM characteristic WHERE name = ?",
                      (name,)).fetchone()
     if row is None:
         return None
-    kind, address, deposit, conversion, unit_id, ext_id, matrix_id, number_id, if_data_id = row
+    kind, address, deposit, conversion, unit_id, ext_id, matrix_id, number_id, if_data_id, mask_id = row
     events = default_events(db, if_data_id)
     if kind not in ("VALUE", "VAL_BLK") or not events:
         raise BadInputError(f"{name} in {origin} is a {kind} CHARACTERISTIC without a DAQ event: calibrate it "
@@ -270,7 +284,7 @@ def _characteristic_node(db: sqlite3.Connection, name: str, origin: str) -> tupl
                         "f._record_layout_rid = r.rid WHERE r.name = ?", (deposit,)).fetchone()
     if layout is None:
         raise BadInputError(f"{name} in {origin}: RECORD_LAYOUT {deposit} has no FNC_VALUES")
-    scalar = _scalar(db, name, _ScalarRow(layout[0], conversion, None, unit_id), origin)
+    scalar = _scalar(db, name, _ScalarRow(layout[0], conversion, mask_id, unit_id), origin)
     dims = _dims(db, matrix_id) or tuple(n for n in [_value(db, "SELECT number FROM number WHERE rid = ?",
                                                             number_id)] if n and n > 1)
     # [y][x] indexing with x fastest is C order over the reversed MATRIX_DIM (COLUMN_DIR: y fastest)
@@ -291,13 +305,17 @@ def _instance_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_Nod
 
 
 def _typedef(db: sqlite3.Connection, name: str, origin: str) -> _Type:
-    row = db.execute("SELECT rid, size FROM typedef_structure WHERE name = ?", (name,)).fetchone()
-    if row is not None:
+    row = db.execute("SELECT rid, size, address_type_id FROM typedef_structure WHERE name = ?", (name,)).fetchone()
+    if row is None:
+        row = db.execute("SELECT datatype, conversion, bit_mask_id, phys_unit_id, bit_operation_id, address_type_id "
+                         "FROM typedef_measurement WHERE name = ?", (name,)).fetchone()
+        if row is not None and row[-1] is None:
+            return _scalar(db, name, _ScalarRow(*row[:5]), origin)
+    elif row[-1] is None:
         return _Type(int(row[1]), struct_rid=int(row[0]))
-    row = db.execute("SELECT datatype, conversion, bit_mask_id, phys_unit_id FROM typedef_measurement WHERE name = ?",
-                     (name,)).fetchone()
     if row is not None:
-        return _scalar(db, name, _ScalarRow(*row), origin)
+        raise BadInputError(f"typedef {name} in {origin} has an ADDRESS_TYPE (a pointer type): only direct "
+                            "addresses are measured")
     for kind in ("typedef_characteristic", "typedef_axis", "typedef_blob"):
         if db.execute(f"SELECT 1 FROM {kind} WHERE name = ?", (name,)).fetchone():  # noqa: S608 (fixed names)
             raise BadInputError(f"{name} in {origin} is a {kind.upper()}: only TYPEDEF_MEASUREMENT and "
