@@ -271,7 +271,8 @@ def _characteristic_node(db: sqlite3.Connection, name: str, origin: str) -> tupl
     arrays it measures (``A2lCreateMeasurementArray``/``Matrix``) so, and CANape samples them. A VAL_BLK's
     MATRIX_DIM x y is indexed ``[y][x]``, x fastest for ROW_DIR (as ``daq/a2l/cal.py`` reads it)."""
     row = db.execute('SELECT type, address, deposit, conversion, phys_unit_id, ecu_address_extension_id, '
-                     "matrix_dim_id, number_id, _if_data_association_id, bit_mask_id FROM characteristic WHERE name = ?",
+                     "matrix_dim_id, number_id, _if_data_association_id, bit_mask_id FROM characteristic "
+                     "WHERE name = ?",
                      (name,)).fetchone()
     if row is None:
         return None
