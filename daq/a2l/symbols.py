@@ -232,10 +232,12 @@ class _ScalarRow(NamedTuple):
     mask_id: int | None
     unit_id: int | None
     bit_operation_id: int | None = None
+    byte_order_id: int | None = None
 
 
 def _scalar(db: sqlite3.Connection, name: str, row: _ScalarRow, origin: str) -> _Type:
-    datatype, conversion, mask_id, unit_id, bit_operation = row
+    datatype, conversion, mask_id, unit_id, bit_operation, byte_order_id = row
+    _check_byte_order(db, name, byte_order_id, origin)
     if bit_operation is not None:  # shifts and a sign extension that would otherwise be left out silently
         raise BadInputError(f"{name} in {origin} has a BIT_OPERATION (shift, sign extension), which is not applied "
                             "here: it is not measured")
@@ -247,13 +249,27 @@ def _scalar(db: sqlite3.Connection, name: str, row: _ScalarRow, origin: str) -> 
     return _Type(np.dtype(DATATYPES[datatype][1]).itemsize, datatype, conversion, mask, unit)
 
 
+def _check_byte_order(db: sqlite3.Connection, name: str, byte_order_id: int | None, origin: str) -> None:
+    """pyxcp decodes DAQ in the slave's byte order, which the A2L's MOD_COMMON BYTE_ORDER (MSB_LAST when
+    it gives none) describes: a variable of its own other BYTE_ORDER would be read byte-swapped, so it is refused."""
+    own = _value(db, 'SELECT "byteOrder" FROM byte_order WHERE rid = ?', byte_order_id)
+    if own is None:
+        return
+    row = db.execute('SELECT b."byteOrder" FROM mod_common m JOIN byte_order b ON b.rid = m.byte_order_id '
+                     "ORDER BY m.rid").fetchone()
+    module = row[0] if row else "MSB_LAST"
+    if own != module:
+        raise BadInputError(f"{name} in {origin} has BYTE_ORDER {own}, the ECU (MOD_COMMON) {module}: DAQ is "
+                            "decoded in the ECU's byte order, so it is not measured")
+
+
 def _measurement_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_Node, _Root] | None:
     row = db.execute("SELECT rid, datatype, conversion, bit_mask_id, phys_unit_id, ecu_address_extension_id, "
-                     "matrix_dim_id, layout_id, _if_data_association_id, address_type_id, bit_operation_id "
-                     "FROM measurement WHERE name = ?", (name,)).fetchone()
+                     "matrix_dim_id, layout_id, _if_data_association_id, address_type_id, bit_operation_id, "
+                     "byte_order_id FROM measurement WHERE name = ?", (name,)).fetchone()
     if row is None:
         return None
-    rid, datatype, conversion, mask_id, unit_id, ext_id, matrix_id, layout_id, if_data_id, pointer, bit_op = row
+    rid, datatype, conversion, mask_id, unit_id, ext_id, matrix_id, layout_id, if_data_id, pointer, *bits = row
     if pointer is not None:
         raise BadInputError(f"{name} in {origin} has an ADDRESS_TYPE (a pointer): only direct addresses are measured")
     address = _value(db, "SELECT address FROM ecu_address WHERE _measurement_rid = ?", rid)
@@ -261,7 +277,7 @@ def _measurement_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_
         raise BadInputError(f"{name} in {origin} has no ECU_ADDRESS")
     dims = _dims(db, matrix_id) or tuple(n for n in [_value(db, "SELECT number FROM array_size WHERE "
                                                             "_measurement_rid = ?", rid)] if n and n > 1)
-    scalar = _scalar(db, name, _ScalarRow(datatype, conversion, mask_id, unit_id, bit_op), origin)
+    scalar = _scalar(db, name, _ScalarRow(datatype, conversion, mask_id, unit_id, *bits), origin)
     node = _array(name, int(address), scalar, dims, _column_major(db, layout_id))
     return node, _Root(_extension(db, ext_id), default_events(db, if_data_id), origin)
 
@@ -271,12 +287,12 @@ def _characteristic_node(db: sqlite3.Connection, name: str, origin: str) -> tupl
     arrays it measures (``A2lCreateMeasurementArray``/``Matrix``) so, and CANape samples them. A VAL_BLK's
     MATRIX_DIM x y is indexed ``[y][x]``, x fastest for ROW_DIR (as ``daq/a2l/cal.py`` reads it)."""
     row = db.execute('SELECT type, address, deposit, conversion, phys_unit_id, ecu_address_extension_id, '
-                     "matrix_dim_id, number_id, _if_data_association_id, bit_mask_id FROM characteristic "
-                     "WHERE name = ?",
+                     "matrix_dim_id, number_id, _if_data_association_id, bit_mask_id, byte_order_id "
+                     "FROM characteristic WHERE name = ?",
                      (name,)).fetchone()
     if row is None:
         return None
-    kind, address, deposit, conversion, unit_id, ext_id, matrix_id, number_id, if_data_id, mask_id = row
+    kind, address, deposit, conversion, unit_id, ext_id, matrix_id, number_id, if_data_id, mask_id, order_id = row
     events = default_events(db, if_data_id)
     if kind not in ("VALUE", "VAL_BLK") or not events:
         raise BadInputError(f"{name} in {origin} is a {kind} CHARACTERISTIC without a DAQ event: calibrate it "
@@ -285,7 +301,7 @@ def _characteristic_node(db: sqlite3.Connection, name: str, origin: str) -> tupl
                         "f._record_layout_rid = r.rid WHERE r.name = ?", (deposit,)).fetchone()
     if layout is None:
         raise BadInputError(f"{name} in {origin}: RECORD_LAYOUT {deposit} has no FNC_VALUES")
-    scalar = _scalar(db, name, _ScalarRow(layout[0], conversion, mask_id, unit_id), origin)
+    scalar = _scalar(db, name, _ScalarRow(layout[0], conversion, mask_id, unit_id, None, order_id), origin)
     dims = _dims(db, matrix_id) or tuple(n for n in [_value(db, "SELECT number FROM number WHERE rid = ?",
                                                             number_id)] if n and n > 1)
     # [y][x] indexing with x fastest is C order over the reversed MATRIX_DIM (COLUMN_DIR: y fastest)
@@ -308,10 +324,10 @@ def _instance_node(db: sqlite3.Connection, name: str, origin: str) -> tuple[_Nod
 def _typedef(db: sqlite3.Connection, name: str, origin: str) -> _Type:
     row = db.execute("SELECT rid, size, address_type_id FROM typedef_structure WHERE name = ?", (name,)).fetchone()
     if row is None:
-        row = db.execute("SELECT datatype, conversion, bit_mask_id, phys_unit_id, bit_operation_id, address_type_id "
-                         "FROM typedef_measurement WHERE name = ?", (name,)).fetchone()
+        row = db.execute("SELECT datatype, conversion, bit_mask_id, phys_unit_id, bit_operation_id, byte_order_id, "
+                         "address_type_id FROM typedef_measurement WHERE name = ?", (name,)).fetchone()
         if row is not None and row[-1] is None:
-            return _scalar(db, name, _ScalarRow(*row[:5]), origin)
+            return _scalar(db, name, _ScalarRow(*row[:6]), origin)
     elif row[-1] is None:
         return _Type(int(row[1]), struct_rid=int(row[0]))
     if row is not None:

@@ -91,15 +91,36 @@ def test_an_unclosed_a2ml_is_one_line_not_a_hang(tmp_path: Path) -> None:
         "/end A2ML on line 41 (1 left open)"]
 
 
-def test_a_bit_operation_is_refused(tmp_path: Path) -> None:
-    text = (REAL / "asap2_testfile.a2l").read_text(encoding="utf-8-sig")  # too damaged to read whole: its
-    block = re.search(r"/begin MEASUREMENT\s+Measurement_1\b.*?/end MEASUREMENT", text, re.S)  # MEASUREMENT cut out
-    assert block is not None and "RIGHT_SHIFT 4" in block.group(0)
-    cut = tmp_path / "cut.a2l"
-    cut.write_text(f'ASAP2_VERSION 1 60\n/begin PROJECT P ""\n/begin MODULE M ""\n{block.group(0)}\n/end MODULE\n'
+def _cut(folder: Path, *patterns: str, extra: str = "") -> Path:
+    """The blocks of asap2_testfile.a2l (too damaged to read whole) that ``patterns`` match, in a PROJECT."""
+    text = (REAL / "asap2_testfile.a2l").read_text(encoding="utf-8-sig")
+    blocks = [re.search(pattern, text, re.S) for pattern in patterns]
+    assert all(blocks)
+    folder.mkdir(exist_ok=True)
+    cut = folder / "cut.a2l"
+    body = "\n".join(block.group(0) for block in blocks if block)
+    cut.write_text(f'ASAP2_VERSION 1 60\n/begin PROJECT P ""\n/begin MODULE M ""\n{body}\n{extra}/end MODULE\n'
                    "/end PROJECT\n")
+    return cut
+
+
+def test_a_bit_operation_is_refused(tmp_path: Path) -> None:
+    cut = _cut(tmp_path, r"/begin MEASUREMENT\s+Measurement_1\b.*?/end MEASUREMENT")
+    assert "RIGHT_SHIFT 4" in cut.read_text()
     with pytest.raises(BadInputError, match="Measurement_1 in cut.a2l has a BIT_OPERATION"):
         load_a2l(cut).resolve("Measurement_1")
+
+
+def test_a_variable_in_another_byte_order_than_the_ecu_is_refused(tmp_path: Path) -> None:
+    mod_common = r"/begin MOD_COMMON.*?/end MOD_COMMON"  # BYTE_ORDER MSB_FIRST
+    array = r"/begin MEASUREMENT\s+/\* Name +\*/\s+Measurement_3_Array\b.*?/end MEASUREMENT"
+    same = load_a2l(_cut(tmp_path, mod_common, array)).resolve("Measurement_3_Array")
+    assert [m.address for m in same[:2]] == [0x4000074C, 0x4000074E] and len(same) == 8  # ARRAY_SIZE 8
+    swapped = '/begin MEASUREMENT swapped "" UWORD NO_COMPU_METHOD 0 0 0 65535\nECU_ADDRESS 0x100 BYTE_ORDER MSB_LAST\n'
+    other = _cut(tmp_path / "other", mod_common, extra=swapped + "/end MEASUREMENT\n")
+    with pytest.raises(BadInputError, match="swapped in cut.a2l has BYTE_ORDER MSB_LAST, the ECU .MOD_COMMON. "
+                                            "MSB_FIRST"):
+        load_a2l(other).resolve("swapped")
 
 
 def test_an_unquoted_include_is_named_as_pya2ldb_reads_it(tmp_path: Path) -> None:
