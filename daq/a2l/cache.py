@@ -240,8 +240,8 @@ def _import(path: Path, folder: Path) -> Any:
             session = pya2l.import_a2l(str(path), progress_bar=False, loglevel="ERROR", output_dir=folder,
                                        encoding=encoding)
     except Exception as error:  # pya2l raises plain Exceptions ("cannot consume EOF") for what it cannot read
-        logged = parse_error(log[0]) if log else None
-        raise BadInputError(damaged(path, encoding, logged[0] if logged else None, str(error))) from error
+        logged = parse_error(log[0]) if log else None  # the syntax error it logged before it gave up names the line
+        raise BadInputError(damaged(path, encoding, *(logged or (None, str(error))))) from error
     quiet_pya2l()
     syntax = parse_error(log[0])
     if syntax is not None:  # a syntax error: pya2l logged it and went on with a partial database

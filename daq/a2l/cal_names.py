@@ -119,6 +119,8 @@ def _dims(tables: CalTables, matrix_id: int | None) -> tuple[int, ...]:
 
 def _datatype(tables: CalTables, deposit: str, name: str) -> str:
     row = tables.layouts.get(deposit)
+    if row is None and tables.db.execute("SELECT 1 FROM record_layout WHERE name = ?", (deposit,)).fetchone() is None:
+        raise BadInputError(f"{name}: RECORD_LAYOUT {deposit} is not defined")
     if row is None or row[0] not in DATATYPES:
         raise BadInputError(f"{name}: RECORD_LAYOUT {deposit} has no FNC_VALUES of a supported type "
                             f"({row[0] if row else 'none'})")

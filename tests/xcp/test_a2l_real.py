@@ -131,3 +131,17 @@ def test_an_unquoted_include_is_named_as_pya2ldb_reads_it(tmp_path: Path) -> Non
     assert info.stderr.strip().splitlines() == [
         f"daq: error: {tmp_path / 'project.a2l'}:2: pya2ldb reads the unquoted /include module.a2l as "
         "'odule.a2': write it /include \"module.a2l\""]
+
+
+def test_a_syntax_error_before_pya2ldb_gives_up_is_the_line_named(tmp_path: Path) -> None:
+    """pyxcp's own EtasCANMonitoring.a2l (shipped in its package, LGPL: read there, not copied): PROJECT_NO
+    takes an ident, not the string "1.0"; pya2ldb logs that, then raises a TypeError on the FRAME."""
+    import pyxcp
+
+    a2l = Path(pyxcp.__file__).parent / "aml" / "EtasCANMonitoring.a2l"
+    if not a2l.exists():
+        pytest.skip(f"pyxcp {pyxcp.__version__} ships no aml/EtasCANMonitoring.a2l")
+    info = daq("a2l", "info", str(a2l), cache=tmp_path)
+    assert info.returncode == 3
+    assert info.stderr.strip().splitlines() == [
+        f"daq: error: {a2l}:9: damaged A2L: Invalid param: ProjectNumber token: '1.0' (column 16)"]
