@@ -23,10 +23,12 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-_TOKEN = re.compile(rb'"(?:[^"\\]|\\.)*"|/\*.*?\*/|//[^\n]*|/begin\s+(\w+)\s+("(?:[^"\\]|\\.)*"|\S+)?|/end\s+(\w+)',
-                    re.S)
+# a block's name may follow comments (Embedded Coder writes "/begin MEASUREMENT\n/* Name */ BMU_RealSOH")
+_TOKEN = re.compile(rb'"(?:[^"\\]|\\.)*"|/\*.*?\*/|//[^\n]*|/begin\s+(\w+)(?:(?:\s|/\*.*?\*/|//[^\n]*)+'
+                    rb'("(?:[^"\\]|\\.)*"|[^\s/"]\S*))?|/end\s+(\w+)', re.S)
 _INCLUDE = re.compile(rb'/include\s+"?([^"\s]+)"?')
 _WORD = re.compile(rb"[A-Za-z_][\w.]*")
+_BRACKETED = re.compile(rb"[A-Za-z_][\w.]*\[[\w.\[\]]*")  # names with brackets: "CU_LOG[2].93", "CU_ID[5]"
 _STRIP = re.compile(rb'"(?:[^"\\]|\\.)*"|/\*.*?\*/|//[^\n]*', re.S)
 WANTED_KINDS = (b"MEASUREMENT", b"INSTANCE", b"CHARACTERISTIC")
 # Module-level blocks only kept when wanted or referenced; every other kind (MOD_PAR, MOD_COMMON,
@@ -88,7 +90,8 @@ def cut_a2l(text: bytes, names: list[str], folder: Path) -> bytes:
     todo = list(keep)
     while todo:
         block = children[todo.pop()]
-        for word in set(_WORD.findall(_STRIP.sub(b" ", text[block.start:block.end]))):
+        body = _STRIP.sub(b" ", text[block.start:block.end])
+        for word in set(_WORD.findall(body)) | set(_BRACKETED.findall(body)):
             for p in index.get(word, []):
                 if p not in keep and children[p].kind in REFERABLE_KINDS:
                     keep.add(p)

@@ -96,3 +96,62 @@ def test_with_an_unwritable_cache_the_cut_out_still_records(tmp_path: Path, monk
     assert "no writable cache folder" in caplog.text
     a2l.db.close()
     shutil.rmtree(a2l.cache_entry.parent)  # the cut-out's temporary folder: no background parse removes it
+
+
+# Two layouts of public A2Ls the cut-out misread (their repositories give no license, so these are written
+# after them, not copied): jasontaotao/a2l-editor's samples/BmsModel.a2l (Embedded Coder) comments each
+# field, the name included; roblamoreaux/OpenECU's LaforgeTestApp_CCU_tool_generic.a2l names a MEASUREMENT
+# per array element, and its COMPU_METHOD after it, brackets and digits after a dot included.
+COMMENTED_AND_BRACKETED = b'''ASAP2_VERSION 1 61
+/begin PROJECT P ""
+/begin MODULE M ""
+/begin MEASUREMENT
+/* Name                   */      BMU_RealSOH
+/* Long Identifier        */      "state of health"
+/* Data type              */      UBYTE
+/* Conversion method      */      BMS_CM_uint8
+/* Resolution (Not used)  */      0
+/* Accuracy (Not used)    */      0
+/* Lower Limit            */      0
+/* Upper Limit            */      255
+ECU_ADDRESS                       0x0010 /* @ECU_Address@BMU_RealSOH@ */
+/end MEASUREMENT
+/begin COMPU_METHOD
+/* Name of CompuMethod    */      BMS_CM_uint8
+/* Long identifier        */      ""
+/* Conversion Type        */      LINEAR
+/* Format                 */      "%3.0"
+/* Units                  */      "%"
+/* Coefficients           */      COEFFS_LINEAR 0.5 0
+/end COMPU_METHOD
+/begin MEASUREMENT log[2].err91 "" UWORD CU_LOG[2].93 0 0 0 65535
+  ECU_ADDRESS 0x20
+/end MEASUREMENT
+/begin COMPU_METHOD CU_LOG[2].93 "" LINEAR "%5.1" "A" COEFFS_LINEAR 0.1 -5 /end COMPU_METHOD
+/begin MEASUREMENT Id[5] "" UBYTE CU_ID[5] 0 0 0 255 ECU_ADDRESS 0x30 /end MEASUREMENT
+/begin COMPU_METHOD CU_ID[5] "" LINEAR "%3.0" "" COEFFS_LINEAR 2 1 /end COMPU_METHOD
+/end MODULE
+/end PROJECT
+'''
+
+
+def test_names_after_comments_and_with_brackets_are_cut_out(tmp_path: Path, monkeypatch) -> None:
+    blocks = {(b.kind, b.name) for b in module_blocks(COMMENTED_AND_BRACKETED)}
+    assert (b"MEASUREMENT", b"BMU_RealSOH") in blocks and (b"COMPU_METHOD", b"CU_LOG[2].93") in blocks
+    names = ["BMU_RealSOH", "log[2].err91", "Id[5]"]
+    cut = cut_a2l(COMMENTED_AND_BRACKETED, names, tmp_path)
+    kept = {(b.kind, b.name) for b in module_blocks(cut)}
+    assert {(b"COMPU_METHOD", b"BMS_CM_uint8"), (b"COMPU_METHOD", b"CU_LOG[2].93"),
+            (b"COMPU_METHOD", b"CU_ID[5]")} <= kept
+    path = tmp_path / "ecu.a2l"
+    path.write_bytes(COMMENTED_AND_BRACKETED)
+    monkeypatch.setenv("COLDPHASE_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("COLDPHASE_A2L_SCAN_BYTES", "0")
+    partial = load_a2l(path, wanted=names)
+    assert partial.partial
+    physical = [float(partial.measurement(n).to_physical([100])[0]) for n in names]
+    assert physical == [50.0, 5.0, 201.0]
+    entry = next((tmp_path / "cache" / "a2l").glob(".*.building")).name[1:-len(".building")]
+    _wait_for_background(tmp_path / "cache" / "a2l" / entry)
+    check = json.loads((tmp_path / "cache" / "a2l" / entry / CHECK_NAME).read_text())
+    assert check == {"names": names, "mismatches": []}
