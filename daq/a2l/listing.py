@@ -54,7 +54,7 @@ def find_variables(a2l: A2lDatabase, pattern: str, limit: int) -> tuple[list[Fou
             items += [(m.name, top, m) for m in a2l.resolve(top)]
         except BadInputError as error:
             if not any(p.startswith((top + ".", top + "[")) for p in parameters):
-                items.append((top, top, (top, str(error).split(": ", 1)[-1])))
+                items.append((top, top, (top, _reason(error, top, a2l.path.name))))
     items += [(name, name, name) for name in parameters]
     found: list[Found] = []
     matching = [what for name, top, what in items
@@ -64,11 +64,21 @@ def find_variables(a2l: A2lDatabase, pattern: str, limit: int) -> tuple[list[Fou
     return found, max(0, len(matching) - limit)
 
 
+def _reason(error: BadInputError, name: str, file: str) -> str:
+    """The error without the variable's and the file's names, which the row shows: the reason whole (a split
+    at the first ": " cut "has a BIT_OPERATION ... here: it is not measured" down to "it is not measured")."""
+    text = str(error)
+    for prefix in (f"{name} in {file}: ", f"{name} in {file} ", f"{name}: ", f"{name} ", f"{file}: "):
+        if text.startswith(prefix):
+            return text[len(prefix):]
+    return text
+
+
 def _parameter(a2l: A2lDatabase, name: str) -> A2lCharacteristic | tuple[str, str]:
     try:
         return resolve_parameter(a2l, name)
     except BadInputError as error:
-        return name, f"not calibratable: {str(error).split(': ', 1)[-1]}"
+        return name, f"not calibratable: {_reason(error, name, a2l.path.name)}"
 
 
 def variable_table(a2l: A2lDatabase, found: list[Found]) -> list[str]:

@@ -80,7 +80,8 @@ def test_pointer_members_are_left_out_and_named(tmp_path: Path) -> None:
     found = daq("a2l", "find", "*", "--a2l", str(REAL / "a2ltool_update_typedef_test1.a2l"), cache=tmp_path)
     assert found.returncode == 0, found.stderr
     assert "Traceback" not in found.stderr
-    assert re.search(r"^TEST_structptr +- +- +- +- +not recordable: only direct addresses", found.stdout, re.M)
+    assert re.search(r"^TEST_structptr +- +- +- +- +not recordable: has an ADDRESS_TYPE \(a pointer\): only direct "
+                     "addresses are measured$", found.stdout, re.M)
 
 
 def test_an_unclosed_a2ml_is_one_line_not_a_hang(tmp_path: Path) -> None:
