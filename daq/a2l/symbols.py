@@ -219,6 +219,8 @@ def _expand(db: sqlite3.Connection, node: _Node, root: _Root) -> list[_Node]:
 
 def _leaf(db: sqlite3.Connection, node: _Node, root: _Root) -> A2lMeasurement:
     t = node.type
+    if not 0 <= node.address + t.size <= 1 << 32:  # an ODT entry holds 32 address bits (and the extension)
+        raise BadInputError(f"{node.name} in {root.origin}: address 0x{node.address:X} does not fit XCP's 32 bits")
     conversion = read_conversion(db, t.conversion, f"{node.name} in {root.origin}")
     return A2lMeasurement(node.name, node.address, root.extension, t.datatype, t.unit or conversion.unit,
                           root.events, t.bit_mask, conversion)

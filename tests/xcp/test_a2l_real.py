@@ -146,3 +146,17 @@ def test_a_syntax_error_before_pya2ldb_gives_up_is_the_line_named(tmp_path: Path
     assert info.returncode == 3
     assert info.stderr.strip().splitlines() == [
         f"daq: error: {a2l}:9: damaged A2L: Invalid param: ProjectNumber token: '1.0' (column 16)"]
+
+
+def test_an_address_beyond_32_bits_is_refused(tmp_path: Path) -> None:
+    """pya2ldb refuses an ECU_ADDRESS over 32 bits itself; an array's element can still end beyond them, and
+    XCP's ODT entries hold 32 address bits."""
+    path = tmp_path / "wide.a2l"
+    measurement = '/begin MEASUREMENT {} "" ULONG NO_COMPU_METHOD 0 0 0 1 ECU_ADDRESS 0xFFFFFFF8 {} /end MEASUREMENT\n'
+    path.write_text('ASAP2_VERSION 1 71\n/begin PROJECT P ""\n/begin MODULE M ""\n'
+                    + measurement.format("fits", "MATRIX_DIM 2") + measurement.format("wide", "MATRIX_DIM 3")
+                    + "/end MODULE\n/end PROJECT\n")
+    a2l = load_a2l(path)
+    assert [m.address for m in a2l.resolve("fits")] == [0xFFFFFFF8, 0xFFFFFFFC]
+    with pytest.raises(BadInputError, match=r"wide\[2\] in wide.a2l: address 0x100000000 does not fit XCP's 32 bits"):
+        a2l.resolve("wide")
