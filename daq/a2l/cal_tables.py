@@ -145,23 +145,20 @@ class CalTables:
 
     def byte_orders(self, table: str) -> dict[int, str]:
         """rid of a CHARACTERISTIC (``table`` "characteristic") or TYPEDEF_CHARACTERISTIC -> its BYTE_ORDER."""
-        return self._byte_orders[table]
-
-    @cached_property
-    def _byte_orders(self) -> dict[str, dict[int, str]]:
-        return {table: _first(self._rows(f'SELECT t.rid, b."byteOrder" FROM {table} t JOIN byte_order b '  # noqa: S608 (fixed names)
-                                         "ON b.rid = t.byte_order_id"))
-                for table in ("characteristic", "typedef_characteristic")}
+        return self._attached["byte_order"][table]
 
     def bit_masks(self, table: str) -> dict[int, int]:
         """rid of a CHARACTERISTIC (``table`` "characteristic") or TYPEDEF_CHARACTERISTIC -> its BIT_MASK."""
-        return self._bit_masks[table]
+        return self._attached["bit_mask"][table]
 
     @cached_property
-    def _bit_masks(self) -> dict[str, dict[int, int]]:
-        return {table: _first(self._rows(f"SELECT t.rid, b.mask FROM {table} t JOIN bit_mask b "  # noqa: S608 (fixed names)
-                                         "ON b.rid = t.bit_mask_id"))
-                for table in ("characteristic", "typedef_characteristic")}
+    def _attached(self) -> dict[str, dict[str, dict[int, Any]]]:
+        """The BYTE_ORDER and BIT_MASK rows pya2ldb keeps apart (table -> the value's column), per parameter table."""
+        columns = {"byte_order": '"byteOrder"', "bit_mask": "mask"}
+        return {kind: {table: _first(self._rows(f"SELECT t.rid, b.{column} FROM {table} t JOIN {kind} b "  # noqa: S608 (fixed names)
+                                                f"ON b.rid = t.{kind}_id"))
+                       for table in ("characteristic", "typedef_characteristic")}
+                for kind, column in columns.items()}
 
     @cached_property
     def module_byte_order(self) -> str | None:
