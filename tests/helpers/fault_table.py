@@ -109,6 +109,13 @@ REFERENCED = [
      "(quadratic RAT_FUNC, bad FORM, pointer, FLOAT16, unknown member, index out of range)",
      "12 cases", "-", "one-line BadInputError naming the variable and why",
      "tests/xcp/test_a2l_corpus.py::test_what_cannot_be_measured_is_named_in_one_line"),
+    ("public A2Ls nobody here wrote: a linked list of pointer members, an A2ML left open (pya2ldb loops), "
+     "TAB_INTP defaults, bit-masked parameters, BIT_OPERATION, a foreign BYTE_ORDER, an unquoted /include, "
+     "names after comments and with brackets in the cut-out",
+     "46 files (docs/recording.md)", "-",
+     "read as pya2ldb reads them, or one line with exit 3; never a traceback or a hang",
+     "tests/xcp/test_a2l_real.py, "
+     "tests/xcp/test_a2l_scan.py::test_names_after_comments_and_with_brackets_are_cut_out"),
     ("fuel counter wrapping at 65536 uL, restarting at key-on", "1", "every uL across the wrap and the restart",
      "exact unwrapped totals",
      "tests/postproc/test_pp_decode.py::test_fuel_counter_unwraps_through_wraps_and_restarts_at_key_on"),
