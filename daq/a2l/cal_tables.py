@@ -13,6 +13,7 @@ from functools import cached_property
 from typing import Any
 
 from daq.a2l.compu import Conversion
+from daq.a2l.symbols import module_byte_order
 
 CHARACTERISTIC_COLUMNS = ('name, "longIdentifier", type, deposit, conversion, "lowerLimit", "upperLimit", '
                           "matrix_dim_id, number_id, phys_unit_id, rid")
@@ -162,9 +163,7 @@ class CalTables:
 
     @cached_property
     def module_byte_order(self) -> str | None:
-        row = self.db.execute('SELECT b."byteOrder" FROM mod_common m JOIN byte_order b ON b.rid = m.byte_order_id '
-                              "ORDER BY m.rid").fetchone()
-        return row[0] if row else None
+        return module_byte_order(self.db)
 
     def conversion(self, name: str) -> Conversion:
         """``A2lDatabase.conversion``, read once per COMPU_METHOD name (Conversions are immutable)."""

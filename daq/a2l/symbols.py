@@ -251,15 +251,21 @@ def _scalar(db: sqlite3.Connection, name: str, row: _ScalarRow, origin: str) -> 
     return _Type(np.dtype(DATATYPES[datatype][1]).itemsize, datatype, conversion, mask, unit)
 
 
+def module_byte_order(db: sqlite3.Connection) -> str | None:
+    """MOD_COMMON's BYTE_ORDER (the ECU's), where the A2L gives one: what measurements and parameters without
+    their own are stored in."""
+    row = db.execute('SELECT b."byteOrder" FROM mod_common m JOIN byte_order b ON b.rid = m.byte_order_id '
+                     "ORDER BY m.rid").fetchone()
+    return row[0] if row else None
+
+
 def _check_byte_order(db: sqlite3.Connection, name: str, byte_order_id: int | None, origin: str) -> None:
     """pyxcp decodes DAQ in the slave's byte order, which the A2L's MOD_COMMON BYTE_ORDER (MSB_LAST when
     it gives none) describes: a variable of its own other BYTE_ORDER would be read byte-swapped, so it is refused."""
     own = _value(db, 'SELECT "byteOrder" FROM byte_order WHERE rid = ?', byte_order_id)
     if own is None:
         return
-    row = db.execute('SELECT b."byteOrder" FROM mod_common m JOIN byte_order b ON b.rid = m.byte_order_id '
-                     "ORDER BY m.rid").fetchone()
-    module = row[0] if row else "MSB_LAST"
+    module = module_byte_order(db) or "MSB_LAST"
     if own != module:
         raise BadInputError(f"{name} in {origin} has BYTE_ORDER {own}, the ECU (MOD_COMMON) {module}: DAQ is "
                             "decoded in the ECU's byte order, so it is not measured")
