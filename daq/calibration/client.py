@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import zlib
 from contextlib import suppress
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import can
@@ -24,7 +24,7 @@ from daq.a2l.cal import A2lCharacteristic
 from daq.a2l.cal_names import characteristic
 from daq.a2l.segments import Segment, declared_segments
 from daq.calibration.pages import PageState, pages_for
-from daq.xcp.connection import pyxcp_application
+from daq.xcp.connection import check_byte_order, pyxcp_application
 
 MODE_ECU, MODE_XCP, MODE_ALL = 0x01, 0x02, 0x80
 CHECKSUM_CRC32 = "XCP_CRC_32"
@@ -61,8 +61,10 @@ class CalibrationClient:
 
     def __init__(self, a2l: A2lDatabase, endpoint: Endpoint) -> None:
         self.a2l = a2l
-        self.endpoint = endpoint
         self._app = pyxcp_application(a2l, endpoint.transport, endpoint.host, endpoint.port, endpoint.timeout_s)
+        if endpoint.transport != "can":  # the address the A2L's transport block gave, where the options gave none
+            endpoint = replace(endpoint, host=self._app.transport.eth.host, port=self._app.transport.eth.port)
+        self.endpoint = endpoint
         self._bus: can.BusABC | None = None
         self.master: Master | None = None
 
@@ -79,6 +81,11 @@ class CalibrationClient:
         except Exception as error:
             self.__exit__(None, None, None)
             raise DeviceError(f"no XCP slave answers on {where}: {xcp_error_name(error)}") from None
+        try:
+            check_byte_order(self.a2l, self.master.slaveProperties.byteOrder, where)
+        except UserError:
+            self.__exit__(None, None, None)
+            raise
         if not self.master.slaveProperties.supportsCalpag:
             self.__exit__(None, None, None)
             raise DeviceError(f"the XCP slave on {where} has no calibration (CAL/PAG) resource")

@@ -189,7 +189,7 @@ def _online(args: argparse.Namespace, a2l: A2lDatabase, writes: list, reads: lis
         apply(client, writes, quiet=args.quiet)
         show(client, reads)
         if args.save is not None:
-            save(client, args.save, f"over XCP {endpoint.describe()}; {pages}", quiet=args.quiet)
+            save(client, args.save, f"over XCP {client.endpoint.describe()}; {pages}", quiet=args.quiet)
     return 0
 
 

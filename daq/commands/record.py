@@ -109,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
             live.hook(recorder, view, server)
             try:
                 result = recorder.run(stop.event)
-            except DeviceError:  # an XCP slave that never answered: nothing was recorded, leave no file
+            except (DeviceError, BadInputError):  # an XCP slave that never answered, or answered as another ECU
+                # than the A2L's (byte order): nothing was recorded, leave no file
                 if recorder.loop.frames_written == 0:
                     writer.discard()
                 raise

@@ -16,6 +16,10 @@ from pyxcp.config import create_application_from_config
 
 from coldphase.errors import BadInputError
 from daq.a2l.database import CAN_FD_FLAG, A2lDatabase
+from daq.a2l.symbols import module_byte_order
+
+# MOD_COMMON's BYTE_ORDER -> the byte order a slave names in its CONNECT response (pyxcp's names).
+_CONNECT_ORDER = {"MSB_LAST": "INTEL", "MSB_FIRST": "MOTOROLA"}
 
 
 def _silence_pyxcp() -> None:
@@ -70,3 +74,21 @@ def _can_config(a2l: A2lDatabase) -> dict[str, Any]:
     if can_block.broadcast is not None:
         config["can_id_broadcast"] = can_block.broadcast & ~CAN_FD_FLAG
     return config
+
+
+def check_byte_order(a2l: A2lDatabase, slave_order: str, where: str) -> None:
+    """The A2L's byte order (MOD_COMMON, MSB_LAST where it gives none) against the one the slave's CONNECT
+    answer gives: pyxcp decodes every DAQ value in the slave's, the A2L describes the ECU's memory (and
+    ``daq calibrate`` writes in its order), so where they differ every multi-byte value would be read and
+    written byte-swapped without a word; most often the A2L is another ECU's (or another build's). The
+    words-swapped orders (MSB_FIRST_MSW_LAST, MSB_LAST_MSW_FIRST) are neither, so refused alike."""
+    declared = module_byte_order(a2l.db) or "MSB_LAST"
+    slave = str(slave_order)
+    if _CONNECT_ORDER.get(declared) == slave:
+        return
+    answered = next((k for k, v in _CONNECT_ORDER.items() if v == slave), slave)
+    stores = f"{declared} ({_CONNECT_ORDER[declared].title()}, MOD_COMMON BYTE_ORDER)" if declared in \
+        _CONNECT_ORDER else f"{declared} (MOD_COMMON BYTE_ORDER: its 32-bit values' words swapped)"
+    raise BadInputError(f"{a2l.path.name} says the ECU stores its data {stores}, the XCP slave on {where} answered "
+                        f"CONNECT with {answered} ({slave.title()}): every value would be read byte-swapped; is the "
+                        "A2L this ECU's?")

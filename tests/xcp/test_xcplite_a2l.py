@@ -94,3 +94,24 @@ def test_an_event_the_a2l_does_not_allow(tmp_path: Path) -> None:
     assert answered.stderr.startswith(f"daq: error: the XCP slave on UDP 127.0.0.1:{PORTS['udp']} answered and "
                                       f"refused SET_DAQ_LIST_MODE with ERR_DAQ_CONFIG"), answered.stderr
     assert answered.stderr.count("\n") == 1
+
+
+def test_an_a2l_of_the_other_byte_order_is_refused_at_connect(tmp_path: Path) -> None:
+    """XCPlite answers CONNECT with Intel byte order; an A2L whose MOD_COMMON says MSB_FIRST (another ECU's, or
+    a big-endian build's) would have every DAQ value decoded byte-swapped: refused in one line, no file, and the
+    same for ``daq calibrate``, before it reads or writes a byte."""
+    with running_slave("udp", tmp_path / "slave") as slave:
+        a2l = with_udp_block(slave.folder)
+        motorola = slave.folder / "motorola.a2l"
+        motorola.write_text(a2l.read_text(encoding="utf-8").replace("BYTE_ORDER MSB_LAST", "BYTE_ORDER MSB_FIRST"),
+                            encoding="utf-8")
+        out = tmp_path / "run.mcap"
+        record = daq("record", "--a2l", str(motorola), "--xcp", "udp", "--measure", "counter", "--out", str(out),
+                     "--duration", "3", "--quiet")
+        calibrate = daq("calibrate", "--a2l", str(motorola), "--xcp", "udp", "--get", "params.counter_max")
+    said = ("motorola.a2l says the ECU stores its data MSB_FIRST (Motorola, MOD_COMMON BYTE_ORDER), the XCP slave "
+            f"on UDP 127.0.0.1:{PORTS['udp']} answered CONNECT with MSB_LAST (Intel): every value would be read "
+            "byte-swapped; is the A2L this ECU's?")
+    assert (record.returncode, record.stderr) == (3, f"daq: error: {said}\n")
+    assert not out.exists()
+    assert (calibrate.returncode, calibrate.stderr, calibrate.stdout) == (3, f"daq: error: {said}\n", "")
