@@ -1,11 +1,12 @@
 """The report's figures drawn on the machine's other core while the report process reads and analyses the run.
 
 Why: a report's figures are ~45 % of its CPU (matplotlib laying out and rasterising text), its matplotlib import
-~10 % more, and neither needs anything of the analysis but its result. So the report forks one process as soon
-as its command line is read, before it imports anything of the analysis: on the idle core that process imports
-what the figures need (numpy, pandas, the result's types, matplotlib) and draws one small figure that loads the
-fonts and fills matplotlib's caches (the first figure of a process costs ~0.3 s more than the next), while the
-report imports and analyses; then it forks a second drawer, which inherits all of it. The facts and what follows
+~10 % more, and neither needs anything of the analysis but its result. So the report forks one process once it
+has imported what both need (numpy, pandas and the result's types, ~0.35 s: imported in each process again, they
+cost ~0.35 s more CPU, which the two cores lack once the figures start), before the rest of the analysis: on the
+other core that process imports matplotlib and draws one small figure that loads the fonts and fills
+matplotlib's caches (the first figure of a process costs ~0.3 s more than the next), while the report imports
+and analyses; then it forks a second drawer, which inherits all of it. The facts and what follows
 from them come (pickled over a pipe) before the residual loop runs, and the two drawers draw their figures (all
 but the residual one) while it runs; then the loop's result, and the residual figure is drawn while the report
 writes summary.json and the CSVs. Forked, not spawned: a spawned process would start Python again.
@@ -70,6 +71,8 @@ class FigureDrawers:
     def _fork(self) -> None:
         if not hasattr(os, "fork") or not _worth_forking(os.environ.get(WHEN_VARIABLE, "idle")):
             return
+        import_pandas_without_pyarrow()  # as the report itself does (postproc/commands/report.py), before the fork
+        import postproc.results.analysis  # noqa: F401  # the result's types: the drawers unpickle them
         ends = [(Pipe(duplex=False), Pipe(duplex=False)) for _ in range(2)]  # (to drawer, from drawer) a lane
         pid = os.fork()
         if pid == 0:
@@ -209,7 +212,6 @@ def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
     code = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the report's to handle: it ends the drawers
-        import_pandas_without_pyarrow()  # as the report itself does (postproc/commands/report.py)
         from postproc.report import figure, plots  # noqa: F401  # matplotlib and the figures, while the report analyses
 
         figure.warm_up()  # once, before the second drawer is forked: both draw their first figure warm

@@ -85,7 +85,8 @@ def _report(args: argparse.Namespace) -> int:
     from postproc.figure_worker import FigureDrawers
     from coldphase.lean_imports import import_can_without_mf4, import_pandas_without_pyarrow
 
-    drawers = FigureDrawers()  # forked first: they import matplotlib while this process imports the analysis
+    drawers = FigureDrawers()  # forked once pandas and the result's types are in: they import matplotlib while
+    # this process imports the rest of the analysis
     import_can_without_mf4()  # after the fork (imports_can_itself): a drawer needs neither python-can nor cantools
     import_pandas_without_pyarrow()
     try:
