@@ -42,10 +42,21 @@ def _named_command(names: list[str], argv: list[str]) -> str | None:
     return name if name in names else None
 
 
+def one_blas_thread() -> None:
+    """OpenBLAS (numpy's and scipy's, each its own) to run on the calling thread only, unless the user says
+    otherwise: its pool of a thread a core starts with the import and spins, waiting for work, after it and after
+    every call: ~0.1 s of CPU per import on the other core, which ``daq record``'s writer or ``postproc report``'s
+    figure drawers need. The matrices here are small (a residual fit's 50 x 10), where the pool wins nothing.
+    Read by OpenBLAS when it loads, so set before numpy is imported (no command's parser imports it)."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 def run(prog: str, description: str, commands: ModuleType, argv: list[str] | None = None) -> int:
     """Parse, dispatch to the subcommand's ``func(args)``, and turn user errors into one line. A command whose
     parser sets ``imports_can_itself`` loads python-can when it is ready to (``postproc report`` forks its figure
     drawers first, which never need it)."""
+    if argv is None:  # the `daq`/`postproc` process itself, not a caller's (a test's, a notebook's)
+        one_blas_thread()
     parser = build_parser(prog, description, commands, sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if argv is None and not getattr(args, "imports_can_itself", False):  # the `daq`/`postproc` process itself:
