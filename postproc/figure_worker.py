@@ -4,12 +4,12 @@ Why: a report's figures are ~45 % of its CPU (matplotlib laying out and rasteris
 ~10 % more, and neither needs anything of the analysis but its result. So the report forks one process once it
 has imported what both need (numpy, pandas and the result's types, ~0.35 s: imported in each process again, they
 cost ~0.35 s more CPU, which the two cores lack once the figures start), before the rest of the analysis: on the
-other core that process imports matplotlib and draws one small figure that loads the fonts and fills
-matplotlib's caches (the first figure of a process costs ~0.3 s more than the next), while the report imports
-and analyses; then it forks a second drawer, which inherits all of it. The facts and what follows
-from them come (pickled over a pipe) before the residual loop runs, and the two drawers draw their figures (all
-but the residual one) while it runs; then the loop's result, and the residual figure is drawn while the report
-writes summary.json and the CSVs. Forked, not spawned: a spawned process would start Python again.
+other core that process imports matplotlib and draws one text (figure.warm_up: the font loaded, once for both
+drawers), while the report imports and analyses; then it forks a second drawer, which inherits all of it. The
+facts and what follows from them come (pickled over a pipe) before the residual loop runs, and the two drawers
+draw their figures (all but the residual one) while it runs; then the loop's result, and the residual figure is
+drawn while the report writes summary.json and the CSVs. Forked, not spawned: a spawned process would start
+Python again.
 
 Only where a core is idle when the report starts (_worth_forking): beside other sessions' work the drawers win
 nothing and cost CPU. Whatever goes wrong here costs only time: a drawer that dies, an Outcome that does not

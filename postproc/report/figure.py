@@ -44,15 +44,12 @@ def png(figure: plt.Figure) -> bytes:
 
 
 def warm_up() -> None:
-    """Draws a small figure, with what every report figure has (ticks, labels, a legend, tight_layout), and
-    discards it: a process' first figure loads the fonts and fills matplotlib's caches (~0.3 s more than the next
-    one), which a figure drawer (postproc/figure_worker.py) does before its work arrives. Nothing it leaves
-    changes a later figure's pixels (bench_report.py compares the PNGs' bytes)."""
-    figure, axis = plt.subplots(figsize=(3, 2))
-    axis.plot([0.0, 1.0], [0.0, 1.0], label="warm-up")
-    axis.set_xlabel("time [s]")
-    axis.set_ylabel("fuel [%]")
-    axis.set_title("warm-up", fontsize=10)
-    axis.legend(fontsize=9)
-    figure.tight_layout()
-    png(figure)
+    """Draws one text on a small figure and discards it: the font file loaded and the text machinery's caches
+    filled before a figure drawer's work arrives (postproc/figure_worker.py), so neither drawer pays for it in
+    its first figure (increase_over_time: 0.215 s CPU without, 0.202 s with, 0.006 s for this; a whole small
+    figure with ticks, a legend, tight_layout and a PNG gave the first figure no more and cost 0.1 s). Nothing
+    it leaves changes a later figure's pixels (bench_report.py compares the PNGs' bytes)."""
+    figure = plt.figure(figsize=(1, 1))
+    figure.text(0.5, 0.5, "0.5 x")
+    figure.canvas.draw()
+    plt.close(figure)
