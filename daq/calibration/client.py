@@ -24,7 +24,7 @@ from daq.a2l.cal import A2lCharacteristic
 from daq.a2l.cal_names import characteristic
 from daq.a2l.segments import Segment, declared_segments
 from daq.calibration.pages import PageState, pages_for
-from daq.xcp.connection import check_byte_order, pyxcp_application
+from daq.xcp.connection import check_slave, pyxcp_application
 
 MODE_ECU, MODE_XCP, MODE_ALL = 0x01, 0x02, 0x80
 CHECKSUM_CRC32 = "XCP_CRC_32"
@@ -82,7 +82,7 @@ class CalibrationClient:
             self.__exit__(None, None, None)
             raise DeviceError(f"no XCP slave answers on {where}: {xcp_error_name(error)}") from None
         try:
-            check_byte_order(self.a2l, self.master.slaveProperties.byteOrder, where)
+            check_slave(self.a2l, self.master.slaveProperties, where)
         except UserError:
             self.__exit__(None, None, None)
             raise

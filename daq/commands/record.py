@@ -109,8 +109,7 @@ def run(args: argparse.Namespace) -> int:
             live.hook(recorder, view, server)
             try:
                 result = recorder.run(stop.event)
-            except (DeviceError, BadInputError):  # an XCP slave that never answered, or answered as another ECU
-                # than the A2L's (byte order): nothing was recorded, leave no file
+            except (DeviceError, BadInputError):  # an XCP slave silent or not the A2L's ECU: no file of nothing
                 if recorder.loop.frames_written == 0:
                     writer.discard()
                 raise

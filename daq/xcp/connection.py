@@ -14,7 +14,7 @@ from typing import Any
 
 from pyxcp.config import create_application_from_config
 
-from coldphase.errors import BadInputError
+from coldphase.errors import BadInputError, DeviceError
 from daq.a2l.database import CAN_FD_FLAG, A2lDatabase
 from daq.a2l.symbols import module_byte_order
 
@@ -74,6 +74,23 @@ def _can_config(a2l: A2lDatabase) -> dict[str, Any]:
     if can_block.broadcast is not None:
         config["can_id_broadcast"] = can_block.broadcast & ~CAN_FD_FLAG
     return config
+
+
+def check_slave(a2l: A2lDatabase, slave: Any, where: str) -> None:
+    """What the slave's CONNECT answer (pyxcp's ``slaveProperties``) says, against what the recorder and
+    ``daq calibrate`` take for granted: the A2L's byte order, and memory addressed in bytes."""
+    check_byte_order(a2l, str(slave.byteOrder), where)
+    check_address_granularity(str(slave.addressGranularity), where)
+
+
+def check_address_granularity(granularity: str, where: str) -> None:
+    """A slave whose addresses count words or dwords (ADDRESS_GRANULARITY, a DSP with 16-bit memory cells): pyxcp
+    sizes its DAQ entries and uploads in bytes where the standard counts such cells, so every value would be read
+    from the wrong place or length; refused rather than read wrong."""
+    if granularity != "BYTE":
+        raise DeviceError(f"the XCP slave on {where} addresses its memory in {granularity}s (CONNECT's "
+                          "ADDRESS_GRANULARITY): only byte-addressed slaves are supported (pyxcp counts DAQ entries "
+                          "and uploads in bytes)")
 
 
 def check_byte_order(a2l: A2lDatabase, slave_order: str, where: str) -> None:

@@ -86,11 +86,11 @@ REFERENCED = [
      "tests/xcp/test_xcplite_record.py::"
      "test_xcplite_killed_mid_recording_is_said_lost_and_back_and_every_sample_kept"),
     ("an A2L of the other byte order than the slave's CONNECT answer (MOD_COMMON MSB_FIRST, or words swapped, "
-     "against XCPlite's and our slave's Intel)", "4", "-",
-     "`daq record` and `daq calibrate` refuse at CONNECT in one line, exit 3, no file; before, every value "
-     "was read byte-swapped",
+     "against XCPlite's and our slave's Intel); a slave that addresses its memory in words", "5", "-",
+     "`daq record` and `daq calibrate` refuse at CONNECT in one line (exit 3; 4 for the word-addressed slave), no "
+     "file; before, every value was read byte-swapped or from the wrong place",
      "tests/xcp/test_xcplite_a2l.py::test_an_a2l_of_the_other_byte_order_is_refused_at_connect, "
-     "tests/xcp/test_xcp_byte_order.py"),
+     "tests/xcp/test_xcp_connect_checks.py"),
     ("truncated MCAP (hypothesis)", "bounded fuzz", "the intact prefix",
      "complete=False with notes, never another exception",
      "tests/io/test_runfile_damage.py::test_truncated_mcap_gives_the_prefix_it_holds"),

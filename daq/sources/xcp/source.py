@@ -52,7 +52,7 @@ from daq.sources.xcp.plan import PlannedList, check_limits, plan_lists
 from daq.sources.xcp.policy import CollectingPolicy
 from daq.sources.xcp.samples import sample_columns
 from daq.sources.xcp.stats import RasterStats
-from daq.xcp.connection import check_byte_order, pyxcp_application
+from daq.xcp.connection import check_slave, pyxcp_application
 
 log = logging.getLogger("daq.xcp")
 _PYXCP_LOG = logging.getLogger("pyxcp.daq")
@@ -209,7 +209,7 @@ class XcpSource:
     def _arm(self, master: Master, policy: CollectingPolicy) -> None:
         """CONNECT, check the plan against the slave's limits, allocate and start DAQ."""
         master.connect()
-        check_byte_order(self.a2l, master.slaveProperties.byteOrder, self.endpoint)
+        check_slave(self.a2l, master.slaveProperties, self.endpoint)
         if master.slaveProperties.optionalCommMode:
             master.getCommModeInfo()
         if self.config.calibration and not self._first_result.is_set():

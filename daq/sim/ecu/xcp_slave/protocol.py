@@ -85,6 +85,9 @@ class SessionLimits:
     max_daq_counts_allocated: bool = False
     # Optional commands this slave lacks (ERR_CMD_UNKNOWN), as slaves we did not write may: GET_DAQ_CLOCK...
     lacks: frozenset[int] = frozenset()
+    # CONNECT's ADDRESS_GRANULARITY (0 byte, 1 word, 2 dword): only what it answers, for a master's check; the
+    # memory stays byte-addressed
+    address_granularity: int = 0
 
     @classmethod
     def for_can(cls) -> "SessionLimits":
@@ -221,7 +224,7 @@ class ProtocolSession:
     def _connect(self, packet: bytes) -> list[bytes]:
         self.args(packet, "B")  # mode: normal or user-defined, both accepted
         self.connected = True
-        comm_mode = COMM_MODE_OPTIONAL | COMM_MODE_SLAVE_BLOCK  # Intel, byte granularity
+        comm_mode = COMM_MODE_OPTIONAL | COMM_MODE_SLAVE_BLOCK | self.limits.address_granularity << 1  # Intel
         return self.ok(struct.pack("<BBBHBB", RESOURCE_CAL_PAG | RESOURCE_DAQ, comm_mode, self.limits.max_cto,
                                     self.limits.max_dto, XCP_VERSION, XCP_VERSION))
 

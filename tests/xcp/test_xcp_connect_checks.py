@@ -1,8 +1,9 @@
-"""The A2L's byte order against the slave's CONNECT answer (daq/xcp/connection.check_byte_order), with the
-project's own slave (Intel) over UDP: an A2L that says MSB_FIRST is refused by the recorder and by
-``daq calibrate`` before any value is read, as is one whose 32-bit values have their words swapped; one that
-says MSB_LAST, or nothing, records as before. XCPlite, a slave this project did not write:
-tests/xcp/test_xcplite_a2l.py."""
+"""What the slave's CONNECT answer says, checked before anything is read (daq/xcp/connection.check_slave), with
+the project's own slave (Intel, byte-addressed unless told otherwise) over UDP. Its memory addressed in words is
+refused (pyxcp counts in bytes). The A2L's byte order against the slave's: an A2L that says MSB_FIRST is refused
+by the recorder and by ``daq calibrate`` before any value is read, as is one whose 32-bit values have their
+words swapped; one that says MSB_LAST, or nothing, records as before. XCPlite, a slave this project did not
+write: tests/xcp/test_xcplite_a2l.py."""
 
 from __future__ import annotations
 
@@ -10,13 +11,14 @@ from pathlib import Path
 
 import pytest
 
-from coldphase.errors import BadInputError
+from coldphase.errors import BadInputError, DeviceError
 from daq.a2l.database import A2lDatabase, load_a2l
 from daq.calibration.client import CalibrationClient, Endpoint
 from daq.experiment import parse_measure_option
 from daq.sim.ecu.a2l_gen import generate_a2l
 from daq.sim.ecu.memory import EcuMemory
 from daq.sim.ecu.xcp_slave import XcpSlave
+from daq.sim.ecu.xcp_slave.protocol import SessionLimits
 from daq.sources.xcp.source import XcpSource, XcpSourceConfig
 from daq.xcp.connection import check_byte_order
 
@@ -39,10 +41,11 @@ class Collected(list):
 
 
 @pytest.fixture
-def slave_port():
+def slave_port(request):
     slave = XcpSlave(EcuMemory(), generate_a2l())
+    limits = getattr(request, "param", SessionLimits.for_ethernet())
     try:
-        yield slave.serve_udp("127.0.0.1", 0)
+        yield slave.serve_udp("127.0.0.1", 0, limits=limits)
     finally:
         slave.close()
 
@@ -87,3 +90,21 @@ def test_words_swapped_is_neither_order(tmp_path) -> None:
         with pytest.raises(BadInputError, match=r"stores its data MSB_FIRST_MSW_LAST \(MOD_COMMON BYTE_ORDER: its "
                                                 r"32-bit values' words swapped\)"):
             check_byte_order(a2l, slave, "UDP 10.0.0.2:5555")
+
+
+@pytest.mark.parametrize("slave_port", [SessionLimits(max_cto=255, max_dto=1468, address_granularity=1)],
+                         indirect=True)
+def test_a_slave_addressed_in_words_is_refused_by_the_recorder_and_calibration(tmp_path, slave_port) -> None:
+    a2l = a2l_saying(tmp_path, "MSB_LAST")
+    said = (f"the XCP slave on UDP 127.0.0.1:{slave_port} addresses its memory in WORDs (CONNECT's "
+            "ADDRESS_GRANULARITY): only byte-addressed slaves are supported (pyxcp counts DAQ entries and uploads "
+            "in bytes)")
+    sink = Collected()
+    source = XcpSource(XcpSourceConfig(a2l, "udp", MEASURES, port=slave_port, command_timeout_s=0.5))
+    with pytest.raises(DeviceError) as refused:
+        source.start(sink)
+    assert str(refused.value) == said
+    with pytest.raises(DeviceError) as refused:
+        with CalibrationClient(a2l, Endpoint("udp", "127.0.0.1", slave_port, timeout_s=0.5)):
+            pass
+    assert str(refused.value) == said
