@@ -8,6 +8,7 @@ an hour of a busy bus is millions of frames and must decode in seconds.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import cast
@@ -76,16 +77,23 @@ def _gather(data: np.ndarray, layout: _Layout) -> np.ndarray:
     return word
 
 
+def _gather_wide(data: np.ndarray, layout: _Layout) -> np.ndarray:
+    """A signal over 9 bytes (a 64-bit one not on a byte boundary): 8 bytes in one word, the ninth
+    shifted in, both already shifted down to the signal's lowest bit."""
+    eight = _Layout(layout.length, layout.big_endian, layout.first_byte, layout.shift, 8)
+    word = _gather(data, eight)
+    ninth = data[:, layout.first_byte + 8].astype(np.uint64)
+    if layout.big_endian:  # the ninth byte is the least significant: the word moves up over it
+        return (word << np.uint64(8 - layout.shift)) | (ninth >> np.uint64(layout.shift))
+    return (word >> np.uint64(layout.shift)) | (ninth << np.uint64(64 - layout.shift))
+
+
 def extract_raw(data: np.ndarray, signal: Signal) -> np.ndarray:
-    """Raw integer value of ``signal`` in every row of ``data`` (frames x bytes), sign applied."""
+    """Raw integer value of ``signal`` in every row of ``data`` (frames x bytes), sign applied
+    (uint64 for an unsigned signal, int64 for a signed one, float64 for a float one)."""
     layout = _Layout.of(signal)
     if layout.n_bytes > 8:
-        # A signal spanning 9 bytes (unaligned 64-bit): assemble in two halves.
-        low = _Layout(layout.length, layout.big_endian, layout.first_byte, layout.shift, 8)
-        raw = _gather(data, low) >> np.uint64(layout.shift)
-        if layout.big_endian:
-            raise ValueError(f"Motorola signal {signal.name} spans 9 bytes: not supported")
-        raw |= data[:, layout.first_byte + 8].astype(np.uint64) << np.uint64(64 - layout.shift)
+        raw = _gather_wide(data, layout)
     else:
         raw = _gather(data, layout) >> np.uint64(layout.shift)
     if layout.length < 64:
@@ -95,12 +103,15 @@ def extract_raw(data: np.ndarray, signal: Signal) -> np.ndarray:
             return raw.astype(np.uint32).view(np.float32).astype(np.float64)
         return raw.view(np.float64)
     if signal.is_signed:
-        signed = raw.astype(np.int64)
-        if layout.length < 64:
-            sign_bit = np.int64(1 << (layout.length - 1))
-            signed = np.where(signed & sign_bit, signed - np.int64(1 << layout.length), signed)
-        return signed
+        return sign_extended(raw, layout.length)
     return raw
+
+
+def sign_extended(raw: np.ndarray, length: int) -> np.ndarray:
+    """Two's complement ``length``-bit raw values (uint64) as int64: the sign bit moved to bit 63 and
+    shifted back arithmetically (no constant 1 << 63 to overflow, whatever the length)."""
+    up = np.uint64(64 - length)
+    return (raw << up).view(np.int64) >> np.int64(64 - length)
 
 
 def decode_signal(data: np.ndarray, signal: Signal) -> np.ndarray:
@@ -109,18 +120,93 @@ def decode_signal(data: np.ndarray, signal: Signal) -> np.ndarray:
     return raw.astype(np.float64) * float(signal.scale) + float(signal.offset)
 
 
+def signal_end(signal: Signal) -> int:
+    """The payload bytes a frame needs for ``signal`` to lie in it (its last byte's index + 1)."""
+    layout = _Layout.of(signal)
+    return layout.first_byte + layout.n_bytes
+
+
+def undecodable(message: Message) -> dict[int, str]:
+    """Signals of ``message`` (by index in ``message.signals``) no frame of it can give, each with why.
+
+    cantools (strict=False) loads DBCs whose signals do not fit their message; each such signal is
+    refused in one line and left out, its message's other signals decoded as usual."""
+    out: dict[int, str] = {}
+    names: set[str] = set()
+    for k, signal in enumerate(message.signals):
+        if signal.length < 1 or signal.length > 64:
+            out[k] = f"{signal.length} bits (a signal has 1 to 64)"
+        elif signal.is_float and signal.length not in (32, 64):
+            out[k] = f"a float of {signal.length} bits (IEEE 754 floats have 32 or 64)"
+        elif signal_end(signal) > message.length:
+            out[k] = f"ends in byte {signal_end(signal)}, past the message's {message.length} bytes"
+        elif signal.name in names:
+            out[k] = "a second signal of that name in the message (cantools keeps the first)"
+        names.add(signal.name)
+    refused, grew = {message.signals[k].name for k in out}, True
+    while grew:  # a signal under a refused multiplexer is never selected, down the whole chain
+        grew = False
+        for k, signal in enumerate(message.signals):
+            mux = signal.multiplexer_signal
+            if k not in out and mux is not None and (mux in refused or mux not in names):
+                out[k], grew = f"its multiplexer {mux} is not decoded", True
+                refused.add(signal.name)
+    return out
+
+
+def refusals(message: Message) -> list[str]:
+    """One line per signal of ``message`` no frame can give, naming it and why (``undecodable``)."""
+    return [f"{message.name}.{message.signals[k].name}: not decoded: {why}"
+            for k, why in undecodable(message).items()]
+
+
+def decodable(message: Message) -> list[Signal]:
+    """The signals of ``message`` that ``undecodable`` does not refuse."""
+    refused = undecodable(message)
+    return [s for k, s in enumerate(message.signals) if k not in refused]
+
+
 def needed_bytes(message: Message) -> int:
-    """Payload bytes a frame must have for every signal of ``message`` to lie in it (the last one's end)."""
-    ends = [_Layout.of(s).first_byte + _Layout.of(s).n_bytes for s in message.signals]
-    return max(ends, default=0)
+    """Payload bytes a frame must have for every decodable signal of ``message`` to lie in it (the last one's end)."""
+    return max((signal_end(s) for s in decodable(message)), default=0)
+
+
+def selected(message: Message, raw_of: Callable[[Signal], np.ndarray]) -> dict[str, np.ndarray]:
+    """Per multiplexed signal, the frames whose multiplexer chain selects it (SG_ m3, SG_MUL_VAL_ ranges):
+    the multiplexer's raw value is one of the signal's ids, and the multiplexer is itself selected.
+    Signals outside any multiplexer are in every frame and not listed. ``raw_of`` gives a signal's
+    raw values in the frames (the caller's fastest way)."""
+    out: dict[str, np.ndarray] = {}
+    raws: dict[str, np.ndarray] = {}
+
+    def mask(signal: Signal) -> np.ndarray | None:
+        mux_name = signal.multiplexer_signal
+        if mux_name is None:
+            return None
+        if signal.name not in out:
+            if mux_name not in raws:
+                raws[mux_name] = np.asarray(raw_of(message.get_signal_by_name(mux_name)), dtype=np.int64)
+            here = np.isin(raws[mux_name], list(signal.multiplexer_ids or ()))
+            parent = mask(message.get_signal_by_name(mux_name))
+            out[signal.name] = here if parent is None else here & parent
+        return out[signal.name]
+
+    for signal in decodable(message):
+        mask(signal)
+    return out
 
 
 def decode_message(data: np.ndarray, message: Message) -> dict[str, np.ndarray]:
-    """All signals of one message over a frames x bytes array of its payloads. The caller passes only
-    frames that hold every signal's bytes (``needed_bytes``): a missing byte is never taken as zero."""
+    """The decodable signals of one message over a frames x bytes array of its payloads, NaN in the
+    frames where a multiplexed signal's multiplexer does not select it (the value is not there: those
+    bits belong to another page). The caller passes only frames that hold every decodable signal's bytes
+    (``needed_bytes``): a missing byte is never taken as zero."""
     if data.shape[1] < needed_bytes(message):
         raise ValueError(f"{message.name}: {data.shape[1]} payload bytes, its signals need {needed_bytes(message)}")
-    return {signal.name: decode_signal(data, signal) for signal in message.signals}
+    values = {signal.name: decode_signal(data, signal) for signal in decodable(message)}
+    for name, present in selected(message, lambda signal: extract_raw(data, signal)).items():
+        values[name][~present] = np.nan
+    return values
 
 
 def encode_message(message: Message, columns: dict[str, np.ndarray], n_frames: int) -> np.ndarray:

@@ -4,7 +4,10 @@ An export shows the bus as recorded: one sample per frame of a message, includin
 the contract's checks find invalid (the run's quality record counts those; the analysis,
 ``postproc``, drops them), but only frames that hold every byte of the message's signals:
 a shorter one is counted in a note (coverage.py), never decoded from zero-filled bytes.
-Decoding is ``coldphase.codec``'s, vectorized over all frames of one id. Values are rounded
+Decoding is ``coldphase.codec``'s, vectorized over all frames of one id. A multiplexed signal is NaN
+in the frames whose multiplexer does not select it (absent: empty in CSV, null in Parquet, NaN in
+MF4, left out of a Foxglove message); a signal no frame can give (past its message's length) is
+left out, named in a note (coverage.py). Values are rounded
 to the decimals of the signal's resolution, so raw * 0.1 - 40 is written as 23.5, not
 23.499999999999996: the same number, shorter in CSV and JSON.
 """
@@ -14,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from cantools.database.can import Signal
 
-from coldphase.codec import decode_message, needed_bytes
+from coldphase.codec import decodable, decode_message, needed_bytes
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_REMOTE, FrameBatch
 from daq.export.blocks import Block, RunInfo
 
@@ -46,7 +49,7 @@ def decode_frames(frames: FrameBatch, info: RunInfo, wanted: set[str] | None) ->
     blocks = []
     for bound in info.dbc.bound:
         message = bound.message
-        signals = [s for s in message.signals if wanted is None or s.name in wanted]
+        signals = [s for s in decodable(message) if wanted is None or s.name in wanted]
         if not signals:
             continue
         wanted_kind = FLAG_EXTENDED if message.is_extended_frame else 0

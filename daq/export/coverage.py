@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from coldphase.codec import needed_bytes
+from coldphase.codec import needed_bytes, refusals
 from coldphase.dbcs import Databases
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_REMOTE, FrameBatch
 
@@ -66,6 +66,7 @@ def coverage(databases: Databases, counts: dict[Key, int], special: dict[str, in
         short = {k[3]: n for k, n in mine.items() if k[3] < need}
         if sum(mine.values()) - sum(short.values()):
             out.decoded[message.name] = sum(mine.values()) - sum(short.values())
+            out.notes.extend(refusals(message))
         if short:
             sizes = ", ".join(f"{n} with {size} bytes" for size, n in sorted(short.items()))
             out.notes.append(f"0x{message.frame_id:X} {message.name}: {sizes}; its signals need {need} "

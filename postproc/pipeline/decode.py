@@ -12,11 +12,12 @@ more than ``GAP_S`` (key-off, a recorder stop) is a gap, not a loss.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from cantools.database.can import Database, Message, Signal
 
-from coldphase.codec import decode_signal, extract_raw
+from coldphase.codec import decodable, decode_signal, extract_raw, refusals, selected
 from coldphase.dbcs import Bound, Databases
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE, FrameBatch, SignalBatch, payload_lengths
 from postproc import names
@@ -81,11 +82,12 @@ def _raw(word: np.ndarray, payload: Callable[[], np.ndarray], signal: Signal,
     if not _in_word(signal):
         return extract_raw(payload(), signal).astype(np.int64)
     raw = np.right_shift(word, np.uint64(signal.start), out=scratch)
-    raw &= np.uint64((1 << signal.length) - 1)
-    raw = raw.view(np.int64)
-    if signal.is_signed:
-        raw[raw >= (1 << (signal.length - 1))] -= 1 << signal.length
-    return raw
+    if signal.length < 64:
+        raw &= np.uint64((1 << signal.length) - 1)
+    if signal.is_signed and signal.length < 64:
+        raw <<= np.uint64(64 - signal.length)  # the sign bit to bit 63, then back arithmetically
+        return np.right_shift(raw.view(np.int64), np.int64(64 - signal.length), out=raw.view(np.int64))
+    return raw.view(np.int64)
 
 
 def _physical(word: np.ndarray, payload: Callable[[], np.ndarray], signal: Signal, scratch: np.ndarray) -> np.ndarray:
@@ -94,7 +96,8 @@ def _physical(word: np.ndarray, payload: Callable[[], np.ndarray], signal: Signa
     on the frames x bytes table ``payload()``."""
     if not _in_word(signal):
         return decode_signal(payload(), signal)
-    values = _raw(word, payload, signal, scratch).astype(np.float64)
+    raw = _raw(word, payload, signal, scratch)
+    values = (raw if signal.is_signed else raw.view(np.uint64)).astype(np.float64)  # an unsigned 64-bit stays >= 0
     if signal.scale != 1:
         values *= float(signal.scale)
     if signal.offset != 0:
@@ -189,12 +192,14 @@ def _decode_message(bound: Bound, frames: FrameBatch, rows: np.ndarray, word: np
         sizes, counts = np.unique(lengths[~ok], return_counts=True)
         quality.bad_lengths = {int(k): int(n) for k, n in zip(sizes, counts)}
     scratch = (np.empty_like(word), np.empty_like(word))
-    checksum = next((s for s in message.signals if s.name.endswith(CHECKSUM_SUFFIX) and bound.contract), None)
+    signals = decodable(message)
+    checksum = next((s for s in signals if s.name.endswith(CHECKSUM_SUFFIX) and bound.contract), None)
     if checksum is not None:
         good_sum = _checksum_ok(word, message.frame_id, checksum, scratch)
         quality.bad_checksum = int(np.count_nonzero(ok & ~good_sum))
         ok &= good_sum
-    counter_signal = next((s for s in message.signals if s.name.endswith(COUNTER_SUFFIX)), None)
+    counter_signal = next((s for s in signals if s.name.endswith(COUNTER_SUFFIX) and s.multiplexer_signal is None),
+                          None)
     period_s = message.cycle_time / 1000.0 if message.cycle_time else None
     if counter_signal is not None:
         stale = _stale(_raw(word, lambda: frames.data[rows], counter_signal), time_s, ok, counter_signal, period_s)
@@ -211,18 +216,41 @@ def _decode_message(bound: Bound, frames: FrameBatch, rows: np.ndarray, word: np
     counter = _raw(word, payload, counter_signal) if counter_signal is not None else None
     quality.lost, quality.gaps = _lost_and_gaps(t, counter, counter_signal.length if counter_signal else 0,
                                                 period_s, invalid_between)
-    for signal in message.signals:
-        if signal in (checksum, counter_signal):
-            continue
-        values = _physical(word, payload, signal, scratch[0])
-        outside = _outside_range(values, signal)
-        if outside is not None:  # e.g. an open thermocouple (raw 0x7FFF): no reading, not a temperature
-            quality.out_of_range[signal.name] = int(np.count_nonzero(outside))
-            values = np.where(outside, np.nan, values)
-        # A name two messages share (a car's DBC: "CheckSum" in several) is the first's; the others MESSAGE.NAME.
-        name = signal.name if signal.name not in series else f"{message.name}.{signal.name}"
-        series[name] = Series(t, values, signal.unit or "", f"CAN {message.name}", _dbc_kind(signal))
+    pages = selected(message, lambda signal: _raw(word, payload, signal)) if t.size else {}
+    for signal in signals:
+        if signal not in (checksum, counter_signal):
+            _add_series(series, quality, _Frames(message, t, word, payload, pages.get(signal.name)), signal,
+                        scratch[0])
     return quality
+
+
+@dataclass(frozen=True)
+class _Frames:
+    """The valid frames of one message: times, payloads as u64 and as a table, and the frames that
+    carry one multiplexed signal (None: every frame)."""
+
+    message: Message
+    time_s: np.ndarray
+    word: np.ndarray
+    payload: Callable[[], np.ndarray]
+    present: np.ndarray | None
+
+
+def _add_series(series: dict[str, Series], quality: MessageQuality, frames: _Frames, signal: Signal,
+                scratch: np.ndarray) -> None:
+    """One signal's series: a sample per valid frame that carries it (a multiplexed signal only where its
+    multiplexer selects it: the other frames' bits are another page's), outside its range NaN."""
+    message, t = frames.message, frames.time_s
+    values = _physical(frames.word, frames.payload, signal, scratch) if t.size else np.empty(0)
+    if frames.present is not None:
+        t, values = t[frames.present], values[frames.present]
+    outside = _outside_range(values, signal)
+    if outside is not None:  # e.g. an open thermocouple (raw 0x7FFF): no reading, not a temperature
+        quality.out_of_range[signal.name] = int(np.count_nonzero(outside))
+        values = np.where(outside, np.nan, values)
+    # A name two messages share (a car's DBC: "CheckSum" in several) is the first's; the others MESSAGE.NAME.
+    name = signal.name if signal.name not in series else f"{message.name}.{signal.name}"
+    series[name] = Series(t, values, signal.unit or "", f"CAN {message.name}", _dbc_kind(signal))
 
 
 def unwrap_counter(time_s: np.ndarray, raw: np.ndarray, modulus: int) -> np.ndarray:
@@ -329,6 +357,7 @@ def decode(frames: FrameBatch, signals: dict[str, SignalBatch], dbc: Databases |
             time_s = stamps.astype(np.float64)
             time_s /= 1e9
             messages.append(_decode_message(bound, frames, rows, words[rows], time_s, series))
+        notes.extend(refusals(bound.message))
     error = (flags & FLAG_ERROR) != 0
     remote = ~error & ((flags & FLAG_REMOTE) != 0)
     unknown = _unknown(frames, claimed) if sum(r.size for r in claimed) + np.count_nonzero(error | remote) \
