@@ -14,7 +14,8 @@ two ways by coldphase and once by cantools frame by frame
 
 Equal means the same float in every frame (NaN equal to NaN), or absent in both where the
 multiplexer does not select the signal. A signal coldphase refuses in one line (``undecodable``)
-is ``refused``; an exception out of coldphase is ``traceback``. A message counts by its worst signal.
+is ``refused``; an exception out of coldphase is ``traceback``; ``unchecked`` has no reference
+(``unchecked()`` says which). A message counts by its worst signal.
 cantools refusing a frame (an id no multiplexer page declares) counts the frame out of the comparison
 for the signals under that multiplexer; coldphase must then show them absent.
 
@@ -42,7 +43,7 @@ from coldphase.records import FLAG_EXTENDED, FLAG_FD, FrameBatch
 from postproc.pipeline.decode import decode
 
 FD_SIZES = (8, 12, 16, 20, 24, 32, 48, 64)
-KINDS = ("equal", "DIFFER", "refused", "traceback")
+KINDS = ("equal", "DIFFER", "refused", "traceback", "unchecked")
 
 
 @dataclass
@@ -54,6 +55,13 @@ class Tally:
     features: Counter[str] = field(default_factory=Counter)
     examples: list[str] = field(default_factory=list)
     files: Counter[str] = field(default_factory=Counter)
+
+
+def _refused(message: Message) -> dict[str, str]:
+    """The signals coldphase refuses, with why; none on a tree before ``undecodable`` (for a before/after
+    run: ``PYTHONPATH=OLD_TREE python benchmarks/bench_dbc.py``)."""
+    undecodable = getattr(codec, "undecodable", lambda m: {})
+    return {message.signals[k].name: why for k, why in undecodable(message).items()}
 
 
 def put_raw(data: np.ndarray, signal: Signal, raw: int) -> None:
@@ -100,10 +108,13 @@ def payloads(message: Message, n: int, rng: np.random.Generator) -> np.ndarray:
 
 def cantools_frames(message: Message, data: np.ndarray) -> list[dict[str, Any] | None]:
     """cantools' decode of each payload; None where it refuses the frame (a multiplexer id of no page)."""
+    refused = set(_refused(message))
     out: list[dict[str, Any] | None] = []
-    for row in data:
+    pad = bytes(max(0, max((s.start // 8 + 9 for s in message.signals), default=0) - message.length))
+    for row in data:  # padded: cantools refuses a whole frame when one signal lies past it (coldphase refuses it)
         try:
-            out.append(dict(message.decode(bytes(row), decode_choices=False, scaling=True, allow_truncated=True)))
+            decoded = message.decode(bytes(row) + pad, decode_choices=False, scaling=True, allow_truncated=True)
+            out.append({k: v for k, v in decoded.items() if not pad or k not in refused})
         except Exception:  # noqa: BLE001 - cantools raises DecodeError and bitstruct's errors alike
             out.append(None)
     return out
@@ -132,7 +143,7 @@ def _verdict(got: np.ndarray, frames: np.ndarray, expected: list[dict[str, Any] 
 def export_side(message: Message, data: np.ndarray,
                 expected: list[dict[str, Any] | None]) -> dict[str, tuple[str, str]]:
     """Each signal's verdict through ``coldphase.codec.decode_message`` (the export's decoder)."""
-    refused = {message.signals[k].name: why for k, why in codec.undecodable(message).items()}
+    refused = _refused(message)
     try:
         decoded = codec.decode_message(data, message)
     except BadInputError as error:
@@ -220,18 +231,50 @@ def features(message: Message) -> set[str]:
     return found
 
 
+def in_tree(message: Message) -> set[str]:
+    """The signals cantools' signal tree holds: the ones its ``decode`` can give at all."""
+    names: set[str] = set()
+
+    def walk(node: Any) -> None:
+        for item in node:
+            if isinstance(item, str):
+                names.add(item)
+            else:
+                for mux, pages in item.items():
+                    names.add(mux)
+                    for page in pages.values():
+                        walk(page)
+
+    walk(message.signal_tree)
+    return names
+
+
+def unchecked(message: Message, verdicts: dict[str, tuple[str, str]], side: str) -> None:
+    """Signals with no reference: outside cantools' tree (a DBC's ``SG_ X m`` with no number makes X no
+    multiplexer for cantools, which then drops the signals SG_MUL_VAL_ puts under it; coldphase decodes
+    them where X selects them), and the pipeline's alive counter (a check, not a series)."""
+    tree = in_tree(message)
+    counter = next((s.name for s in message.signals if s.name not in _refused(message)
+                    and s.name.endswith("_Counter") and s.multiplexer_signal is None), None)
+    for name, (kind, _) in verdicts.items():
+        if kind != "refused" and (name not in tree or (side == "pipeline" and name == counter)):
+            verdicts[name] = ("unchecked", "outside cantools' signal tree" if name not in tree
+                              else "the message's alive counter: checked, not a series")
+
+
 def bench_message(message: Message, n: int, rng: np.random.Generator, tally: Tally, where: str) -> None:
     data = payloads(message, n, rng)
     expected = cantools_frames(message, data)
     tally.features.update(features(message))
     for side, verdicts in (("export", export_side(message, data, expected)),
                            ("pipeline", pipeline_side(message, data, expected))):
+        unchecked(message, verdicts, side)
         kinds = [v[0] for v in verdicts.values()]
         tally.signals[side].update(kinds)
         worst = max(kinds, key=KINDS.index, default="equal")
         tally.messages[side][worst] += 1
         for name, (kind, why) in verdicts.items():
-            if kind != "equal" and len(tally.examples) < 400:
+            if kind not in ("equal", "unchecked") and len(tally.examples) < 400:
                 tally.examples.append(f"{side:8s} {kind:9s} {where} {message.name}.{name}: {why}")
 
 

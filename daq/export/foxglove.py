@@ -63,6 +63,20 @@ def json_parts(names: list[str], values: np.ndarray, texts: dict[str, np.ndarray
     return parts
 
 
+def json_rows_omitting(names: list[str], values: np.ndarray, texts: dict[str, np.ndarray] | None = None) -> list:
+    """As ``json_parts``, but a non-finite value's field is left out of its row: a CAN message's
+    multiplexed signal where its multiplexer selects another page has no value, not a null one."""
+    pieces: list[object] = [constant(b"{", pa.string())]
+    for k, name in enumerate(names):
+        column = np.ascontiguousarray(values[:, k])
+        field = pc.binary_join_element_wise(json.dumps(name) + ":", pc.cast(from_numpy(column), pa.string()), ",", "")
+        pieces.append(pc.if_else(from_numpy(np.isfinite(column)), field, constant(b"", pa.string())))
+    for name, column in (texts or {}).items():
+        pieces.append(pc.binary_join_element_wise(json.dumps(text_name(name)) + ":", _json_strings(column), ",", ""))
+    row = pc.utf8_rtrim(pc.binary_join_element_wise(*pieces, ""), characters=",")
+    return [row, "}"]
+
+
 def _json_strings(column: np.ndarray) -> pa.Array:
     """Each sample's text as a JSON string: quoted once per distinct text (a table has a few), then taken."""
     distinct, index = np.unique(column.astype(str), return_inverse=True)
@@ -117,7 +131,9 @@ class FoxgloveWriter:
     def write(self, block: Block) -> None:
         channel = self._channel(block)
         stamps = np.maximum(block.time_ns, 0)  # MCAP times are unsigned
-        self.mcap.add_messages(channel, stamps, json_parts(block.names, block.values, block.texts))
+        absent = block.kind == "vehicle" and not np.isfinite(block.values).all()  # a multiplexed signal's pages
+        parts = (json_rows_omitting if absent else json_parts)(block.names, block.values, block.texts)
+        self.mcap.add_messages(channel, stamps, parts)
         self.counts[block.topic] += len(stamps)
 
     def events(self, start_ns: int | None, end_ns: int | None) -> None:

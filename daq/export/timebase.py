@@ -134,5 +134,7 @@ def row_blocks(table: Table, times: np.ndarray) -> Iterator[tuple[np.ndarray, li
         values = [table.texts[n][per_source[topic][0]] if n in table.texts
                   else table.exact[(topic, k)][per_source[topic][0]] if (topic, k) in table.exact
                   else table.sources[topic][1][per_source[topic][0], k] for n, (topic, k) in enumerate(table.columns)]
-        valid = [per_source[topic][1] for topic, _ in table.columns]
+        # A CAN signal's NaN is no value (a multiplexed signal in another page's frame): empty, null, as no sample.
+        valid = [per_source[topic][1] & ~np.isnan(v) if topic.startswith("/vehicle/") and v.dtype.kind == "f"
+                 else per_source[topic][1] for v, (topic, _) in zip(values, table.columns)]
         yield at, values, valid
