@@ -158,6 +158,11 @@ REFERENCED = [
      "every frame python-can reads", "equal frame by frame (id, flags, channel, payload, time to 1 us), or one line "
      "naming the reason", "tests/io/test_foreign_logs.py::"
      "test_every_shared_can_log_reads_as_python_can_reads_it_or_is_refused_in_one_line"),
+    ("a car's DBC with multiplexed, Motorola 9-byte, 63/64-bit or past-the-end signals (`--dbc`)", "7 messages",
+     "every frame", "each signal equal to cantools frame by frame, a multiplexed one only in its page's frames "
+     "(empty in CSV, null in Parquet, left out in Foxglove); a signal past its message: one note naming it, "
+     "the others decoded",
+     "tests/dbc/test_dbc_decode.py::test_csv_and_parquet_exports_hold_cantools_values_and_nothing_where_a_page_has_none"),
     ("another car's run and no `--engine`", "1", "-", "DataError (exit 5): \"…not a run of `daq simulate`…\"",
      "tests/postproc/test_pp_canlogs.py::test_another_cars_run_without_engine_file_stops_instead_of_borrowing_the_simulated_engine"),
     ("`daq calibrate` value outside the A2L's limits, or a name the A2L lacks", "per case", "the ECU's page unchanged",
