@@ -155,7 +155,8 @@ class LivePublisher:
     def _log_blocks(self, blocks: list[Block]) -> None:
         for block in blocks:
             channel = self._channels[block.topic]
-            for stamp, data in zip(block.time_ns.tolist(), json_rows(block.names, block.values)):
+            rows = json_rows(block.names, block.values, omit_absent=block.kind == "vehicle")
+            for stamp, data in zip(block.time_ns.tolist(), rows):
                 channel.log(data, log_time=max(stamp, 0))
             self.published += len(block)
 

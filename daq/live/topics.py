@@ -96,9 +96,11 @@ class LiveTopics:
         return [Block("ecu", batch.raster, source.names, source.units, batch.timestamp_ns[rows], batch.values[rows])]
 
 
-def json_rows(names: list[str], values: np.ndarray) -> list[bytes]:
-    """Rows as JSON objects, non-finite values null, as the export writes them (``json_messages``). The
+def json_rows(names: list[str], values: np.ndarray, *, omit_absent: bool = False) -> list[bytes]:
+    """Rows as JSON objects, non-finite values null (left out with ``omit_absent``: a CAN message's signal
+    with no value in the frame, a multiplexed one of another page), as the export writes them. The
     export formats a whole column in pyarrow, cheaper from some tens of rows on; a live topic gets one or
     two rows a look, for which pyarrow's fixed cost per call (a dozen calls per block) is the larger."""
-    return [json.dumps({name: value if math.isfinite(value) else None for name, value in zip(names, row)},
-                       separators=(",", ":")).encode() for row in values.tolist()]
+    return [json.dumps({name: value if math.isfinite(value) else None for name, value in zip(names, row)
+                        if not omit_absent or math.isfinite(value)}, separators=(",", ":")).encode()
+            for row in values.tolist()]

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from cantools.database.can import Database, Signal
 
-from coldphase.codec import extract_raw
+from coldphase.codec import decodable, extract_raw
 from coldphase.records import FLAG_ERROR, FLAG_EXTENDED, FLAG_REMOTE, FrameBatch
 
 CHECKSUM_NAME = re.compile(r"(^|_)(checksum|chksum|crc)$", re.IGNORECASE)
@@ -65,9 +65,12 @@ def rules_from_dbc(db: Database | None) -> dict[int, MessageRule]:
     """The checks of every DBC message, keyed by frame id on channel 0 (``frame_key``)."""
     rules = {}
     for message in (db.messages if db is not None else []):
-        checksum = next((s for s in message.signals if CHECKSUM_NAME.search(s.name)
+        # Only signals in every frame: one past the message's length has no bytes, a multiplexed one
+        # counts only in its page's frames (its jumps across the others' would be false).
+        signals = [s for s in decodable(message) if s.multiplexer_signal is None]
+        checksum = next((s for s in signals if CHECKSUM_NAME.search(s.name)
                          and s.length == 8 and s.start % 8 == 0 and s.byte_order == "little_endian"), None)
-        counter = next((s for s in message.signals if COUNTER_NAME.search(s.name) and s.length <= 8), None)
+        counter = next((s for s in signals if COUNTER_NAME.search(s.name) and s.length <= 8), None)
         key = (int(message.is_extended_frame) << 31) | message.frame_id
         rules[key] = MessageRule(message.name, message.length, checksum.start // 8 if checksum else None, counter)
     return rules

@@ -221,3 +221,28 @@ def test_foxglove_leaves_a_muxed_signal_out_of_a_frame_of_another_page(muxed_log
     for (topic, fields), (name, want) in zip(got, expected):
         assert topic == f"/vehicle/{name}"
         assert fields == {k: float(v) for k, v in want.items()}, name
+
+
+def test_the_live_view_leaves_an_absent_can_signal_out_and_nulls_an_ecu_nan():
+    """`daq record --live` writes the export's JSON: a CAN message's field with no value is left out."""
+    from daq.live.topics import json_rows
+
+    values = np.array([[1.5, np.nan], [np.nan, 2.0]])
+    assert json_rows(["a", "b"], values, omit_absent=True) == [b'{"a":1.5}', b'{"b":2.0}']
+    assert json_rows(["a", "b"], values) == [b'{"a":1.5,"b":null}', b'{"a":null,"b":2.0}']
+
+
+def test_the_recorders_checks_take_no_counter_from_a_page_or_past_the_message():
+    """daq record's checks: a multiplexed counter would jump across the other pages' frames."""
+    from daq.recorder.checks import rules_from_dbc
+
+    text = OTHERS.read_text() + """
+BO_ 1536 Paged: 8 Vector__XXX
+ SG_ Page M : 0|2@1+ (1,0) [0|3] "" Vector__XXX
+ SG_ Paged_Counter m1 : 8|4@1+ (1,0) [0|15] "" Vector__XXX
+
+BO_ 1537 Short: 2 Vector__XXX
+ SG_ Short_Counter : 24|4@1+ (1,0) [0|15] "" Vector__XXX
+"""
+    rules = rules_from_dbc(load_dbc(text=text))
+    assert rules[0x600].counter is None and rules[0x601].counter is None
