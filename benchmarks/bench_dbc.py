@@ -25,6 +25,7 @@ for the signals under that multiplexer; coldphase must then show them absent.
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import sys
 import traceback
@@ -106,15 +107,25 @@ def payloads(message: Message, n: int, rng: np.random.Generator) -> np.ndarray:
     return np.concatenate(tables)
 
 
+def reference(message: Message) -> Message:
+    """The message as cantools decodes it, less the signals coldphase refuses: cantools refuses every
+    frame of a message one signal of which lies past its length, so its other signals would go unchecked."""
+    refused = _refused(message)
+    if not refused:
+        return message
+    copied = copy.deepcopy(message)
+    copied.signals[:] = [s for s in message.signals if s.name not in refused]
+    copied.refresh(strict=False)
+    return copied
+
+
 def cantools_frames(message: Message, data: np.ndarray) -> list[dict[str, Any] | None]:
     """cantools' decode of each payload; None where it refuses the frame (a multiplexer id of no page)."""
-    refused = set(_refused(message))
+    checked = reference(message)
     out: list[dict[str, Any] | None] = []
-    pad = bytes(max(0, max((s.start // 8 + 9 for s in message.signals), default=0) - message.length))
-    for row in data:  # padded: cantools refuses a whole frame when one signal lies past it (coldphase refuses it)
+    for row in data:
         try:
-            decoded = message.decode(bytes(row) + pad, decode_choices=False, scaling=True, allow_truncated=True)
-            out.append({k: v for k, v in decoded.items() if not pad or k not in refused})
+            out.append(dict(checked.decode(bytes(row), decode_choices=False, scaling=True, allow_truncated=True)))
         except Exception:  # noqa: BLE001 - cantools raises DecodeError and bitstruct's errors alike
             out.append(None)
     return out

@@ -36,8 +36,13 @@ def resolution_decimals(signal: Signal) -> int | None:
 
 
 def _rounded(values: np.ndarray, signal: Signal) -> np.ndarray:
+    """Values rounded to the signal's decimals where float64 holds those decimals at all: above 2**53 / 10**d
+    (a 64-bit raw value) rounding would move the number (np.round scales it by 10**d first), so it is kept."""
     decimals = resolution_decimals(signal)
-    return values if decimals is None else np.round(values, decimals)
+    if decimals is None:
+        return values
+    exact = np.abs(values) < 2.0 ** 53 / 10.0 ** decimals
+    return np.round(values, decimals) if exact.all() else np.where(exact, np.round(values, decimals), values)
 
 
 def decode_frames(frames: FrameBatch, info: RunInfo, wanted: set[str] | None) -> list[Block]:

@@ -7,6 +7,7 @@ out of the others, and so must every consumer (the pipeline's series, the export
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -43,12 +44,14 @@ def _payloads(name: str, n: int, seed: int) -> np.ndarray:
 
 
 def _cantools(name: str, data: np.ndarray) -> list[dict | None]:
-    message = DB.get_message_by_name(name)
-    pad = bytes(8)  # cantools refuses a whole frame when a signal lies past it: the bytes it asks for, never read here
+    message = copy.deepcopy(DB.get_message_by_name(name))
+    # cantools refuses every frame of a message with a signal past its length: checked without that signal
+    message.signals[:] = [s for s in message.signals if s.name != "PastTheEnd"]
+    message.refresh(strict=False)
     out: list[dict | None] = []
     for row in data:
         try:
-            out.append(message.decode(bytes(row) + pad, decode_choices=False, allow_truncated=True))
+            out.append(message.decode(bytes(row), decode_choices=False, allow_truncated=True))
         except Exception:  # noqa: BLE001 - cantools refuses a multiplexer id no page declares
             out.append(None)
     return out
@@ -246,3 +249,29 @@ BO_ 1537 Short: 2 Vector__XXX
 """
     rules = rules_from_dbc(load_dbc(text=text))
     assert rules[0x600].counter is None and rules[0x601].counter is None
+
+
+def test_a_refused_signal_is_one_line_and_its_messages_other_signals_are_exported(tmp_path):
+    """CAN FD frames of Wide_FD (64 bytes, 9-byte Motorola and Intel signals) in a BLF: every signal but the
+    one past the message equals cantools, and that one is named once in a note, no traceback."""
+    message = DB.get_message_by_name("Wide_FD")
+    data = _payloads("Wide_FD", 20, seed=9)
+    log = tmp_path / "fd.blf"
+    with can.BLFWriter(str(log)) as writer:
+        for k, row in enumerate(data):
+            writer.on_message_received(can.Message(timestamp=1.0 + 0.01 * k, arbitration_id=message.frame_id,
+                                                   is_extended_id=True, is_fd=True, data=bytes(row), channel=0))
+    note = "Wide_FD.PastTheEnd: not decoded: ends in byte 65, past the message's 64 bytes"
+    out = tmp_path / "fd.parquet"
+    done = _cli("daq", "export", log, out, "--to", "parquet", "--dbc", OTHERS)
+    assert done.returncode == 0 and done.stderr.count(note) == 1 and "Traceback" not in done.stderr, done.stderr
+    rows = pq.read_table(out).to_pylist()
+    expected = _cantools("Wide_FD", data)
+    assert len(rows) == 20 and "PastTheEnd" not in rows[0]
+    for row, want in zip(rows, expected):
+        assert want is not None
+        for name in ("WideMotorola", "WideIntel", "Unsigned64", "Float32", "Float64Motorola"):
+            assert _equal(row[name], want[name]), name
+    listed = _cli("postproc", "channels", log, "--dbc", OTHERS, "--json")
+    assert listed.returncode == 0, listed.stderr
+    assert note in json.loads(listed.stdout)["notes"]
