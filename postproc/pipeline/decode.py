@@ -97,7 +97,8 @@ def _physical(word: np.ndarray, payload: Callable[[], np.ndarray], signal: Signa
     if not _in_word(signal):
         return decode_signal(payload(), signal)
     raw = _raw(word, payload, signal, scratch)
-    values = (raw if signal.is_signed else raw.view(np.uint64)).astype(np.float64)  # an unsigned 64-bit stays >= 0
+    # an unsigned 64-bit one stays >= 0 (uint64 converts slower than int64: only where the top bit is data)
+    values = (raw.view(np.uint64) if signal.length == 64 and not signal.is_signed else raw).astype(np.float64)
     if signal.scale != 1:
         values *= float(signal.scale)
     if signal.offset != 0:
