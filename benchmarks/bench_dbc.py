@@ -3,10 +3,12 @@
 For every DBC of FOLDER (recursively) that cantools loads as ``coldphase.codec.load_dbc`` does
 (strict=False), every message gets N seeded random payloads of its length, and for a multiplexed
 message N more for each multiplexer id (the whole chain of an extended multiplexer set), decoded
-two ways by coldphase and once by cantools frame by frame
+three ways by coldphase and once by cantools frame by frame
 (``decode_choices=False, scaling=True, allow_truncated=True``):
 
-- ``export``: ``coldphase.codec.decode_message``, what ``daq export`` writes (NaN: absent);
+- ``codec``: ``coldphase.codec.decode_message`` on the payloads (NaN: absent);
+- ``export``: ``daq.export.can_decode.decode_frames`` on the frames, what ``daq export`` writes, against
+  cantools' value rounded to the signal's resolution as the export writes it;
 - ``pipeline``: ``postproc.pipeline.decode.decode`` on the frames, what a report and ``postproc
   channels`` read (a series holds a sample per frame that carries the signal; frames its checks
   drop, an alive counter repeated by chance, are left out of the comparison, and a value it
@@ -41,18 +43,21 @@ from coldphase import codec
 from coldphase.dbcs import Bound, Databases
 from coldphase.errors import BadInputError
 from coldphase.records import FLAG_EXTENDED, FLAG_FD, FrameBatch
+from daq.export.blocks import RunInfo
+from daq.export.can_decode import decode_frames, resolution_decimals
 from postproc.pipeline.decode import decode
 
 FD_SIZES = (8, 12, 16, 20, 24, 32, 48, 64)
 KINDS = ("equal", "DIFFER", "refused", "traceback", "unchecked")
+SIDES = ("codec", "export", "pipeline")
 
 
 @dataclass
 class Tally:
     """Messages and signals by verdict, per decoder, and the first differences found."""
 
-    messages: dict[str, Counter[str]] = field(default_factory=lambda: {"export": Counter(), "pipeline": Counter()})
-    signals: dict[str, Counter[str]] = field(default_factory=lambda: {"export": Counter(), "pipeline": Counter()})
+    messages: dict[str, Counter[str]] = field(default_factory=lambda: {s: Counter() for s in SIDES})
+    signals: dict[str, Counter[str]] = field(default_factory=lambda: {s: Counter() for s in SIDES})
     features: Counter[str] = field(default_factory=Counter)
     examples: list[str] = field(default_factory=list)
     files: Counter[str] = field(default_factory=Counter)
@@ -151,8 +156,8 @@ def _verdict(got: np.ndarray, frames: np.ndarray, expected: list[dict[str, Any] 
     return "equal", ""
 
 
-def export_side(message: Message, data: np.ndarray,
-                expected: list[dict[str, Any] | None]) -> dict[str, tuple[str, str]]:
+def codec_side(message: Message, data: np.ndarray,
+               expected: list[dict[str, Any] | None]) -> dict[str, tuple[str, str]]:
     """Each signal's verdict through ``coldphase.codec.decode_message`` (the export's decoder)."""
     refused = _refused(message)
     try:
@@ -171,6 +176,41 @@ def export_side(message: Message, data: np.ndarray,
             out[signal.name] = ("DIFFER", "no column")
         else:
             out[signal.name] = _verdict(decoded[signal.name], frames, expected, signal.name)
+    return out
+
+
+def _at_resolution(want: Any, signal: Signal) -> Any:
+    """cantools' value as the export writes it: rounded to the decimals of the signal's resolution where
+    float64 holds them (``daq.export.can_decode``), so 23.499999999999996 is 23.5."""
+    decimals = resolution_decimals(signal)
+    if decimals is None or not abs(float(want)) < 2.0 ** 53 / 10.0 ** decimals:
+        return want
+    return float(np.round(float(want), decimals))
+
+
+def export_side(message: Message, data: np.ndarray,
+                expected: list[dict[str, Any] | None]) -> dict[str, tuple[str, str]]:
+    """Each signal's verdict through ``daq.export.can_decode.decode_frames`` on the frames: what CSV,
+    Parquet, MF4 and Foxglove are written from, against cantools' value at the signal's resolution."""
+    info = RunInfo(Path("bench"), 0, 1.0, Databases([Bound(message, None, contract=False)]), {}, {}, {}, [], [])
+    try:
+        blocks = decode_frames(_batch(message, data), info, None)
+    except Exception:  # noqa: BLE001 - a traceback is what the benchmark counts
+        line = traceback.format_exc().strip().splitlines()[-1]
+        return {s.name: ("traceback", line) for s in message.signals}
+    refused = _refused(message)
+    columns = {name: blocks[0].values[:, k] for k, name in enumerate(blocks[0].names)} if blocks else {}
+    rounded = [None if e is None else {k: _at_resolution(v, message.get_signal_by_name(k)) for k, v in e.items()}
+               for e in expected]
+    frames = np.arange(data.shape[0])
+    out = {}
+    for signal in message.signals:
+        if signal.name in refused:
+            out[signal.name] = ("refused", refused[signal.name])
+        elif signal.name not in columns:
+            out[signal.name] = ("DIFFER", "no column")
+        else:
+            out[signal.name] = _verdict(columns[signal.name], frames, rounded, signal.name)
     return out
 
 
@@ -277,7 +317,8 @@ def bench_message(message: Message, n: int, rng: np.random.Generator, tally: Tal
     data = payloads(message, n, rng)
     expected = cantools_frames(message, data)
     tally.features.update(features(message))
-    for side, verdicts in (("export", export_side(message, data, expected)),
+    for side, verdicts in (("codec", codec_side(message, data, expected)),
+                           ("export", export_side(message, data, expected)),
                            ("pipeline", pipeline_side(message, data, expected))):
         unchecked(message, verdicts, side)
         kinds = [v[0] for v in verdicts.values()]
@@ -317,7 +358,7 @@ def print_table(tally: Tally, show: int) -> None:
     print("DBC files: " + ", ".join(f"{k} {v}" for k, v in sorted(tally.files.items())))
     print("features (messages): " + ", ".join(f"{k} {v}" for k, v in tally.features.most_common()))
     print(f"{'decoder':10s}{'':10s}" + "".join(f"{k:>11s}" for k in KINDS))
-    for side in ("export", "pipeline"):
+    for side in SIDES:
         for what, counts in (("messages", tally.messages[side]), ("signals", tally.signals[side])):
             print(f"{side:10s}{what:10s}" + "".join(f"{counts[k]:11d}" for k in KINDS))
     for line in tally.examples[:show]:
