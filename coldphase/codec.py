@@ -3,7 +3,10 @@
 cantools parses the DBC and owns the signal layout (start bit, length, byte order,
 sign, scale, offset, float type); we only replace its per-frame ``decode_message``,
 which runs at ~430k frames/s (field notes), with numpy over all frames of one id:
-an hour of a busy bus is millions of frames and must decode in seconds.
+an hour of a busy bus is millions of frames and must decode in seconds. The values are
+cantools' ``Message.decode`` ones (``benchmarks/bench_dbc.py`` checks it on public DBCs): a
+multiplexed signal only in the frames its multiplexer chain selects, and a signal no frame of
+its message can hold refused by name (``undecodable``), not by a traceback.
 """
 
 from __future__ import annotations
@@ -142,8 +145,9 @@ def undecodable(message: Message) -> dict[int, str]:
             out[k] = f"ends in byte {signal_end(signal)}, past the message's {message.length} bytes"
         elif signal.name in names:
             out[k] = "a second signal of that name in the message (cantools keeps the first)"
+            continue  # the first of that name stands
         names.add(signal.name)
-    refused, grew = {message.signals[k].name for k in out}, True
+    refused, grew = {message.signals[k].name for k in out} - names, True
     while grew:  # a signal under a refused multiplexer is never selected, down the whole chain
         grew = False
         for k, signal in enumerate(message.signals):
