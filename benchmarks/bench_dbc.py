@@ -32,9 +32,10 @@ import json
 import sys
 import traceback
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from cantools.database.can import Database, Message, Signal
@@ -66,7 +67,7 @@ class Tally:
 def _refused(message: Message) -> dict[str, str]:
     """The signals coldphase refuses, with why; none on a tree before ``undecodable`` (for a before/after
     run: ``PYTHONPATH=OLD_TREE python benchmarks/bench_dbc.py``)."""
-    undecodable = getattr(codec, "undecodable", lambda m: {})
+    undecodable: Callable[[Message], dict[int, str]] = getattr(codec, "undecodable", lambda m: {})
     return {message.signals[k].name: why for k, why in undecodable(message).items()}
 
 
@@ -130,7 +131,7 @@ def cantools_frames(message: Message, data: np.ndarray) -> list[dict[str, Any] |
     out: list[dict[str, Any] | None] = []
     for row in data:
         try:
-            out.append(dict(checked.decode(bytes(row), decode_choices=False, scaling=True, allow_truncated=True)))
+            out.append(cast(dict, checked.decode(bytes(row), decode_choices=False, scaling=True, allow_truncated=True)))
         except Exception:  # noqa: BLE001 - cantools raises DecodeError and bitstruct's errors alike
             out.append(None)
     return out

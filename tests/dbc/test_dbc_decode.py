@@ -14,6 +14,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any, cast
 
 import can
 import numpy as np
@@ -51,13 +52,13 @@ def _cantools(name: str, data: np.ndarray) -> list[dict | None]:
     out: list[dict | None] = []
     for row in data:
         try:
-            out.append(message.decode(bytes(row), decode_choices=False, allow_truncated=True))
+            out.append(cast(dict, message.decode(bytes(row), decode_choices=False, allow_truncated=True)))
         except Exception:  # noqa: BLE001 - cantools refuses a multiplexer id no page declares
             out.append(None)
     return out
 
 
-def _equal(got: float, want: object) -> bool:
+def _equal(got: float, want: Any) -> bool:
     return want is None and math.isnan(got) or want is not None and (got == float(want) or math.isnan(got)
                                                                      and math.isnan(float(want)))
 
@@ -142,9 +143,9 @@ def muxed_log(tmp_path_factory) -> tuple[Path, list[tuple[str, bytes]]]:
     """A BLF written by python-can: VCFRONT (pages 0, 1, 2) and the cascaded extended-id message, interleaved."""
     path = tmp_path_factory.mktemp("mux") / "mux.blf"
     vcfront, cascaded = _payloads("VCFRONT_LVPowerState", 30, seed=5), _payloads("ext_MUX_cascaded", 30, seed=6)
-    k = np.arange(30)
-    vcfront[:, 0] = (vcfront[:, 0] & 0xE0) | k % 2  # pages 0 and 1 (a page the DBC lacks: the test above)
-    cascaded[:, 0], cascaded[:, 1] = 1 + k % 2, k // 2 % 2  # MUX_A 1 and 2; under 2, muxed_A_2_MUX_B 0 and 1
+    index = np.arange(30)
+    vcfront[:, 0] = (vcfront[:, 0] & 0xE0) | index % 2  # pages 0 and 1 (a page the DBC lacks: the test above)
+    cascaded[:, 0], cascaded[:, 1] = 1 + index % 2, index // 2 % 2  # MUX_A 1 and 2; under 2, muxed_A_2_MUX_B 0, 1
     frames = [(name, bytes(table[j])) for j in range(30)
               for name, table in (("VCFRONT_LVPowerState", vcfront), ("ext_MUX_cascaded", cascaded))]
     with can.BLFWriter(str(path)) as writer:
@@ -156,7 +157,8 @@ def muxed_log(tmp_path_factory) -> tuple[Path, list[tuple[str, bytes]]]:
 
 
 def _by_frame(frames: list[tuple[str, bytes]]) -> list[tuple[str, dict]]:
-    return [(name, DB.get_message_by_name(name).decode(data, decode_choices=False)) for name, data in frames]
+    return [(name, cast(dict, DB.get_message_by_name(name).decode(data, decode_choices=False)))
+            for name, data in frames]
 
 
 def test_csv_and_parquet_exports_hold_cantools_values_and_nothing_where_a_page_has_none(muxed_log, tmp_path):
