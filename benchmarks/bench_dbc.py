@@ -168,15 +168,21 @@ def codec_side(message: Message, data: np.ndarray,
     except Exception:  # noqa: BLE001 - a traceback is what the benchmark counts
         line = traceback.format_exc().strip().splitlines()[-1]
         return {s.name: ("traceback", line) for s in message.signals}
-    frames = np.arange(data.shape[0])
+    return _verdicts(message, decoded, refused, expected)
+
+
+def _verdicts(message: Message, columns: dict[str, np.ndarray], refused: dict[str, str],
+              expected: list[dict[str, Any] | None]) -> dict[str, tuple[str, str]]:
+    """Each signal's verdict: refused in one line, no column, or its column against cantools' frame by frame."""
+    frames = np.arange(len(expected))  # cantools' decode of each frame, in order
     out = {}
     for signal in message.signals:
         if signal.name in refused:
             out[signal.name] = ("refused", refused[signal.name])
-        elif signal.name not in decoded:
+        elif signal.name not in columns:
             out[signal.name] = ("DIFFER", "no column")
         else:
-            out[signal.name] = _verdict(decoded[signal.name], frames, expected, signal.name)
+            out[signal.name] = _verdict(columns[signal.name], frames, expected, signal.name)
     return out
 
 
@@ -203,16 +209,7 @@ def export_side(message: Message, data: np.ndarray,
     columns = {name: blocks[0].values[:, k] for k, name in enumerate(blocks[0].names)} if blocks else {}
     rounded = [None if e is None else {k: _at_resolution(v, message.get_signal_by_name(k)) for k, v in e.items()}
                for e in expected]
-    frames = np.arange(data.shape[0])
-    out = {}
-    for signal in message.signals:
-        if signal.name in refused:
-            out[signal.name] = ("refused", refused[signal.name])
-        elif signal.name not in columns:
-            out[signal.name] = ("DIFFER", "no column")
-        else:
-            out[signal.name] = _verdict(columns[signal.name], frames, rounded, signal.name)
-    return out
+    return _verdicts(message, columns, refused, rounded)
 
 
 def _batch(message: Message, data: np.ndarray) -> FrameBatch:

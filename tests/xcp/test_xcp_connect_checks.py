@@ -50,21 +50,24 @@ def slave_port(request):
         slave.close()
 
 
+def refusals(a2l: A2lDatabase, port: int, error: type[Exception]) -> tuple[str, str]:
+    """What the recorder's XCP source and ``daq calibrate``'s client each refuse with, not one sample delivered."""
+    sink = Collected()
+    source = XcpSource(XcpSourceConfig(a2l, "udp", MEASURES, port=port, command_timeout_s=0.5))
+    with pytest.raises(error) as recorder:
+        source.start(sink)
+    assert not any(getattr(item, "raster", None) for item in sink)
+    with pytest.raises(error) as calibration:
+        with CalibrationClient(a2l, Endpoint("udp", "127.0.0.1", port, timeout_s=0.5)):
+            pass
+    return str(recorder.value), str(calibration.value)
+
+
 def test_msb_first_against_an_intel_slave_is_refused_by_the_recorder_and_calibration(tmp_path, slave_port) -> None:
-    a2l = a2l_saying(tmp_path, "MSB_FIRST")
     said = (f"ecu_MSB_FIRST.a2l says the ECU stores its data MSB_FIRST (Motorola, MOD_COMMON BYTE_ORDER), the XCP "
             f"slave on UDP 127.0.0.1:{slave_port} answered CONNECT with MSB_LAST (Intel): every value would be read "
             "byte-swapped; is the A2L this ECU's?")
-    sink = Collected()
-    source = XcpSource(XcpSourceConfig(a2l, "udp", MEASURES, port=slave_port, command_timeout_s=0.5))
-    with pytest.raises(BadInputError) as refused:
-        source.start(sink)
-    assert str(refused.value) == said
-    assert not any(getattr(item, "raster", None) for item in sink)  # not one sample delivered
-    with pytest.raises(BadInputError) as refused:
-        with CalibrationClient(a2l, Endpoint("udp", "127.0.0.1", slave_port, timeout_s=0.5)):
-            pass
-    assert str(refused.value) == said
+    assert refusals(a2l_saying(tmp_path, "MSB_FIRST"), slave_port, BadInputError) == (said, said)
 
 
 @pytest.mark.parametrize("order", ["MSB_LAST", None])
@@ -95,16 +98,7 @@ def test_words_swapped_is_neither_order(tmp_path) -> None:
 @pytest.mark.parametrize("slave_port", [SessionLimits(max_cto=255, max_dto=1468, address_granularity=1)],
                          indirect=True)
 def test_a_slave_addressed_in_words_is_refused_by_the_recorder_and_calibration(tmp_path, slave_port) -> None:
-    a2l = a2l_saying(tmp_path, "MSB_LAST")
     said = (f"the XCP slave on UDP 127.0.0.1:{slave_port} addresses its memory in WORDs (CONNECT's "
             "ADDRESS_GRANULARITY): only byte-addressed slaves are supported (pyxcp counts DAQ entries and uploads "
             "in bytes)")
-    sink = Collected()
-    source = XcpSource(XcpSourceConfig(a2l, "udp", MEASURES, port=slave_port, command_timeout_s=0.5))
-    with pytest.raises(DeviceError) as refused:
-        source.start(sink)
-    assert str(refused.value) == said
-    with pytest.raises(DeviceError) as refused:
-        with CalibrationClient(a2l, Endpoint("udp", "127.0.0.1", slave_port, timeout_s=0.5)):
-            pass
-    assert str(refused.value) == said
+    assert refusals(a2l_saying(tmp_path, "MSB_LAST"), slave_port, DeviceError) == (said, said)
