@@ -234,7 +234,7 @@ def pipeline_side(message: Message, data: np.ndarray,
     except Exception:  # noqa: BLE001 - a traceback is what the benchmark counts
         line = traceback.format_exc().strip().splitlines()[-1]
         return {s.name: ("traceback", line) for s in message.signals}
-    refused = {n.split(": ", 1)[0].split(".")[-1]: n for n in decoded.notes if " not decoded" in n}
+    refused = {n.split(": ", 1)[0].split(".")[-1]: n.split(": ", 1)[1] for n in decoded.notes if " not decoded" in n}
     out = {}
     for signal in message.signals:
         series = decoded.series.get(signal.name)
