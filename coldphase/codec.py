@@ -135,27 +135,37 @@ def undecodable(message: Message) -> dict[int, str]:
     cantools (strict=False) loads DBCs whose signals do not fit their message; each such signal is
     refused in one line and left out, its message's other signals decoded as usual."""
     out: dict[int, str] = {}
-    names: set[str] = set()
+    seen: set[str] = set()
+    decoded: set[str] = set()  # the names whose signal is decoded: a multiplexer must be one of them
     for k, signal in enumerate(message.signals):
-        if signal.length < 1 or signal.length > 64:
-            out[k] = f"{signal.length} bits (a signal has 1 to 64)"
-        elif signal.is_float and signal.length not in (32, 64):
-            out[k] = f"a float of {signal.length} bits (IEEE 754 floats have 32 or 64)"
-        elif signal_end(signal) > message.length:
-            out[k] = f"ends in byte {signal_end(signal)}, past the message's {message.length} bytes"
-        elif signal.name in names:
-            out[k] = "a second signal of that name in the message (cantools keeps the first)"
-            continue  # the first of that name stands
-        names.add(signal.name)
-    refused, grew = {message.signals[k].name for k in out} - names, True
+        why = _why_undecodable(signal, message, seen)
+        seen.add(signal.name)
+        if why is None:
+            decoded.add(signal.name)
+        else:
+            out[k] = why
+    grew = True
     while grew:  # a signal under a refused multiplexer is never selected, down the whole chain
         grew = False
         for k, signal in enumerate(message.signals):
             mux = signal.multiplexer_signal
-            if k not in out and mux is not None and (mux in refused or mux not in names):
+            if k not in out and mux is not None and mux not in decoded:
                 out[k], grew = f"its multiplexer {mux} is not decoded", True
-                refused.add(signal.name)
+                decoded.discard(signal.name)
     return out
+
+
+def _why_undecodable(signal: Signal, message: Message, seen: set[str]) -> str | None:
+    """Why no frame of ``message`` can give ``signal`` by itself (``seen``: the names before it), or None."""
+    if signal.length < 1 or signal.length > 64:
+        return f"{signal.length} bits (a signal has 1 to 64)"
+    if signal.is_float and signal.length not in (32, 64):
+        return f"a float of {signal.length} bits (IEEE 754 floats have 32 or 64)"
+    if signal_end(signal) > message.length:
+        return f"ends in byte {signal_end(signal)}, past the message's {message.length} bytes"
+    if signal.name in seen:
+        return "a second signal of that name in the message (cantools keeps the first)"
+    return None
 
 
 def refusals(message: Message) -> list[str]:

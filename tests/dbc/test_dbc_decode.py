@@ -98,6 +98,18 @@ def test_a_signal_past_its_message_is_refused_in_one_line_and_the_others_decoded
     assert needed_bytes(message) == 44  # Float64Motorola's last byte
 
 
+def test_a_signal_under_a_multiplexer_past_its_message_is_refused_with_it():
+    """The multiplexer cannot be read, so neither can its pages: both refused in one line, the rest decoded
+    (the page was once kept, and reading its multiplexer's bytes raised IndexError)."""
+    db = load_dbc(text='VERSION ""\nBS_:\nBU_: A\nBO_ 100 M: 2 A\n SG_ Mux M : 16|8@1+ (1,0) [0|0] "" A\n'
+                       ' SG_ Page m1 : 0|8@1+ (1,0) [0|0] "" A\n SG_ Plain : 8|8@1+ (1,0) [0|0] "" A\n')
+    message = db.get_message_by_name("M")
+    assert sorted(refusals(message)) == ["M.Mux: not decoded: ends in byte 3, past the message's 2 bytes",
+                                         "M.Page: not decoded: its multiplexer Mux is not decoded"]
+    decoded = decode_message(np.array([[7, 9], [8, 10]], dtype=np.uint8), message)
+    assert list(decoded) == ["Plain"] and decoded["Plain"].tolist() == [9.0, 10.0]
+
+
 def _batch(name: str, data: np.ndarray) -> FrameBatch:
     message = DB.get_message_by_name(name)
     n, length = data.shape
