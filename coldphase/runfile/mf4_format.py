@@ -30,7 +30,7 @@ from asammdf.blocks.v4_constants import BUS_TYPE_CAN, FLAG_CG_BUS_EVENT, SOURCE_
 from mcap.records import Channel, Message
 
 from coldphase.errors import BadInputError, DiskFullError, os_reason
-from coldphase.runfile import cdr, mcap_format, mdf_physical
+from coldphase.runfile import cdr, mcap_format, mdf_columns, mdf_physical
 from coldphase.testsheet import JOURNAL_SUFFIX
 from coldphase.runfile.base import (A2L_NAME, DBC_NAME, LIBRARY, TEST_NAME, Recovered, RunData, RunWriter, check_file,
                          concat_xcp, journal_path, parse_test_toml)
@@ -580,39 +580,76 @@ def _payload_table(values: np.ndarray | None, n: int) -> np.ndarray:
 
 
 def _read_signal_group(mdf: MDF, index: int, origin: int, sums: _Checksums, notes: list[str]) -> SignalBatch | None:
-    """One raster's channels, physical through the file's own conversions (mdf_physical.py)."""
+    """One raster's channels, physical through the file's own conversions (mdf_physical.py), a channel array's
+    elements each a column, samples the file marks invalid absent (mdf_columns.py)."""
     group = _groups(mdf)[index]
     acq_name = getattr(group.channel_group, "acq_name", "") or f"group{index}"
     master = mdf.masters_db.get(index)
-    names: list[str] = []
-    units: list[str] = []
-    columns: list[np.ndarray] = []
-    exact, texts = {}, {}
+    raster = _RasterColumns()
+    unread: list[str] = []
+    names = {channel.name for channel in group.channels}
+    skipped = mdf_columns.asammdf_elements(group) | {master}
     for position, channel in enumerate(group.channels):
-        if position == master:
+        if position in skipped:
             continue
-        raw = mdf.get(group=index, index=position, raw=True).samples
-        if raw.dtype.kind not in "biuf" or raw.ndim != 1:
-            continue
-        sums.add(f"raster {acq_name}/{len(columns)}", raw)  # as stored: our own files have no conversions
-        # INCA names measurements "Name\Device": the contract name is before the backslash. MDF 2 cuts
-        # names to 31 characters, so two channels of a group can share one: the second gets "#2".
-        name = _unique_name(names, channel.name.split("\\")[0])
-        value = mdf_physical.physical(channel.conversion, raw)
-        if value.failure:
-            notes.append(f"{channel.name}: its conversion cannot be applied ({value.failure}): raw values read")
-        names.append(name)
-        units.append(mdf_physical.unit(channel))
-        columns.append(value.numbers.astype(np.float64))
-        if value.numbers.dtype.kind in "iu":  # an integer as the ECU had it, or its code in a text table
-            exact[name] = value.numbers.astype(value.numbers.dtype.newbyteorder("="))
-        if value.texts is not None:
-            texts[name] = value.texts
-    if not names:
+        # every sample with its invalidation bits: asammdf's default drops the invalid ones, and the columns
+        # would no longer share the group's time stamps (the file was refused as damaged)
+        signal = mdf.get(group=index, index=position, raw=True, ignore_invalidation_bits=True)
+        read = mdf_columns.channel_columns(signal, channel, names - {channel.name})
+        if read.unread:
+            unread.append(f"{channel.name} ({read.unread})")
+        for column in read.columns:
+            sums.add(f"raster {acq_name}/{len(raster.columns)}", column.raw)  # as stored: our own files convert nothing
+            raster.add(column, mdf_physical.unit(channel), notes)
+    if unread:
+        notes.append(f"raster {acq_name}: not read, no numbers a raster can use: " + "; ".join(unread[:UNREAD_NAMED])
+                     + (f"; and {len(unread) - UNREAD_NAMED} more" if len(unread) > UNREAD_NAMED else ""))
+    if raster.invalid:
+        notes.append(f"raster {acq_name}: samples the file marks invalid (MDF invalidation bits) read as absent: "
+                     + ", ".join(f"{name} {count} of {total}" for name, count, total in raster.invalid[:UNREAD_NAMED])
+                     + (f" and {len(raster.invalid) - UNREAD_NAMED} more channels" if len(raster.invalid) > UNREAD_NAMED
+                        else ""))
+    if not raster.names:
         return None
-    values = np.column_stack(columns)
-    return SignalBatch(acq_name, names, _times(mdf, index, origin, sums, f"raster {acq_name}"), values, units,
-                       exact, texts)
+    return SignalBatch(acq_name, raster.names, _times(mdf, index, origin, sums, f"raster {acq_name}"),
+                       np.column_stack(raster.columns), raster.units, raster.exact, raster.texts)
+
+
+UNREAD_NAMED = 5  # channels a note names before it counts the rest
+
+
+class _RasterColumns:
+    """A raster's columns as they are read: names made unique, physical values, integers and texts kept."""
+
+    def __init__(self) -> None:
+        self.names: list[str] = []
+        self.units: list[str] = []
+        self.columns: list[np.ndarray] = []
+        self.exact: dict[str, np.ndarray] = {}
+        self.texts: dict[str, np.ndarray] = {}
+        self.invalid: list[tuple[str, int, int]] = []  # (name, samples marked invalid, samples)
+
+    def add(self, column: mdf_columns.Column, unit: str, notes: list[str]) -> None:
+        # MDF 2 cuts names to 31 characters, so two channels of a group can share one: the second gets "#2".
+        name = _unique_name(self.names, column.name)
+        value = column.value
+        if value.failure:
+            notes.append(f"{column.name}: its conversion cannot be applied ({value.failure}): raw values read")
+        numbers = value.numbers.astype(np.float64)
+        if column.invalid is not None:
+            numbers[column.invalid] = np.nan
+            self.invalid.append((name, int(column.invalid.sum()), numbers.size))
+        self.names.append(name)
+        self.units.append(unit)
+        self.columns.append(numbers)
+        if value.numbers.dtype.kind in "iu" and column.invalid is None:  # an integer as the ECU had it, or its
+            self.exact[name] = value.numbers.astype(value.numbers.dtype.newbyteorder("="))  # code in a text table
+        if value.texts is not None:
+            texts = value.texts
+            if column.invalid is not None:
+                texts = texts.copy()
+                texts[column.invalid] = ""
+            self.texts[name] = texts
 
 
 def _unique_name(names: list[str], name: str) -> str:

@@ -83,8 +83,10 @@ def _version(channel) -> int:
 
 
 def _match(name: str, signal, ours: dict, origin: int, unit: str) -> str:
-    """"" if one of our columns of that name holds asammdf's values at its times, else why not."""
+    """"" if one of our columns of that name holds asammdf's values at its times, else why not. A sample the
+    file marks invalid (its invalidation bit) is expected absent (NaN)."""
     want = signal.samples
+    invalid = getattr(signal, "invalidation_bits", None)
     times = origin + np.rint(np.asarray(signal.timestamps, np.float64) * 1e9).astype(np.int64)
     candidates = ours.get(name.split("\\")[0], [])
     if not candidates:
@@ -97,8 +99,11 @@ def _match(name: str, signal, ours: dict, origin: int, unit: str) -> str:
             got_equal = texts is not None and list(texts) == _texts(want)
             why = "" if got_equal else f"texts {None if texts is None else list(texts[:3])} for {_texts(want[:3])}"
         else:
-            got_equal = np.array_equal(np.asarray(column, np.float64), want.astype(np.float64), equal_nan=True)
-            why = "" if got_equal else f"values {np.asarray(column[:3]).tolist()} for {want[:3].tolist()}"
+            expected = want.astype(np.float64)
+            if invalid is not None:
+                expected[np.asarray(invalid, bool)] = np.nan
+            got_equal = np.array_equal(np.asarray(column, np.float64), expected, equal_nan=True)
+            why = "" if got_equal else f"values {np.asarray(column[:3]).tolist()} for {expected[:3].tolist()}"
         if not why and our_unit != unit:
             why = f"unit {our_unit!r} for {unit!r}"
         if not why:
@@ -106,8 +111,25 @@ def _match(name: str, signal, ours: dict, origin: int, unit: str) -> str:
     return why
 
 
+def _elements(name: str, signal) -> list[tuple[str, object]]:
+    """A channel array (asammdf's record whose first field is the array, named as the channel) as one plain
+    signal per element, named as an A2L element (``KF2[3][7]``); any other channel as itself."""
+    from asammdf import Signal
+
+    samples = signal.samples
+    if not (samples.dtype.names and samples.dtype.names[0] == name and samples.dtype.fields[name][0].shape):
+        return [(name, signal)]
+    array = samples[name]
+    return [(name.split("\\")[0] + "".join(f"[{i}]" for i in index),
+             Signal(np.ascontiguousarray(array[(slice(None), *index)]), signal.timestamps, name=name,
+                    invalidation_bits=signal.invalidation_bits))
+            for index in np.ndindex(*array.shape[1:])]
+
+
 def channels_against_asammdf(path: Path, run: RunData | None = None) -> ChannelCount:
-    """Every 1-D numeric or text-converted channel asammdf reads from ``path``, checked in ours."""
+    """Every numeric or text-converted channel asammdf reads from ``path``, checked in ours. A channel array's
+    reference is its record (each element), not the element channels asammdf adds after it: those take the
+    dimensions in the wrong order on a row-oriented array that is not square (coldphase/runfile/mdf_columns.py)."""
     from asammdf import MDF
     from asammdf.blocks.v4_constants import FLAG_CG_BUS_EVENT
 
@@ -120,21 +142,24 @@ def channels_against_asammdf(path: Path, run: RunData | None = None) -> ChannelC
             if mdf.version >= "4.00" and group.channel_group.flags & FLAG_CG_BUS_EVENT:
                 continue  # bus logging: its frames are compared with python-can's, not as channels
             master = mdf.masters_db.get(index)
+            seen: set[int] = set()
             for position, channel in enumerate(group.channels):
-                if position == master or channel.name.split(".")[0] in _BUS_FIELDS:
+                copy = channel.address in seen  # asammdf's element channel of an array: its block, copied
+                seen.add(channel.address)
+                if position == master or copy or channel.name.split(".")[0] in _BUS_FIELDS:
                     continue
-                signal = mdf.get(group=index, index=position)
-                text = signal.samples.dtype.kind in TEXT_KINDS
                 stored = mdf.get(group=index, index=position, raw=True).samples
-                if signal.samples.ndim != 1 or stored.dtype.kind in TEXT_KINDS:
-                    continue  # arrays, structures and plain strings are not channels of a raster
-                why = _match(channel.name, signal, ours, origin, _reference_unit(channel))
-                count.text += text
-                count.numeric += not text
-                count.text_equal += text and not why
-                count.numeric_equal += not text and not why
-                if why:
-                    count.wrong.append(f"{channel.name}: {why}")
+                for name, signal in _elements(channel.name, mdf.get(group=index, index=position)):
+                    text = signal.samples.dtype.kind in TEXT_KINDS
+                    if signal.samples.ndim != 1 or signal.samples.dtype.names or stored.dtype.kind in TEXT_KINDS:
+                        continue  # structures, byte arrays and plain strings are not channels of a raster
+                    why = _match(name, signal, ours, origin, _reference_unit(channel))
+                    count.text += text
+                    count.numeric += not text
+                    count.text_equal += text and not why
+                    count.numeric_equal += not text and not why
+                    if why:
+                        count.wrong.append(f"{name}: {why}")
     return count
 
 
