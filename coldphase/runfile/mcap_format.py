@@ -224,8 +224,10 @@ class McapRunWriter(RunWriter):
 class McapScan:
     """Every intact record of an MCAP file in file order, for the reader, ``recover`` and
     the MF4 converter alike. A closed file is read through its summary and chunk index;
-    an unclosed or damaged one record by record, skipping damaged chunks and stopping at
-    the first broken record. Never raises for damage: it sets ``complete`` and ``notes``.
+    an unclosed or damaged one, one closed without a summary (the spec allows it), or one
+    whose messages stand outside chunks (another tool's layout), record by record, skipping
+    damaged chunks and stopping at the first broken record. Never raises for damage: it sets
+    ``complete`` and ``notes``.
     """
 
     def __init__(self, path: Path) -> None:
@@ -242,10 +244,10 @@ class McapScan:
         self.complete, self.notes = True, []
         with open(self.path, "rb") as file:
             summary = self._summary(file)
-            if summary is not None:
+            if summary is not None and summary.chunk_indexes:
                 yield from self._indexed(file, summary)
-            else:
-                yield from self._stream(file)
+            else:  # no summary, or one that indexes no chunk: the messages may stand outside chunks (the
+                yield from self._stream(file)  # spec allows it; the mcap Writer's use_chunking=False writes so)
 
     def _damaged(self, note: str) -> None:
         self.complete = False
@@ -263,6 +265,8 @@ class McapScan:
         footer = file.read(FOOTER_BYTES)
         summary_start = int.from_bytes(footer[9:17], "little")
         summary_crc = int.from_bytes(footer[25:29], "little")
+        if footer[0] == Opcode.FOOTER and summary_start == 0:
+            return None  # closed without a summary section, as the spec allows: read record by record
         if footer[0] != Opcode.FOOTER or not 0 < summary_start < self.size - MAGIC_SIZE - FOOTER_BYTES:
             self.notes.append("the footer is damaged: read record by record")
             return None
