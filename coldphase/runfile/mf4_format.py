@@ -413,7 +413,7 @@ def _read_mdf(mdf: MDF, path: Path) -> RunData:
     except BadInputError as error:
         notes.append(str(error))
     recorder = _header_properties(mdf)
-    intact = _verify(recorder.pop(CRC_PROPERTY, None), sums, notes)
+    intact = _verify(recorder.pop(CRC_PROPERTY, None), sums, notes, edits_in_history(mdf))
     metadata = {"recorder": recorder, "test_toml": test_toml, "test": test}
     journal = journal_path(path)
     if journal.exists():
@@ -423,8 +423,10 @@ def _read_mdf(mdf: MDF, path: Path) -> RunData:
                    xcp=concat_xcp(xcp), complete=intact and not clamped, notes=notes)
 
 
-def _verify(stored: str | None, sums: _Checksums, notes: list[str]) -> bool:
-    """Compare the converter's CRCs with what was read; files from other tools have none."""
+def _verify(stored: str | None, sums: _Checksums, notes: list[str], edits: list[str]) -> bool:
+    """Compare the converter's CRCs with what was read; files from other tools have none. ``edits``: what the
+    file's history says was done to it after recording (a cut, a conversion): then the CRCs cannot vouch for it,
+    and a mismatch is what the edit did, not damage."""
     if stored is None:
         return True
     try:
@@ -434,9 +436,33 @@ def _verify(stored: str | None, sums: _Checksums, notes: list[str]) -> bool:
     except (ValueError, AttributeError):
         notes.append("the file's CRC record is damaged: its data cannot be verified")
         return False
+    if bad and edits:
+        notes.append(f"changed after recording ({edits[-1]}, in the file's history): the recorder's checksums "
+                     f"no longer vouch for {', '.join(bad)}")
+        return True
     if bad:
         notes.append(f"{', '.join(bad)}: the stored data fails its CRC (file damaged): values may be wrong")
     return not bad
+
+
+# What the recorder's own MDF writer (asammdf's attach and save) puts in the file history.
+OWN_HISTORY = ("Added new embedded attachment from ", "updated")
+
+
+def edits_in_history(mdf: MDF) -> list[str]:
+    """The file-history entries (FH blocks) the recorder did not write: "Cut from 0.5s to 1.0s (asammdf
+    8.8.35)", or another tool's save."""
+    edits = []
+    for entry in getattr(mdf, "file_history", []):
+        try:
+            root = ET.fromstring(str(entry.comment))
+        except ET.ParseError:
+            continue
+        text = (root.findtext("TX") or "").strip()
+        if text and not text.startswith(OWN_HISTORY):
+            tool = " ".join(t for t in (root.findtext("tool_id"), root.findtext("tool_version")) if t)
+            edits.append(f"{text} ({tool})" if tool else text)
+    return edits
 
 
 CLOCK_STEP_BACK_NS = 1_000_000_000  # as postproc.pipeline.load's BACKWARD_LIMIT_S: further back is a clock set back
