@@ -1,136 +1,241 @@
 """DCM (DAMOS "Datenkonservierung" exchange format 2.0), read and written by hand.
 
 Written here because no maintained Python library reads and writes it: the one package on
-PyPI (``dcmfile-parser`` 0.0.2, 2023) only parses, and DCM is a small line format. Supported:
-FESTWERT (a scalar, WERT or TEXT), FESTWERTEBLOCK (an array, ``N`` or ``N @ M``), KENNLINIE /
-FESTKENNLINIE / GRUPPENKENNLINIE (a curve: ST/X and WERT) and KENNFELD / FESTKENNFELD /
-GRUPPENKENNFELD (a map: ST/X, then per row ST/Y and WERT), with LANGNAME and EINHEIT_X/Y/W.
-Comment lines (``*``, ``!``, ``.``), the header and FUNKTIONEN blocks are skipped. A malformed
-block is one line naming the file and line.
+PyPI (``dcmfile-parser`` 0.0.2, 2023) only parses, and DCM is a small line format. Read as ETAS's
+technical note describes it and as the files other tools wrote have it (ETAS CDM/INCA, ASCET, Matlab's
+mat2dcm, the ANTLR grammar's test file; ``benchmarks/bench_dcm.py``): FESTWERT (WERT or TEXT),
+FESTWERTEBLOCK (``N`` or ``N @ M``), KENNLINIE / FESTKENNLINIE / GRUPPENKENNLINIE (ST/X and WERT),
+KENNFELD / FESTKENNFELD / GRUPPENKENNFELD (ST/X, then per row ST/Y and WERT), values and axes over as many
+lines as a tool splits them; STUETZSTELLENVERTEILUNG, a shared axis, is the axis of the group curves and
+maps that name it (``*SSTX``/``*SSTY``) where they give no ST/X or ST/Y of their own, and is checked
+against them where they do. LANGNAME and EINHEIT_X/Y/W are kept; FUNKTION, DISPLAYNAME, VAR and the
+header, FUNKTIONEN, VARIANTENKODIERUNG and MODULKOPF lines carry nothing a parameter needs. Encodings,
+line ends, words and numbers: ``daq.calibration.dcm_text``.
+
+What a parameter of this project cannot hold, a block of text values or on a text axis (ST_TX/X), a
+TEXTSTRING, is skipped and named in one note (file, line, block, why); a malformed block is one line
+naming the file and line, never a part of it read.
 """
 
 from __future__ import annotations
 
-import shlex
+import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from coldphase.errors import BadInputError, os_reason
+from daq.calibration import dcm_text
 from daq.calibration.params import Parameter
 
 _CURVES = ("KENNLINIE", "FESTKENNLINIE", "GRUPPENKENNLINIE")
 _MAPS = ("KENNFELD", "FESTKENNFELD", "GRUPPENKENNFELD")
-_SKIPPED = ("FUNKTIONEN", "VARIANTENKODIERUNG", "MODULKOPF")
+_AXIS = "STUETZSTELLENVERTEILUNG"
+_BLOCKS = ("FESTWERT", "FESTWERTEBLOCK", "TEXTSTRING", _AXIS, *_CURVES, *_MAPS)
+_SKIPPED = ("FUNKTIONEN", "VARIANTENKODIERUNG")  # blocks up to their END
+_ONE_LINE = ("KONSERVIERUNG_FORMAT", "MODULKOPF")  # MODULKOPF has no END: each line stands alone
 
 
+@dataclass
 class _Block:
-    def __init__(self, keyword: str, name: str, dims: list[int], line: int) -> None:
-        self.keyword, self.name, self.dims, self.line = keyword, name, dims, line
-        self.values: list[float] = []
-        self.x: list[float] = []
-        self.y: list[float] = []
-        self.text: str | None = None
-        self.units: dict[str, str] = {}
-        self.description = ""
+    keyword: str
+    name: str
+    dims: list[int]
+    line: int
+    values: list[float | int] = field(default_factory=list)
+    texts: list[str] = field(default_factory=list)
+    x: list[float | int] = field(default_factory=list)
+    y: list[float | int] = field(default_factory=list)
+    text_axes: dict[str, list[str]] = field(default_factory=dict)
+    rows: list[int] = field(default_factory=list)  # a map's values per ST/Y
+    shared: dict[str, str] = field(default_factory=dict)  # axis letter -> its STUETZSTELLENVERTEILUNG
+    units: dict[str, str] = field(default_factory=dict)
+    description: str = ""
 
 
-def _numbers(words: list[str], where: str) -> list[float | int]:
-    """Whole numbers as integers (a uint64 exact), the others as floats."""
-    try:
-        return [int(w) if w.lstrip("+-").isdigit() else float(w) for w in words]
-    except ValueError:
-        raise BadInputError(f"{where}: expected numbers, not {' '.join(words)!r}") from None
+@dataclass(frozen=True)
+class DcmData:
+    """What a DCM file holds for this project: its parameters in file order, and one note per skipped block."""
+
+    parameters: list[Parameter]
+    notes: list[str]
 
 
-def _header(words: list[str], where: str) -> _Block:
+def _header(words: list[str], where: str, line: int) -> _Block:
     keyword, rest = words[0], words[1:]
     if not rest:
         raise BadInputError(f"{where}: {keyword} without a name")
-    dims = [int(w) for w in rest[1:] if w != "@"] if all(w == "@" or w.isdigit() for w in rest[1:]) else None
-    if dims is None:
+    sizes = rest[1:]
+    if not all(w == "@" or w.isdigit() for w in sizes) or (sizes and sizes[-1] == "@"):
         raise BadInputError(f"{where}: {keyword} {rest[0]}: sizes must be whole numbers")
-    return _Block(keyword, rest[0], dims, 0)
+    return _Block(keyword, rest[0], [int(w) for w in sizes if w != "@"], line)
 
 
 def _add_line(block: _Block, words: list[str], where: str) -> None:
     key, rest = words[0], words[1:]
-    if key == "WERT":
-        block.values += _numbers(rest, where)
-    elif key == "TEXT":
-        block.text = " ".join(rest)
-    elif key == "ST/X":
-        block.x += _numbers(rest, where)
-    elif key == "ST/Y":
-        block.y += _numbers(rest, where)
+    if key in ("WERT", "TEXT"):
+        if key == "WERT":
+            block.values += dcm_text.numbers(rest, where)
+        else:
+            block.texts += rest
+        if block.rows:
+            block.rows[-1] += len(rest)
+    elif key in ("ST/X", "ST/Y"):
+        points = dcm_text.numbers(rest, where)
+        (block.x if key == "ST/X" else block.y).extend(points)
+        block.rows += [0] * len(points) if key == "ST/Y" else []
+    elif key in ("ST_TX/X", "ST_TX/Y"):
+        block.text_axes.setdefault(key[-1], []).extend(rest)
+        block.rows += [0] * len(rest) if key == "ST_TX/Y" else []
     elif key == "LANGNAME":
         block.description = " ".join(rest)
-    elif key.startswith("EINHEIT_"):
+    elif key in ("EINHEIT_W", "EINHEIT_X", "EINHEIT_Y"):
         block.units[key[-1]] = " ".join(rest)
-    # FUNKTION, DISPLAYNAME, VAR, ST_TX/X and others carry nothing a calibration needs
+    # FUNKTION, DISPLAYNAME, VAR, LANGNAME_X and others carry nothing a parameter needs
 
 
-def _words(line: str, where: str) -> list[str]:
-    try:
-        return shlex.split(line, posix=True)
-    except ValueError as error:
-        raise BadInputError(f"{where}: {error}") from None
+class _Reader:
+    """The blocks of one file, line by line."""
+
+    def __init__(self, origin: str) -> None:
+        self.origin = origin
+        self.blocks: list[_Block] = []
+        self.block: _Block | None = None
+        self.skipping: tuple[str, int] | None = None
+
+    def line(self, number: int, raw: str) -> None:
+        text = raw.strip()
+        if not text:
+            return
+        if text[0] in "*!.":
+            if self.block is not None and text[:5] in ("*SSTX", "*SSTY") and len(text.split()) > 1:
+                self.block.shared[text[4]] = text[5:].split()[0]
+            return
+        words = dcm_text.words(text)
+        where = f"{self.origin} line {number}"
+        if self.skipping is not None:
+            self.skipping = None if words[0] == "END" else self.skipping
+        elif self.block is None:
+            self._top(words, where, number)
+        elif words[0] == "END":
+            self.blocks.append(self.block)
+            self.block = None
+        elif words[0] in _BLOCKS or words[0] in _SKIPPED:
+            b = self.block
+            raise BadInputError(f"{self.origin} line {b.line}: {b.keyword} {b.name} has no END before "
+                                f"{words[0]} at line {number}")
+        else:
+            _add_line(self.block, words, where)
+
+    def _top(self, words: list[str], where: str, number: int) -> None:
+        if words[0] in _SKIPPED:
+            self.skipping = (words[0], number)
+        elif words[0] in _BLOCKS:
+            self.block = _header(words, where, number)
+        elif words[0] not in _ONE_LINE:
+            raise BadInputError(f"{where}: {words[0]!r} is not a DCM block")
+
+    def finish(self) -> list[_Block]:
+        if self.block is not None:
+            raise BadInputError(f"{self.origin} line {self.block.line}: {self.block.keyword} {self.block.name} "
+                                f"has no END")
+        if self.skipping is not None:
+            raise BadInputError(f"{self.origin} line {self.skipping[1]}: {self.skipping[0]} has no END")
+        return self.blocks
+
+
+def load(text: str, origin: str = "DCM") -> DcmData:
+    """Every parameter of a DCM text in file order, and a note naming each block skipped."""
+    reader = _Reader(origin)
+    for number, raw in enumerate(dcm_text.LINE_BREAK.split(text), 1):
+        reader.line(number, raw)
+    blocks = reader.finish()
+    axes = {b.name: b for b in blocks if b.keyword == _AXIS}
+    parameters: list[Parameter] = []
+    notes: list[str] = []
+    for b in blocks:
+        if b.keyword == _AXIS:
+            _expect(len(b.x) or len(b.text_axes.get("X", [])), (b.dims or [len(b.x)])[0],
+                    f"{origin} line {b.line}: {b.keyword} {b.name} ST/X")
+            continue
+        why = _unusable(b, axes)
+        if why:
+            notes.append(f"{origin} line {b.line}: {b.keyword} {b.name} skipped: {why}, and a parameter "
+                         f"of this project holds numbers")
+        else:
+            parameters.append(_parameter(b, axes, origin))
+    if axes:
+        names = ", ".join(list(axes)[:3]) + (f" and {len(axes) - 3} more" if len(axes) > 3 else "")
+        notes.append(f"{origin}: {len(axes)} {_AXIS} ({names}) read as the axes of the curves and maps that "
+                     f"name them, not as parameters of their own")
+    return DcmData(parameters, notes)
 
 
 def loads(text: str, origin: str = "DCM") -> list[Parameter]:
-    """Every parameter of a DCM text, in file order."""
-    out: list[Parameter] = []
-    block: _Block | None = None
-    skipping = False
-    for number, raw in enumerate(text.splitlines(), 1):
-        line = raw.strip()
-        where = f"{origin} line {number}"
-        if not line or line[0] in "*!.":
-            continue
-        words = _words(line, where)
-        if skipping:
-            skipping = words[0] != "END"
-        elif block is None:
-            if words[0] in _SKIPPED:
-                skipping = True
-            elif words[0] in ("FESTWERT", "FESTWERTEBLOCK", *_CURVES, *_MAPS):
-                block = _header(words, where)
-                block.line = number
-            elif words[0] != "KONSERVIERUNG_FORMAT":
-                raise BadInputError(f"{where}: {words[0]!r} is not a DCM block")
-        elif words[0] == "END":
-            out.append(_parameter(block, origin))
-            block = None
-        else:
-            _add_line(block, words, where)
-    if block is not None:
-        raise BadInputError(f"{origin} line {block.line}: {block.keyword} {block.name} has no END")
-    return out
+    """Every parameter of a DCM text, in file order (what a skipped block's note says: ``load``)."""
+    return load(text, origin).parameters
 
 
-def _parameter(b: _Block, origin: str) -> Parameter:
+def _unusable(b: _Block, axes: dict[str, _Block]) -> str:
+    """Why a block holds nothing a parameter can: text values, a text axis, a string; "" when it can."""
+    if b.keyword == "TEXTSTRING":
+        return "a TEXTSTRING is a string"
+    if b.texts and (b.keyword != "FESTWERT" or len(b.texts) > 1):
+        return f"its values are text ({' '.join(repr(t) for t in b.texts[:3])})"
+    for letter in ("X", "Y"):
+        shared = axes.get(b.shared.get(letter, ""))
+        text = b.text_axes.get(letter) or (shared.text_axes.get("X") if shared and not _points(b, letter) else None)
+        if text:
+            return f"its {letter.lower()} axis is text ({' '.join(repr(t) for t in text[:3])})"
+    return ""
+
+
+def _points(b: _Block, letter: str) -> list[float | int]:
+    return b.x if letter == "X" else b.y
+
+
+def _axis_points(b: _Block, letter: str, axes: dict[str, _Block], where: str) -> list[float | int]:
+    """A curve's or map's x or y points: its own ST/X (ST/Y), else those of the shared axis it names."""
+    own, name = _points(b, letter), b.shared.get(letter)
+    shared = axes.get(name or "")
+    if shared is None:
+        if not own and name:
+            raise BadInputError(f"{where}: no ST/{letter}, and its axis {name} (*SST{letter}) is not in the file")
+        return own
+    if own and (len(own) != len(shared.x) or not np.array_equal(np.asarray(own, float), np.asarray(shared.x, float))):
+        raise BadInputError(f"{where}: its ST/{letter} {own[:6]} is not {_AXIS} {name}'s (line {shared.line}) "
+                            f"{shared.x[:6]}")
+    return own or shared.x
+
+
+def _parameter(b: _Block, axes: dict[str, _Block], origin: str) -> Parameter:
     where = f"{origin} line {b.line}: {b.keyword} {b.name}"
-    unit = b.units.get("W", "")
+    unit, text = b.units.get("W", ""), b.texts[0] if b.texts else None
     if b.keyword == "FESTWERT":
-        if b.text is not None and not b.values:
-            return Parameter(b.name, "value", np.array(np.nan), unit=unit, description=b.description, text=b.text)
+        if text is not None and not b.values:
+            return Parameter(b.name, "value", np.array(np.nan), unit=unit, description=b.description, text=text)
         _expect(len(b.values), 1, where)
         return Parameter(b.name, "value", np.array(b.values[0]), unit=unit, description=b.description)
     if b.keyword == "FESTWERTEBLOCK":
-        shape = tuple(reversed(b.dims)) if len(b.dims) == 2 else tuple(b.dims)
+        shape = tuple(reversed(b.dims)) if len(b.dims) == 2 else tuple(b.dims or [len(b.values)])
         _expect(len(b.values), int(np.prod(shape)), where)
         return Parameter(b.name, "block", np.array(b.values).reshape(shape), unit=unit, description=b.description)
+    x = _axis_points(b, "X", axes, where)
     if b.keyword in _CURVES:
-        (nx,) = b.dims or [len(b.x)]
-        _expect(len(b.x), nx, where + " ST/X")
+        (nx,) = b.dims[:1] or [len(x)]
+        _expect(len(x), nx, where + " ST/X")
         _expect(len(b.values), nx, where)
-        return Parameter(b.name, "curve", np.array(b.values), x=np.array(b.x), unit=unit,
+        return Parameter(b.name, "curve", np.array(b.values), x=np.array(x), unit=unit,
                          unit_x=b.units.get("X", ""), description=b.description, fixed_axes=b.keyword == _CURVES[1])
-    nx, ny = b.dims if len(b.dims) == 2 else (len(b.x), len(b.y))
-    _expect(len(b.x), nx, where + " ST/X")
-    _expect(len(b.y), ny, where + " ST/Y")
+    y = _axis_points(b, "Y", axes, where)
+    nx, ny = b.dims if len(b.dims) == 2 else (len(x), len(y))
+    _expect(len(x), nx, where + " ST/X")
+    _expect(len(y), ny, where + " ST/Y")
     _expect(len(b.values), nx * ny, where)
-    return Parameter(b.name, "map", np.array(b.values).reshape(ny, nx), x=np.array(b.x), y=np.array(b.y),
+    if b.rows and any(row != nx for row in b.rows):
+        raise BadInputError(f"{where}: rows of {b.rows} values after each ST/Y where its size says {nx}")
+    return Parameter(b.name, "map", np.array(b.values).reshape(ny, nx), x=np.array(x), y=np.array(y),
                      unit=unit, unit_x=b.units.get("X", ""), unit_y=b.units.get("Y", ""), description=b.description,
                      fixed_axes=b.keyword == _MAPS[1])
 
@@ -141,7 +246,8 @@ def _expect(got: int, want: int, where: str) -> None:
 
 
 def _q(text: str) -> str:
-    return '"' + text.replace('"', "'") + '"'
+    """A quoted string; a quote in it as ``\\"``, the escape the format's grammar has (``dcm_text.words``)."""
+    return '"' + text.replace('"', '\\"') + '"'
 
 
 def _axis(p: Parameter, axis: np.ndarray | None) -> np.ndarray:
@@ -159,16 +265,25 @@ def _row(key: str, values: np.ndarray) -> list[str]:
 
 
 def _number(value: float | int) -> str:
+    """Integers exact; a whole float as an integer while it is one exactly (below 2**53), else as repr."""
     if isinstance(value, int):
         return str(value)
-    return repr(float(value)) if not float(value).is_integer() else str(int(value))
+    number = float(value)
+    return str(int(number)) if number.is_integer() and abs(number) < 2**53 else repr(number)
 
 
 def dumps(parameters: list[Parameter], comment: str = "") -> str:
+    """The DCM text of ``parameters``; one that latin-1 cannot hold (a LANGNAME in Chinese) says first that
+    it is UTF-8, as ETAS CDM writes it (``dcm_text.encoding`` then stores it so)."""
     lines = [f"* {line}" for line in comment.splitlines()] + ["", "KONSERVIERUNG_FORMAT 2.0", ""]
     for p in parameters:
         lines += _block_lines(p) + ["END", ""]
-    return "\n".join(lines)
+    text = "\n".join(lines)
+    try:
+        text.encode("latin-1")
+    except UnicodeEncodeError:
+        return f"{dcm_text.UTF8_HEADER}\n{text}"
+    return text
 
 
 def _block_lines(p: Parameter) -> list[str]:
@@ -196,9 +311,18 @@ def _block_lines(p: Parameter) -> list[str]:
     return lines + _row("WERT", p.values)
 
 
-def read(path: Path) -> list[Parameter]:
+def read_with_notes(path: Path) -> DcmData:
+    """A DCM file's parameters and the notes naming each block skipped."""
     try:
-        text = path.read_text(encoding="latin-1")
+        raw = path.read_bytes()
     except OSError as error:
         raise BadInputError(f"cannot read {path}: {os_reason(error)}") from None
-    return loads(text, str(path))
+    return load(dcm_text.decode(raw), str(path))
+
+
+def read(path: Path) -> list[Parameter]:
+    """A DCM file's parameters; each block skipped is one note on stderr."""
+    data = read_with_notes(path)
+    for note in data.notes:
+        print(f"note: {note}", file=sys.stderr)
+    return data.parameters

@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from coldphase.errors import BadInputError, DiskFullError, os_reason
-from daq.calibration import dcm
+from daq.calibration import dcm, dcm_text
 from daq.calibration.params import Parameter, toml_dumps, toml_loads
 
 
@@ -32,6 +32,6 @@ def write_file(path: Path, parameters: list[Parameter], comment: str = "") -> No
     text = dcm.dumps(parameters, comment) if suffix == ".dcm" else toml_dumps(parameters, comment)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding="latin-1" if suffix == ".dcm" else "utf-8")
+        path.write_text(text, encoding=dcm_text.encoding(text) if suffix == ".dcm" else "utf-8")
     except OSError as error:
         raise DiskFullError(f"cannot write {path}: {os_reason(error)}") from None
