@@ -50,6 +50,7 @@ class Declared:
     values: int = 0
     x: int = 0
     y: int = 0
+    numbers: dict[str, list[float]] = field(default_factory=lambda: {"W": [], "X": [], "Y": []})
 
 
 def scan(text: str) -> list[Declared]:
@@ -67,14 +68,28 @@ def scan(text: str) -> list[Declared]:
             blocks.append(block)
             block = None
         elif block is not None:
-            count = len(words) - 1
-            if words[0] in ("WERT", "TEXT"):
-                block.values += count
-            elif words[0] in ("ST/X", "ST_TX/X"):
-                block.x += count
-            elif words[0] in ("ST/Y", "ST_TX/Y"):
-                block.y += count
+            _count(block, words)
     return blocks
+
+
+def _count(block: Declared, words: list[str]) -> None:
+    count = len(words) - 1
+    if words[0] in ("WERT", "TEXT"):
+        block.values += count
+    elif words[0] in ("ST/X", "ST_TX/X"):
+        block.x += count
+    elif words[0] in ("ST/Y", "ST_TX/Y"):
+        block.y += count
+    axis = {"WERT": "W", "ST/X": "X", "ST/Y": "Y"}.get(words[0])
+    if axis is not None:
+        block.numbers[axis] += [_float(w) for w in words[1:]]
+
+
+def _float(word: str) -> float:
+    try:
+        return {"true": 1.0, "false": 0.0}.get(word) or float(word)
+    except ValueError:
+        return float("nan")
 
 
 def expected(d: Declared) -> tuple[int, int, int]:
@@ -97,6 +112,7 @@ class Result:
     kinds: Counter[str] = field(default_factory=Counter)
     skipped: int = 0
     wrong_size: list[str] = field(default_factory=list)
+    wrong_values: list[str] = field(default_factory=list)
     dropped: list[str] = field(default_factory=list)
     round_trip: list[str] = field(default_factory=list)
 
@@ -122,6 +138,10 @@ def check_sizes(result: Result, params: list[Parameter], notes: list[str], block
         want = (0 if p.text is not None else want_values, want_x, want_y)
         if got != want:
             result.wrong_size.append(f"{p.name} (line {d.line}): values/x/y {got}, the block declares {want}")
+        for letter, array in (("W", None if p.text is not None else p.values), ("X", p.x), ("Y", p.y)):
+            if array is not None and d.numbers[letter] and not _same(array, np.array(d.numbers[letter])):
+                result.wrong_values.append(f"{p.name} (line {d.line}): {letter} {np.ravel(array)[:4].tolist()} "
+                                           f"where the file has {d.numbers[letter][:4]}")
     read = {p.name for p in params}
     for d in blocks:
         named = any(re.search(rf"\b{re.escape(d.name)}\b", note) for note in notes)
@@ -137,8 +157,9 @@ def _same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
     if a is None or b is None:
         return a is None and b is None
     a, b = np.asarray(a), np.asarray(b)
-    if a.shape != b.shape:
+    if a.size != b.size:
         return False
+    a, b = a.ravel(), b.ravel()
     if a.dtype.kind in "iu" and b.dtype.kind in "iu":
         return bool(np.array_equal(a, b))
     return bool(np.array_equal(a.astype(np.float64), b.astype(np.float64), equal_nan=True))
@@ -154,8 +175,9 @@ def check_round_trip(result: Result, params: list[Parameter]) -> None:
         return
     for a, b in zip(params, back):
         plain = (a.kind, a.text, a.unit, a.unit_x, a.unit_y) == (b.kind, b.text, b.unit, b.unit_x, b.unit_y)
+        shape = np.shape(a.values) == np.shape(b.values)
         numbers = (a.text is not None or _same(a.values, b.values)) and _same(a.x, b.x) and _same(a.y, b.y)
-        if not (plain and numbers):
+        if not (plain and shape and numbers):
             result.round_trip.append(f"{a.name}: {a.kind} {_show(a)} came back {b.kind} {_show(b)}")
 
 
@@ -191,13 +213,15 @@ def dcm_files(folder: Path) -> list[Path]:
 
 def report(results: list[Result], folder: Path, show: int) -> None:
     print(f"{'file':<58} {'status':<9} {'val':>5} {'blk':>5} {'crv':>5} {'map':>5} {'skip':>4} "
-          f"{'size!':>5} {'drop':>4} {'trip!':>5}")
+          f"{'size!':>5} {'val!':>4} {'drop':>4} {'trip!':>5}")
     for r in results:
         k = r.kinds
         print(f"{str(r.path.relative_to(folder))[:58]:<58} {r.status:<9} {k['value']:>5} {k['block']:>5} "
-              f"{k['curve']:>5} {k['map']:>5} {r.skipped:>4} {len(r.wrong_size):>5} {len(r.dropped):>4} "
+              f"{k['curve']:>5} {k['map']:>5} {r.skipped:>4} {len(r.wrong_size):>5} {len(r.wrong_values):>4} "
+              f"{len(r.dropped):>4} "
               f"{len(r.round_trip):>5}")
-        for line in ([r.detail] if r.detail else []) + (r.wrong_size + r.dropped + r.round_trip)[:show]:
+        for line in ([r.detail] if r.detail else []) + (r.wrong_size + r.wrong_values + r.dropped
+                                                         + r.round_trip)[:show]:
             print(f"    {line[:200]}")
     status = Counter(r.status for r in results)
     kinds: Counter[str] = sum((r.kinds for r in results), Counter())
@@ -206,6 +230,7 @@ def report(results: list[Result], folder: Path, show: int) -> None:
           f"{kinds['block']} blocks, {kinds['curve']} curves, {kinds['map']} maps), "
           f"{sum(r.skipped for r in results)} skipped with a note; "
           f"{sum(len(r.wrong_size) for r in results)} of the wrong size, "
+          f"{sum(len(r.wrong_values) for r in results)} with other values than the file's, "
           f"{sum(len(r.dropped) for r in results)} dropped silently, "
           f"{sum(len(r.round_trip) for r in results)} round-trip differences")
 

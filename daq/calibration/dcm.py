@@ -115,7 +115,7 @@ class _Reader:
         words = dcm_text.words(text)
         where = f"{self.origin} line {number}"
         if self.skipping is not None:
-            self.skipping = None if words[0] == "END" else self.skipping
+            self._skip(words[0], number)
         elif self.block is None:
             self._top(words, where, number)
         elif words[0] == "END":
@@ -127,6 +127,13 @@ class _Reader:
                                 f"{words[0]} at line {number}")
         else:
             _add_line(self.block, words, where)
+
+    def _skip(self, word: str, number: int) -> None:
+        """A line of FUNKTIONEN or VARIANTENKODIERUNG (FKT, KRITERIUM): only END ends it, a block may not."""
+        if self.skipping is not None and (word in _BLOCKS or word in _SKIPPED):
+            raise BadInputError(f"{self.origin} line {self.skipping[1]}: {self.skipping[0]} has no END before "
+                                f"{word} at line {number}")
+        self.skipping = None if word == "END" else self.skipping
 
     def _top(self, words: list[str], where: str, number: int) -> None:
         if words[0] in _SKIPPED:
@@ -165,10 +172,14 @@ def load(text: str, origin: str = "DCM") -> DcmData:
                          f"of this project holds numbers")
         else:
             parameters.append(_parameter(b, axes, origin))
-    if axes:
-        names = ", ".join(list(axes)[:3]) + (f" and {len(axes) - 3} more" if len(axes) > 3 else "")
-        notes.append(f"{origin}: {len(axes)} {_AXIS} ({names}) read as the axes of the curves and maps that "
-                     f"name them, not as parameters of their own")
+    named = {shared.name for b in blocks for name in b.shared.values() if (shared := _shared(axes, name))}
+    used, unused = [n for n in axes if n in named], [n for n in axes if n not in named]
+    for names, what in ((used, "read as the axes of the curves and maps that name them"),
+                        (unused, "skipped: no curve or map of the file names them")):
+        if names:
+            listed = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+            notes.append(f"{origin}: {len(names)} {_AXIS} ({listed}) {what}; a shared axis (an A2L AXIS_PTS) "
+                         f"is not a parameter this project writes")
     return DcmData(parameters, notes)
 
 
@@ -184,11 +195,18 @@ def _unusable(b: _Block, axes: dict[str, _Block]) -> str:
     if b.texts and (b.keyword != "FESTWERT" or len(b.texts) > 1):
         return f"its values are text ({' '.join(repr(t) for t in b.texts[:3])})"
     for letter in ("X", "Y"):
-        shared = axes.get(b.shared.get(letter, ""))
+        shared = _shared(axes, b.shared.get(letter))
         text = b.text_axes.get(letter) or (shared.text_axes.get("X") if shared and not _points(b, letter) else None)
         if text:
             return f"its {letter.lower()} axis is text ({' '.join(repr(t) for t in text[:3])})"
     return ""
+
+
+def _shared(axes: dict[str, _Block], name: str | None) -> _Block | None:
+    """The STUETZSTELLENVERTEILUNG a ``*SSTX``/``*SSTY`` line names; ASCET names it ``distrib\\Module``."""
+    if not name:
+        return None
+    return axes.get(name) or axes.get(name.split("\\")[0])
 
 
 def _points(b: _Block, letter: str) -> list[float | int]:
@@ -198,7 +216,7 @@ def _points(b: _Block, letter: str) -> list[float | int]:
 def _axis_points(b: _Block, letter: str, axes: dict[str, _Block], where: str) -> list[float | int]:
     """A curve's or map's x or y points: its own ST/X (ST/Y), else those of the shared axis it names."""
     own, name = _points(b, letter), b.shared.get(letter)
-    shared = axes.get(name or "")
+    shared = _shared(axes, name)
     if shared is None:
         if not own and name:
             raise BadInputError(f"{where}: no ST/{letter}, and its axis {name} (*SST{letter}) is not in the file")
