@@ -163,8 +163,7 @@ def load(text: str, origin: str = "DCM") -> DcmData:
     notes: list[str] = []
     for b in blocks:
         if b.keyword == _AXIS:
-            _expect(len(b.x) or len(b.text_axes.get("X", [])), (b.dims or [len(b.x)])[0],
-                    f"{origin} line {b.line}: {b.keyword} {b.name} ST/X")
+            _distribution(b, origin)
             continue
         why = _unusable(b, axes)
         if why:
@@ -172,15 +171,28 @@ def load(text: str, origin: str = "DCM") -> DcmData:
                          f"of this project holds numbers")
         else:
             parameters.append(_parameter(b, axes, origin))
+    return DcmData(parameters, notes + _axis_notes(blocks, axes, origin))
+
+
+def _distribution(b: _Block, origin: str) -> None:
+    """A STUETZSTELLENVERTEILUNG's points, checked against its size; MARC's exports give them as ST/Y."""
+    if not b.x and not b.text_axes.get("X"):
+        b.x, b.text_axes["X"] = b.y, b.text_axes.get("Y", [])
+    count = len(b.x) or len(b.text_axes.get("X", []))
+    _expect(count, (b.dims or [count])[0], f"{origin} line {b.line}: {b.keyword} {b.name} ST/X")
+
+
+def _axis_notes(blocks: list[_Block], axes: dict[str, _Block], origin: str) -> list[str]:
+    """One note for the distributions the curves and maps name, one for those none names."""
     named = {shared.name for b in blocks for name in b.shared.values() if (shared := _shared(axes, name))}
-    used, unused = [n for n in axes if n in named], [n for n in axes if n not in named]
-    for names, what in ((used, "read as the axes of the curves and maps that name them"),
-                        (unused, "skipped: no curve or map of the file names them")):
+    notes = []
+    for names, what in (([n for n in axes if n in named], "read as the axes of the curves and maps that name them"),
+                        ([n for n in axes if n not in named], "skipped: no curve or map of the file names them")):
         if names:
             listed = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
             notes.append(f"{origin}: {len(names)} {_AXIS} ({listed}) {what}; a shared axis (an A2L AXIS_PTS) "
                          f"is not a parameter this project writes")
-    return DcmData(parameters, notes)
+    return notes
 
 
 def loads(text: str, origin: str = "DCM") -> list[Parameter]:

@@ -302,6 +302,14 @@ def test_malformed_is_one_line_with_its_line(text, message):
     assert str(error.value) == f"bad.dcm {message}"
 
 
+def test_a_distribution_given_as_st_y_as_marc_exports_it():
+    """MARC's DCM exports write a STUETZSTELLENVERTEILUNG's points as ST/Y (a Matlab script of
+    the SPS toolbox corrects them to ST/X before other tools read them)."""
+    (curve,) = dcm.loads("STUETZSTELLENVERTEILUNG AX 3\n   ST/Y 0 5 10\nEND\n"
+                         "GRUPPENKENNLINIE C 3\n*SSTX AX\n   WERT 1 2 4\nEND\n", "marc.dcm")
+    assert curve.x.tolist() == [0, 5, 10] and curve.values.tolist() == [1, 2, 4]
+
+
 def test_comments_at_line_ends_and_numbers_of_the_grammar():
     text = ("FESTWERTEBLOCK B 5   * five values\n   WERT 1.0E+03 -.5 +3 .25 4E5 ! the rest\nEND\n"
             "FESTWERT N\n   LANGNAME \"a \\\"quoted\\\" word\" // said so\n   WERT 18446744073709551615\nEND\n")
