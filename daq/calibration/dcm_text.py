@@ -11,12 +11,13 @@ Hand-written with the reader (``daq.calibration.dcm``). What the files in the wi
   in ASCET's Windows paths), an unclosed one runs to the line's end; an unquoted word starting with ``*``,
   ``!`` or ``//`` after the first starts a comment to the line's end;
 - numbers as the format's grammar has them (``12``, ``-.5``, ``1.0E+03``) and ``true``/``false`` (1 and 0);
-  hex, ``nan`` or a decimal comma are refused, not guessed. Whole numbers stay integers (a uint64 exact).
+  hex, ``nan``, ``1e999`` or a decimal comma are refused, not guessed. Whole numbers stay integers (a uint64 exact).
 """
 
 from __future__ import annotations
 
 import codecs
+import math
 import re
 
 from coldphase.errors import BadInputError
@@ -66,7 +67,7 @@ def numbers(items: list[str], where: str) -> list[float | int]:
             out.append(_BOOLEANS[item])
         elif _INTEGER.fullmatch(item) and abs(int(item)) < 2**64:
             out.append(int(item))
-        elif _NUMBER.fullmatch(item):
+        elif _NUMBER.fullmatch(item) and math.isfinite(float(item)):
             out.append(float(item))
         else:
             raise BadInputError(f"{where}: expected numbers, not {' '.join(items)!r}")

@@ -290,6 +290,7 @@ def test_grammar_test_layout_bom_modulkopf_booleans(tmp_path):
     ("GRUPPENKENNLINIE C 2\n*SSTX\tAX\n   WERT 1 2\nEND\n",
      "line 1: GRUPPENKENNLINIE C: no ST/X, and its axis AX (*SSTX) is not in the file"),
     ("FESTWERT H\n   WERT 0x1F\nEND\n", "line 2: expected numbers, not '0x1F'"),
+    ("FESTWERTEBLOCK I 2\n   WERT 1e999 nan\nEND\n", "line 2: expected numbers, not '1e999 nan'"),
     ("KENNFELD M 2 2\n   ST/X 0 1\n   ST/Y 0\n   WERT 1\n   ST/Y 1\n   WERT 2 3 4\nEND\n",
      "line 1: KENNFELD M: rows of [1, 3] values after each ST/Y where its size says 2"),
     ("FUNKTIONEN\n   FKT F \"1\" \"\"\nFESTWERT A\n   WERT 1\nEND\n",
