@@ -159,16 +159,16 @@ def load(text: str, origin: str = "DCM") -> DcmData:
         reader.line(number, raw)
     blocks = reader.finish()
     axes = {b.name: b for b in blocks if b.keyword == _AXIS}
+    last = {b.name: b for b in blocks if b.keyword != _AXIS}
     parameters: list[Parameter] = []
     notes: list[str] = []
     for b in blocks:
         if b.keyword == _AXIS:
             _distribution(b, origin)
             continue
-        why = _unusable(b, axes)
+        why = _unusable(b, axes) or _again(b, last[b.name])
         if why:
-            notes.append(f"{origin} line {b.line}: {b.keyword} {b.name} skipped: {why}, and a parameter "
-                         f"of this project holds numbers")
+            notes.append(f"{origin} line {b.line}: {b.keyword} {b.name} skipped: {why}")
         else:
             parameters.append(_parameter(b, axes, origin))
     return DcmData(parameters, notes + _axis_notes(blocks, axes, origin))
@@ -202,16 +202,22 @@ def loads(text: str, origin: str = "DCM") -> list[Parameter]:
 
 def _unusable(b: _Block, axes: dict[str, _Block]) -> str:
     """Why a block holds nothing a parameter can: text values, a text axis, a string; "" when it can."""
+    numbers = ", and a parameter of this project holds numbers"
     if b.keyword == "TEXTSTRING":
-        return "a TEXTSTRING is a string"
+        return "a TEXTSTRING is a string" + numbers
     if b.texts and (b.keyword != "FESTWERT" or len(b.texts) > 1):
-        return f"its values are text ({' '.join(repr(t) for t in b.texts[:3])})"
+        return f"its values are text ({' '.join(repr(t) for t in b.texts[:3])})" + numbers
     for letter in ("X", "Y"):
         shared = _shared(axes, b.shared.get(letter))
         text = b.text_axes.get(letter) or (shared.text_axes.get("X") if shared and not _points(b, letter) else None)
         if text:
-            return f"its {letter.lower()} axis is text ({' '.join(repr(t) for t in text[:3])})"
+            return f"its {letter.lower()} axis is text ({' '.join(repr(t) for t in text[:3])})" + numbers
     return ""
+
+
+def _again(b: _Block, last: _Block) -> str:
+    """A name the file gives twice: the last block is the one read, as a tool that applies the file in order."""
+    return f"the file gives {b.name} again at line {last.line}, which is read" if last is not b else ""
 
 
 def _shared(axes: dict[str, _Block], name: str | None) -> _Block | None:

@@ -311,6 +311,12 @@ def test_a_distribution_given_as_st_y_as_marc_exports_it():
     assert curve.x.tolist() == [0, 5, 10] and curve.values.tolist() == [1, 2, 4]
 
 
+def test_a_name_given_twice_is_read_once_the_first_named():
+    data = dcm.load("FESTWERT A\n   WERT 1\nEND\nFESTWERT B\n   WERT 2\nEND\nFESTWERT A\n   WERT 3\nEND\n", "two.dcm")
+    assert [(p.name, int(p.values)) for p in data.parameters] == [("B", 2), ("A", 3)]
+    assert data.notes == ["two.dcm line 1: FESTWERT A skipped: the file gives A again at line 7, which is read"]
+
+
 def test_comments_at_line_ends_and_numbers_of_the_grammar():
     text = ("FESTWERTEBLOCK B 5   * five values\n   WERT 1.0E+03 -.5 +3 .25 4E5 ! the rest\nEND\n"
             "FESTWERT N\n   LANGNAME \"a \\\"quoted\\\" word\" // said so\n   WERT 18446744073709551615\nEND\n")
@@ -380,6 +386,23 @@ def test_calibrate_an_image_from_a_cdm_file(tmp_path):
     assert diff.returncode == 1, diff.stderr
     assert diff.stdout.splitlines() == ["CatHeatRetard: A 23, B 12, B - A -11 deg",
                                         "WarmUp.IdleByCoolant[0] (x = -30): A 400, B 500, B - A 100 rpm"]
+
+
+def test_diff_of_two_foreign_layouts(tmp_path):
+    """The same data in CDM's layout (UTF-8, CRLF, 16 digits) and mat2dcm's (cp1250, %1.3f): no difference;
+    one cell changed in the second: that cell."""
+    cdm = _write(tmp_path, "inca.DCM", INCA_FOR_ECU, "utf-8", "\r\n")
+    mat = ("* DCM export\n\nKONSERVIERUNG_FORMAT 2.0\n\nFESTWERT CatHeatRetard\n   WERT 12.000\nEND\n\n"
+           "KENNLINIE WarmUp.IdleByCoolant 6\n   ST/X   -30.000   -10.000   10.000   30.000   50.000   70.000\n"
+           "   WERT   500.000   300.000   200.000   100.000   0.000   {last}\nEND\n")
+    same = _write(tmp_path, "same.dcm", mat.format(last="0.000"), "cp1250", "\r\n")
+    done = daq("calibrate", "--a2l", str(A2L), "--diff", str(cdm), str(same))
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip().endswith("no difference in 2 parameters")
+    other = _write(tmp_path, "other.dcm", mat.format(last="50.000"), "cp1250", "\r\n")
+    done = daq("calibrate", "--a2l", str(A2L), "--diff", str(cdm), str(other))
+    assert done.returncode == 1, done.stderr
+    assert done.stdout.splitlines() == ["WarmUp.IdleByCoolant[5] (x = 70): A 0, B 50, B - A 50 rpm"]
 
 
 def test_a_real_tools_file_of_another_ecu_is_one_line(tmp_path):
