@@ -13,8 +13,9 @@ header, FUNKTIONEN, VARIANTENKODIERUNG and MODULKOPF lines carry nothing a param
 line ends, words and numbers: ``daq.calibration.dcm_text``.
 
 What a parameter of this project cannot hold, a block of text values or on a text axis (ST_TX/X), a
-TEXTSTRING, is skipped and named in one note (file, line, block, why); a malformed block is one line
-naming the file and line, never a part of it read.
+TEXTSTRING, is skipped and named in one note (file, line, block, why), and so is the first of two blocks
+of one name (the last is read); a malformed block is one line naming the file and line, never a part of
+the file read.
 """
 
 from __future__ import annotations
