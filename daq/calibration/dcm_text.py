@@ -10,8 +10,9 @@ Hand-written with the reader (``daq.calibration.dcm``). What the files in the wi
 - a ``"string"`` is one word, ``\\"`` in it a quote (the ANTLR grammar's escape; a backslash alone stays, as
   in ASCET's Windows paths), an unclosed one runs to the line's end; an unquoted word starting with ``*``,
   ``!`` or ``//`` after the first starts a comment to the line's end;
-- numbers as the format's grammar has them (``12``, ``-.5``, ``1.0E+03``) and ``true``/``false`` (1 and 0);
-  hex, ``nan``, ``1e999`` or a decimal comma are refused, not guessed. Whole numbers stay integers (a uint64 exact).
+- numbers as the format's grammar has them (``12``, ``-.5``, ``1.0E+03``), ``true``/``false`` (1 and 0) and
+  ``nan``/``inf`` (a float32 in an image may hold them, and ``--save`` writes them so); hex, ``1e999`` or a decimal
+  comma are refused, not guessed. Whole numbers stay integers (a uint64 exact).
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ from coldphase.errors import BadInputError
 
 LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _WORD = re.compile(r'"((?:[^"\\]|\\.)*)"?|(\S+)')
-_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_SPECIAL = re.compile(r"[-+]?(?:nan|inf)", re.IGNORECASE)
+_NUMBER = re.compile(rf"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|{_SPECIAL.pattern}", re.IGNORECASE)
 _INTEGER = re.compile(r"[-+]?\d+")
 _DECLARED = re.compile(rb'^\*[ \t]*encoding[ \t]*=[ \t]*"([^"\r\n]+)"', re.MULTILINE)
 _BOOLEANS = {"true": 1, "false": 0}
@@ -67,8 +69,8 @@ def numbers(items: list[str], where: str) -> list[float | int]:
             out.append(_BOOLEANS[item])
         elif _INTEGER.fullmatch(item) and abs(int(item)) < 2**64:
             out.append(int(item))
-        elif _NUMBER.fullmatch(item) and math.isfinite(float(item)):
-            out.append(float(item))
+        elif _NUMBER.fullmatch(item) and (math.isfinite(float(item)) or _SPECIAL.fullmatch(item)):
+            out.append(float(item))  # 1e999 is not a number a tool wrote: it overflows to inf
         else:
             raise BadInputError(f"{where}: expected numbers, not {' '.join(items)!r}")
     return out

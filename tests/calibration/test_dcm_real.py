@@ -290,7 +290,7 @@ def test_grammar_test_layout_bom_modulkopf_booleans(tmp_path):
     ("GRUPPENKENNLINIE C 2\n*SSTX\tAX\n   WERT 1 2\nEND\n",
      "line 1: GRUPPENKENNLINIE C: no ST/X, and its axis AX (*SSTX) is not in the file"),
     ("FESTWERT H\n   WERT 0x1F\nEND\n", "line 2: expected numbers, not '0x1F'"),
-    ("FESTWERTEBLOCK I 2\n   WERT 1e999 nan\nEND\n", "line 2: expected numbers, not '1e999 nan'"),
+    ("FESTWERTEBLOCK I 2\n   WERT 1e999 NaN\nEND\n", "line 2: expected numbers, not '1e999 NaN'"),
     ("KENNFELD M 2 2\n   ST/X 0 1\n   ST/Y 0\n   WERT 1\n   ST/Y 1\n   WERT 2 3 4\nEND\n",
      "line 1: KENNFELD M: rows of [1, 3] values after each ST/Y where its size says 2"),
     ("FUNKTIONEN\n   FKT F \"1\" \"\"\nFESTWERT A\n   WERT 1\nEND\n",
@@ -318,10 +318,11 @@ def test_a_name_given_twice_is_read_once_the_first_named():
 
 
 def test_comments_at_line_ends_and_numbers_of_the_grammar():
-    text = ("FESTWERTEBLOCK B 5   * five values\n   WERT 1.0E+03 -.5 +3 .25 4E5 ! the rest\nEND\n"
+    text = ("FESTWERTEBLOCK B 7   * seven values\n   WERT 1.0E+03 -.5 +3 .25 4E5 nan -inf ! the rest\nEND\n"
             "FESTWERT N\n   LANGNAME \"a \\\"quoted\\\" word\" // said so\n   WERT 18446744073709551615\nEND\n")
     b, n = dcm.loads(text, "c.dcm")
-    assert b.values.tolist() == [1000.0, -0.5, 3, 0.25, 400000.0]
+    assert b.values[:5].tolist() == [1000.0, -0.5, 3, 0.25, 400000.0]
+    assert np.isnan(b.values[5]) and b.values[6] == -np.inf  # as --save writes a float32 an image holds
     assert n.description == 'a "quoted" word' and int(n.values) == 18446744073709551615
 
 
