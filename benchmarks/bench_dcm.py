@@ -13,6 +13,10 @@ For every ``.dcm`` of FOLDER (recursively; DICOM files, ``DICM`` at offset 128, 
   and read back: the same names, kinds, values (integers exact), axes, units and texts.
 
     python benchmarks/bench_dcm.py FOLDER [--show 10]
+
+Measured on 51 public DCM files (docs/measured.md): ETAS CDM's exports (huibing/dcm_utils), ASCET's
+(kjw8118/DCM), the output muellerj/mat2dcm's specs assert, the ANTLR grammar's test file
+(Luncher91/DCMParser) and the samples of dkuschmierz/dcmReader, y-menace/dcm-parser and synarius-core.
 """
 
 from __future__ import annotations
