@@ -50,7 +50,7 @@ def channel_columns(signal: Any, channel: Any, channel_names: set[str]) -> Chann
     channels' names (where a structure's members are read)."""
     samples = signal.samples
     name = channel.name.split("\\")[0]  # INCA's "Name\Device": the contract name is before the backslash
-    invalid = _invalid(signal, len(samples))
+    invalid = invalid_samples(signal, len(samples))
     if samples.dtype.names:
         first = samples.dtype.names[0]
         if first == channel.name and samples.dtype.fields[first][0].shape:
@@ -91,7 +91,8 @@ def asammdf_elements(group: Any) -> set[int]:
             if channel.address in arrays and firsts[channel.address] != position}
 
 
-def _invalid(signal: Any, n: int) -> np.ndarray | None:
+def invalid_samples(signal: Any, n: int) -> np.ndarray | None:
+    """The samples an asammdf ``Signal`` read with ``ignore_invalidation_bits=True`` marks invalid, or None."""
     bits = getattr(signal, "invalidation_bits", None)
     if bits is None:
         return None

@@ -394,7 +394,7 @@ def _read_mdf(mdf: MDF, path: Path) -> RunData:
         kind = next((k for k in BUS_GROUPS if k in names), None)
         bus_event = group.channel_group.flags & FLAG_CG_BUS_EVENT
         if kind is not None and bus_event:
-            frames.append(_read_bus_group(mdf, index, kind, origin, sums))
+            frames.append(_read_bus_group(mdf, index, kind, origin, sums, notes))
         elif XCP_GROUP in names:
             xcp.append(_read_xcp_group(mdf, index, origin, sums))
         elif bus_event:  # LIN, FlexRay, Ethernet logging: not CAN frames, and no raster of channels
@@ -487,18 +487,23 @@ def _times(mdf: MDF, index: int, origin: int, sums: _Checksums, key: str) -> np.
     return origin + np.rint(seconds * 1e9).astype(np.int64)
 
 
-def _fields(mdf: MDF, index: int, kind: str, sums: _Checksums) -> Callable[[str], mdf_physical.Physical | None]:
+def _fields(mdf: MDF, index: int, kind: str,
+            sums: _Checksums) -> tuple[Callable[[str], mdf_physical.Physical | None], np.ndarray | None]:
     """A getter of one bus-logging field, physical through the field's own conversion: CANedge
     stores BusChannel, IDE and Dir as virtual channels whose value is their conversion's (the raw
     value of a virtual channel is the record index), and DataLength through a DLC table. The
     structure channel (``CAN_DataFrame``) holds them all, so one read decodes the group once
     instead of once per field; writers that store the fields only as loose channels are read
-    field by field."""
+    field by field. Also the records the file marks invalid (the structure's invalidation bit), or None:
+    read with them, so that every field keeps the group's time stamps."""
+    invalid = None
     try:
-        whole = mdf.get(kind, group=index, raw=True).samples
+        signal = mdf.get(kind, group=index, raw=True, ignore_invalidation_bits=True)
     except Exception:  # noqa: BLE001 - asammdf raises MdfException and others for a missing channel
         whole = None
     else:
+        whole = signal.samples
+        invalid = mdf_columns.invalid_samples(signal, len(whole))
         sums.add(f"{kind}/0", whole)
     layout = {name for name, _ in BUS_GROUPS[kind][1]}
     channels = {channel.name: channel for channel in mdf.groups[index].channels}
@@ -509,7 +514,7 @@ def _fields(mdf: MDF, index: int, kind: str, sums: _Checksums) -> Callable[[str]
             raw = whole[full]
         else:
             try:
-                raw = mdf.get(full, group=index, raw=True).samples
+                raw = mdf.get(full, group=index, raw=True, ignore_invalidation_bits=True).samples
             except Exception:  # noqa: BLE001
                 if name in layout:  # absent though the layout has it
                     sums.defaulted.append(full)
@@ -519,15 +524,16 @@ def _fields(mdf: MDF, index: int, kind: str, sums: _Checksums) -> Callable[[str]
             return mdf_physical.Physical(raw, None)
         return mdf_physical.physical(channel.conversion, raw)
 
-    return get
+    return get, invalid
 
 
-def _read_bus_group(mdf: MDF, index: int, kind: str, origin: int, sums: _Checksums) -> FrameBatch:
+def _read_bus_group(mdf: MDF, index: int, kind: str, origin: int, sums: _Checksums, notes: list[str]) -> FrameBatch:
     """One ASAM bus-logging group as frames, whoever wrote it (our writer, python-can,
-    CANape, INCA, CANedge); fields a writer left out get their ASAM defaults."""
+    CANape, INCA, CANedge); fields a writer left out get their ASAM defaults. A record the file
+    marks invalid is no frame (as python-can's MF4Reader and asammdf's GUI leave it out), with a note."""
     stamps = _times(mdf, index, origin, sums, kind)
     n = stamps.size
-    field = _fields(mdf, index, kind, sums)
+    field, invalid = _fields(mdf, index, kind, sums)
 
     def column(name: str, default: int = 0) -> np.ndarray:
         values = field(name)
@@ -551,8 +557,13 @@ def _read_bus_group(mdf: MDF, index: int, kind: str, origin: int, sums: _Checksu
         # Only the bytes the DLC covers, zeros after, as in every FrameBatch: writers pad
         # differently, and error frames carry no payload in our records.
         data[np.arange(data.shape[1])[None, :] >= payload_lengths(dlc, flags)[:, None]] = 0
-    return FrameBatch(stamps, column("BusChannel").astype(np.uint8), (raw_id & 0x1FFFFFFF).astype(np.uint32),
-                      flags, dlc, data)
+    batch = FrameBatch(stamps, column("BusChannel").astype(np.uint8), (raw_id & 0x1FFFFFFF).astype(np.uint32),
+                       flags, dlc, data)
+    if invalid is None:
+        return batch
+    notes.append(f"{kind}: {int(invalid.sum())} of {n} records the file marks invalid (MDF invalidation bits) are "
+                 "not read as frames")
+    return batch.take(~invalid)
 
 
 def _bit(values: np.ndarray, flag: int) -> np.ndarray:

@@ -134,3 +134,36 @@ def test_mf4_round_trip_of_every_frame_kind_keeps_time_order(tmp_path: Path) -> 
         names = [g.channels[1].name for g in mdf.groups]
     assert names[:3] == ["CAN_DataFrame", "CAN_ErrorFrame", "CAN_RemoteFrame"]
     assert_frames_equal(read_run(path).frames, batch)
+
+
+def test_records_the_file_marks_invalid_are_no_frames_as_python_can_reads_it(tmp_path: Path) -> None:
+    """A bus-logging structure with invalidation bits (the ASAM layout allows them): before, asammdf dropped
+    those records from the structure but not from the time stamps, and the file was refused as damaged."""
+    from asammdf import Signal
+    from asammdf.blocks.v4_blocks import SourceInformation
+    from asammdf.blocks.v4_constants import BUS_TYPE_CAN, FLAG_CG_BUS_EVENT, SOURCE_BUS
+
+    from coldphase.runfile.mf4_format import BUS_GROUPS
+
+    n = 10
+    records = np.zeros(n, [(f"CAN_DataFrame.{name}", kind) for name, kind in BUS_GROUPS["CAN_DataFrame"][1]])
+    records["CAN_DataFrame.ID"] = 0x100 + np.arange(n)
+    records["CAN_DataFrame.DLC"] = records["CAN_DataFrame.DataLength"] = 8
+    records["CAN_DataFrame.DataBytes"][:, 0] = np.arange(n)
+    invalid = np.zeros(n, bool)
+    invalid[[4, 7]] = True
+    mdf = MDF(version="4.10")
+    mdf.append(Signal(records, np.arange(n) * 0.01, name="CAN_DataFrame", invalidation_bits=invalid,
+                      source=SourceInformation(source_type=SOURCE_BUS, bus_type=BUS_TYPE_CAN)))
+    mdf.groups[0].channel_group.flags |= FLAG_CG_BUS_EVENT
+    path = tmp_path / "logger.mf4"
+    mdf.save(path)
+
+    run = read_run(path)
+    theirs = list(can.io.MF4Reader(str(path)))
+
+    assert run.frames.arbitration_id.tolist() == [m.arbitration_id for m in theirs] == [
+        0x100 + i for i in range(n) if not invalid[i]]
+    assert run.frames.data[:, 0].tolist() == [m.data[0] for m in theirs]
+    assert run.notes == ["CAN_DataFrame: 2 of 10 records the file marks invalid (MDF invalidation bits) are not "
+                         "read as frames"]
