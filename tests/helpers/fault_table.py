@@ -92,10 +92,11 @@ REFERENCED = [
      "tests/xcp/test_xcplite_a2l.py::test_an_a2l_of_the_other_byte_order_is_refused_at_connect, "
      "tests/xcp/test_xcp_connect_checks.py"),
     ("an ECU MF4 (INCA, CANape) whose raster marks samples invalid (MDF 4 invalidation bits), or holds a channel "
-     "array that is not square", "4", "every valid sample; each array element where its block puts it",
-     "read, invalid samples absent with a note; before, the file was refused as damaged, and asammdf's element "
-     "channels of a 6 x 8 map were read with its rows shifted",
-     "tests/foreign_files/test_mdf_raster_channels.py"),
+     "array that is not square; a bus-logging MF4 with invalid records", "5",
+     "every valid sample and frame; each array element where its block puts it",
+     "read, invalid samples absent and invalid records no frame (as python-can), with a note; before, the file was "
+     "refused as damaged, and asammdf's element channels of a 6 x 8 map were read with its rows shifted",
+     "tests/foreign_files/test_mdf_raster_channels.py, tests/io/test_runfile_bus_logging.py"),
     ("truncated MCAP (hypothesis)", "bounded fuzz", "the intact prefix",
      "complete=False with notes, never another exception",
      "tests/io/test_runfile_damage.py::test_truncated_mcap_gives_the_prefix_it_holds"),
