@@ -380,6 +380,15 @@ def _check_layout(mdf: MDF) -> list[str]:
     return notes
 
 
+BUS_PREFIXES = ("CAN_", "LIN_", "FLX_", "ETH_", "MOST_")  # ASAM bus logging's event structures (LIN_Frame, ...)
+
+
+def _logs_frames(names: list[str]) -> bool:
+    """A bus-event group of raw bus logging: its channels are an event structure's members (``LIN_Frame.ID``).
+    Signals decoded from a bus keep the flag too, under their own names, which hold no dot (a DBC name cannot)."""
+    return any("." in name and name.startswith(BUS_PREFIXES) for name in names)
+
+
 def _read_mdf(mdf: MDF, path: Path) -> RunData:
     notes = _check_layout(mdf)
     clamped = bool(notes)
@@ -397,12 +406,12 @@ def _read_mdf(mdf: MDF, path: Path) -> RunData:
             frames.append(_read_bus_group(mdf, index, kind, origin, sums, notes))
         elif XCP_GROUP in names:
             xcp.append(_read_xcp_group(mdf, index, origin, sums))
-        elif bus_event:  # LIN, FlexRay, Ethernet logging: not CAN frames, and no raster of channels
+        elif bus_event and _logs_frames(names):  # LIN, FlexRay, Ethernet logging: not CAN frames, no raster
             if group.channel_group.cycles_nr:
                 notes.append(f"group {index} logs another bus ({names[1] if len(names) > 1 else 'unnamed'}): "
                              f"its {group.channel_group.cycles_nr} records are not read")
-        elif kind is None:
-            batch = _read_signal_group(mdf, index, origin, sums, notes)
+        elif kind is None:  # a raster; or signals a tool decoded from the bus (asammdf's extract_bus_logging and
+            batch = _read_signal_group(mdf, index, origin, sums, notes)  # CANape keep the bus-event flag on them)
             if batch is not None:
                 signals[_unique(signals, batch.raster)] = batch
     attachments = _attachments(mdf, notes)

@@ -167,3 +167,24 @@ def test_records_the_file_marks_invalid_are_no_frames_as_python_can_reads_it(tmp
     assert run.frames.data[:, 0].tolist() == [m.data[0] for m in theirs]
     assert run.notes == ["CAN_DataFrame: 2 of 10 records the file marks invalid (MDF invalidation bits) are not "
                          "read as frames"]
+
+
+def test_signals_a_tool_decoded_from_the_bus_are_read_as_rasters(tmp_path: Path) -> None:
+    """asammdf's extract_bus_logging (what a CANape-style tool sends as "the decoded log") keeps the bus-event flag
+    on its groups of decoded signals. Before, they were taken for another bus's logging ("group 0 logs another
+    bus (EMS_EngSpeed)") and the file held "no CAN frames and no ECU samples"."""
+    batch, values = _encoded_frames(400)
+    path = tmp_path / "bus.mf4"
+    with open_writer(path, dbc=DBC) as writer:
+        writer.write_frames(batch)
+    with MDF(path) as mdf:
+        mdf.extract_bus_logging({"CAN": [(DBC, 0)]}).save(tmp_path / "decoded.mf4")
+
+    run = read_run(tmp_path / "decoded.mf4")
+
+    assert len(run.frames) == 0 and run.notes == []
+    read = {name: b.column(name) for b in run.signals.values() for name in b.names}
+    for name, want in values.items():
+        np.testing.assert_allclose(read[name], want, atol=1e-9, err_msg=name)
+    speed = next(b for b in run.signals.values() if "EMS_EngSpeed" in b.names)
+    np.testing.assert_array_equal(speed.timestamp_ns - speed.timestamp_ns[0], np.arange(400) * 10_000_000)
