@@ -59,6 +59,11 @@ class A2lCharacteristic:
     big_endian: bool = False  # BYTE_ORDER MSB_FIRST (its own, else MOD_COMMON's)
 
     @property
+    def verbal_texts(self) -> tuple[tuple[float, float, str], ...]:
+        """A TAB_VERB conversion's (low, high, text) entries; () for any other."""
+        return tuple(getattr(self._compu, "texts", ()) or ())
+
+    @property
     def count(self) -> int:
         return math.prod(self.shape)  # plain ints: numpy's prod cost 16 us a call, several calls a parameter
 

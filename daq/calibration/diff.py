@@ -18,6 +18,7 @@ from daq.a2l.cal import A2lCharacteristic, number_text
 from daq.a2l.cal_names import characteristic, supported_parameters
 from daq.calibration.files import read_file
 from daq.calibration.params import Parameter
+from daq.calibration.verbal import value_of_text
 
 
 @dataclass(frozen=True)
@@ -38,9 +39,12 @@ def from_memory(memory: Any, known: dict[str, A2lCharacteristic]) -> Dataset:
     return Dataset(memory.describe(), {name: memory.read(c) for name, c in known.items()})
 
 
-def from_file(path: Any) -> Dataset:
+def from_file(path: Any, known: dict[str, A2lCharacteristic]) -> Dataset:
+    """A parameter file's values; one given as text (a TAB_VERB parameter, as INCA writes it) is its code."""
     parameters: list[Parameter] = read_file(path)
-    return Dataset(f"file {path.name}", {p.name: p.values for p in parameters if p.text is None})
+    return Dataset(f"file {path.name}", {
+        p.name: p.values if p.text is None else value_of_text(known[p.name], p.text, str(path))
+        for p in parameters if p.text is None or p.name in known})
 
 
 def _cells(c: A2lCharacteristic, a: np.ndarray, b: np.ndarray) -> list[str]:

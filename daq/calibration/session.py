@@ -19,6 +19,7 @@ from daq.a2l.cal import A2lCharacteristic, number_text
 from daq.a2l.cal_names import characteristic, supported_parameters
 from daq.calibration.files import read_file, write_file
 from daq.calibration.params import Parameter
+from daq.calibration.verbal import value_of_text
 
 SHAPES = {"VALUE": "value", "VAL_BLK": "block", "CURVE": "curve", "MAP": "map"}
 
@@ -37,9 +38,11 @@ def planned_writes(a2l: A2lDatabase, path: Path | None,
     """(characteristic, physical value) for every write asked for, each already checked against the A2L."""
     wanted: dict[str, Any] = {}
     for p in read_file(path) if path is not None else []:
+        c = characteristic(a2l, p.name)  # a name the A2L lacks first, whatever its value
         if p.text is not None:
-            raise BadInputError(f"{path}: {p.name} is given as text ({p.text!r}); give its number")
-        _check_axes(characteristic(a2l, p.name), p, str(path))
+            wanted[p.name] = value_of_text(c, p.text, str(path))
+            continue
+        _check_axes(c, p, str(path))
         wanted[p.name] = p.values
     wanted.update({name: np.array(value) for name, value in assignments})
     plan = []

@@ -221,7 +221,7 @@ def _dataset(args: argparse.Namespace, a2l: A2lDatabase, known: dict, spec: str,
         memory = ImageMemory(a2l, CalibrationImage.load(path, args.image_base))
         return from_memory(memory, known), memory
     if path.suffix.lower() in (".toml", ".dcm"):
-        return from_file(path), None
+        return from_file(path, known), None
     raise BadInputError(f"--diff {spec}: a dataset is an image (.hex, .s19, ..., .bin), a .toml or .dcm file, "
                         f"or 'ecu'")
 
