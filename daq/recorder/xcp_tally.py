@@ -32,6 +32,7 @@ class XcpCounts:
     cyclic: dict[str, bool]  # event -> has a fixed cycle (losses are counted from ECU-time gaps)
     samples: dict[str, int] = field(default_factory=dict)
     lost: dict[str, int] = field(default_factory=dict)
+    not_sent: dict[str, int] = field(default_factory=dict)  # of lost: never sent (the packet counter skipped none)
     gaps_s: list[float] = field(default_factory=list)
     reconnects: int = 0
     down: str | None = None  # why, while the ECU is lost
@@ -70,6 +71,8 @@ class XcpTally:
         counts = self._counts
         if kind == "xcp_samples_lost":
             counts.lost[detail["raster"]] = counts.lost.get(detail["raster"], 0) + int(detail["lost"])
+            if detail.get("not_sent"):
+                counts.not_sent[detail["raster"]] = counts.not_sent.get(detail["raster"], 0) + int(detail["lost"])
         elif kind == "xcp_connection_lost":
             counts.down = str(detail["reason"])
             self._notices.append(Notice("lost", f"{counts.endpoint}: ECU lost ({counts.down}); reconnecting"))
@@ -93,8 +96,8 @@ class XcpTally:
         with self._lock:
             c = self._counts
             reconnects = c.reconnects if self._final_reconnects is None else self._final_reconnects
-            return XcpCounts(c.endpoint, dict(c.cyclic), dict(c.samples), dict(c.lost), list(c.gaps_s),
-                             reconnects, c.down, self._lost_packets)
+            return XcpCounts(c.endpoint, dict(c.cyclic), dict(c.samples), dict(c.lost), dict(c.not_sent),
+                             list(c.gaps_s), reconnects, c.down, self._lost_packets)
 
 
 def _plural(n: int, word: str) -> str:
@@ -109,12 +112,21 @@ def gaps_and_reconnects(counts: XcpCounts) -> str:
     return f"{gaps}, {_plural(counts.reconnects, 'reconnect')}"
 
 
+def _not_sent(counts: XcpCounts, name: str) -> str:
+    """Lost samples the ECU never sent: its packet counter skipped nothing, so its task skipped or ran late on
+    those cycles (XCPlite V6.4's C_Demo on a loaded machine), and nothing was lost on the way."""
+    n = counts.not_sent.get(name, 0)
+    if not n:
+        return ""
+    return f" ({'all' if n == counts.lost.get(name, 0) else n} never sent: the packet counter shows every DTO came)"
+
+
 def summary_line(counts: XcpCounts) -> str:
     """``XCP UDP 127.0.0.1:25555: mainloop 17458 samples (...); 1 gap (6.3 s), 1 reconnect``."""
     events = []
     for name, samples in counts.samples.items():
         if counts.cyclic.get(name, True):
-            events.append(f"{name} {samples} samples, {counts.lost.get(name, 0)} lost")
+            events.append(f"{name} {samples} samples, {counts.lost.get(name, 0)} lost{_not_sent(counts, name)}")
         else:  # an event without a fixed cycle: an ECU-time gap is no proof of a lost sample
             events.append(f"{name} {samples} samples (no fixed cycle: losses not countable)")
     line = f"XCP {counts.endpoint}: {'; '.join(events)}; {gaps_and_reconnects(counts)}"

@@ -10,6 +10,12 @@ same value repeated: pyxcp's own comments name such transports; XCP on CAN has n
 as losing anything: the count starts only after ``STEADY`` steps of exactly one, and one repeated
 value turns it off for the session. A packet behind the highest counter seen (a reordered UDP datagram)
 takes back the loss its successor counted.
+
+The counter also tells what ECU time cannot: on an event with a fixed cycle, a gap of 1.5 cycles or more
+between two samples is a sample lost on the way or one the ECU never sent (a task that slept too long:
+XCPlite V6.4's C_Demo, 2 ms ``ecuTask``, gaps of 2.8-4.0 ms on a loaded machine with every value of its
+own counter there). ``clean_since_check`` says, for the DTOs received since it was last asked, that none
+is missing.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ class PacketCounter:
         self._highest: int | None = None
         self._steady = 0
         self._off = False
+        self._checked = 0  # ``lost`` when clean_since_check was last asked
 
     def feed(self, counter: int) -> None:
         counter &= 0xFFFF
@@ -44,3 +51,10 @@ class PacketCounter:
             self._highest = counter
         elif self.lost:
             self.lost -= 1  # a late datagram, counted lost when the one after it came first
+
+    def clean_since_check(self) -> bool:
+        """Whether the counter is believed (steady, not switched off) and skipped nothing since the last call:
+        then every DTO the slave sent in between came, and a gap in an event's ECU time is the ECU's own."""
+        clean = not self._off and self._steady >= STEADY and self.lost == self._checked
+        self._checked = self.lost
+        return clean

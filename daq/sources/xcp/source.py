@@ -93,6 +93,7 @@ class XcpSource:
         self._clock = ClockMap(1.0 / config.time_scale)
         self._daq_clock = DaqClockPoller()
         self._stats = [RasterStats(p.event.cycle_ns) for p in self.plan]
+        self._dtos_complete = False  # set per flush: the packet counter shows every DTO since the last one came
         self._last_ts = [np.iinfo(np.int64).min] * len(self.plan)
         self._last_sample_ns: int | None = None
         self._lost: tuple[int, str] | None = None  # (gap start, reason) while disconnected
@@ -302,6 +303,7 @@ class XcpSource:
             pairs.append((np.array([clock_read[0]], np.int64), np.array([clock_read[1]], np.int64)))
         if pairs:
             self._clock.add(np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs]))
+        self._dtos_complete = policy.packets.clean_since_check()
         for index, (planned, list_rows) in enumerate(zip(self.plan, rows)):
             if list_rows:
                 self._emit_signals(index, planned, policy, list_rows, *times[index])
@@ -322,8 +324,11 @@ class XcpSource:
         self._last_ts[index] = int(stamps[-1])
         self._last_sample_ns = max(self._last_sample_ns or 0, int(stamps[-1]))
         stats = self._stats[index]
-        for position, missing in stats.add(ecu_ns, host_ns, host_ns - stamps):
-            detail = {"raster": planned.event.name, "lost": missing}
+        gaps = stats.add(ecu_ns, host_ns, host_ns - stamps)
+        if self._dtos_complete:  # every DTO came (packet counter): cycles the ECU skipped or ran late on
+            stats.never_sent(gaps)
+        for position, missing in gaps:
+            detail = {"raster": planned.event.name, "lost": missing, "not_sent": self._dtos_complete}
             self._emit(RecorderEvent(int(stamps[max(position, 0)]), "xcp_samples_lost", json.dumps(detail)))
         self._emit(SignalBatch(planned.event.name, names, stamps, values, [m.unit for m in planned.measurements],
                                exact))

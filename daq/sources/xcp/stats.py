@@ -4,7 +4,9 @@ The ECU period (differences of ECU timestamps) says how regular the ECU's event
 is; the arrival period (differences of receive times) and the delivery delay
 (receive time minus the mapped ECU time) say what the transport added. Losses
 are counted from ECU-timestamp gaps larger than 1.5 event cycles, which works on
-every transport (XCP on CAN has no packet counter).
+every transport (XCP on CAN has no packet counter). Where the XCP on Ethernet packet counter shows
+that every DTO came (``packet_counter.py``), the samples of such a gap were never sent: the ECU skipped
+or ran late on those cycles (a task that slept too long), which ``not_sent`` counts among ``lost``.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ class RasterStats:
     cycle_ns: int  # the event's cycle in ECU time; 0 = not cyclic
     samples: int = 0
     lost: int = 0
+    not_sent: int = 0  # of ``lost``: samples the ECU never sent (the packet counter shows no DTO missing)
     non_monotonic: int = 0
     ecu_period: _Running = field(default_factory=_Running)
     arrival_period: _Running = field(default_factory=_Running)
@@ -84,6 +87,10 @@ class RasterStats:
                 gaps.append((int(position) + 1 + offset, missing))
         return gaps
 
+    def never_sent(self, gaps: list[tuple[int, int]]) -> None:
+        """The samples ``add`` counted lost in ``gaps`` were never sent (the packet counter says no DTO is missing)."""
+        self.not_sent += sum(m for _, m in gaps)
+
     def summary(self) -> dict[str, object]:
         delays = np.concatenate(self._delays) if self._delays else np.empty(0)
         delay = None
@@ -91,7 +98,8 @@ class RasterStats:
             p50, p99 = np.percentile(delays, [50, 99]) / 1e6
             delay = {"p50": float(p50), "p99": float(p99), "max": float(delays.max() / 1e6)}
         return {
-            "samples": self.samples, "lost": self.lost, "ecu_non_monotonic": self.non_monotonic,
+            "samples": self.samples, "lost": self.lost, "not_sent": self.not_sent,
+            "ecu_non_monotonic": self.non_monotonic,
             "ecu_period_ms": self.ecu_period.summary_ms(), "arrival_period_ms": self.arrival_period.summary_ms(),
             "delivery_delay_ms": delay,
         }
