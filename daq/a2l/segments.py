@@ -37,6 +37,12 @@ class Segment:
             return f"page {page}"
         return "working" if self.writable[page] else "reference"
 
+    @property
+    def single_page(self) -> int | None:
+        """The page of a segment that declares only one (XCPlite's OPTION_CAL_SEGMENTS_SINGLE_PAGE): ECU and XCP
+        are always on it, and such a slave answers no GET_CAL_PAGE (ERR_CMD_UNKNOWN); None for two or more."""
+        return next(iter(self.writable)) if len(self.writable) == 1 else None
+
     def contains(self, address: int, size: int) -> bool:
         return self.address <= address and address + size <= self.address + self.size
 

@@ -168,7 +168,7 @@ class CalibrationClient:
         slave's checksum; returns the value read back."""
         if c.read_only:
             raise BadInputError(f"{c.name} is READ_ONLY in {self.a2l.path.name}: nothing written")
-        if c.segment is not None:
+        if c.segment is not None and c.segment.single_page is None:  # one page: nothing to be on the wrong one
             page = int(self._call("GET_CAL_PAGE", self._master.getCalPage, MODE_XCP, c.segment.number))
             if c.segment.role(page) == "reference":
                 raise BadInputError(f"{c.name}: XCP is on the reference page {page} of segment {c.segment.name}, "
@@ -196,6 +196,8 @@ class CalibrationClient:
         """The ECU runs on, and XCP accesses, each segment's ``role`` page ("working" or "reference"), as
         the A2L declares it per segment (SET_CAL_PAGE per segment)."""
         for segment, page in pages_for(self.a2l, role):
+            if segment.single_page is not None:  # its one page is the one asked for (pages_for checked the role)
+                continue
             self._call(f"SET_CAL_PAGE {role} (segment {segment.name} page {page})", self._master.setCalPage,
                        MODE_ECU | MODE_XCP, segment.number, page)
 
@@ -205,6 +207,9 @@ class CalibrationClient:
         segments: list[Segment | None] = list(self.segments())
         for segment in segments or [None]:
             number = segment.number if segment is not None else 0
+            if segment is not None and segment.single_page is not None:  # on its one page: nothing to ask
+                out.append(PageState(segment, number, segment.single_page, segment.single_page))
+                continue
             ecu = self._call("GET_CAL_PAGE", self._master.getCalPage, MODE_ECU, number)
             xcp = self._call("GET_CAL_PAGE", self._master.getCalPage, MODE_XCP, number)
             out.append(PageState(segment, number, int(ecu), int(xcp)))
