@@ -67,6 +67,7 @@ class CalibrationClient:
         self.endpoint = endpoint
         self._bus: can.BusABC | None = None
         self.master: Master | None = None
+        self.calpag = False  # the slave's CONNECT answer offers calibration and paging (set on connect)
 
     def __enter__(self) -> "CalibrationClient":
         where = self.endpoint.describe()
@@ -86,9 +87,9 @@ class CalibrationClient:
         except UserError:
             self.__exit__(None, None, None)
             raise
-        if not self.master.slaveProperties.supportsCalpag:
-            self.__exit__(None, None, None)
-            raise DeviceError(f"the XCP slave on {where} has no calibration (CAL/PAG) resource")
+        # UPLOAD is a standard command: a slave that offers no CAL/PAG resource (XCPlite V6.4's C_Demo, whose
+        # parameters are in RAM) is still read; what writes or switches pages is refused (``_writable``)
+        self.calpag = bool(self.master.slaveProperties.supportsCalpag)
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -138,11 +139,17 @@ class CalibrationClient:
         """``data`` onto the page XCP accesses (DOWNLOAD, DOWNLOAD_NEXT in master block mode)."""
         self._push(f"writing 0x{address:08X}+{len(data)}", address, extension, data)
 
+    def _writable(self, what: str) -> None:
+        if not self.calpag:
+            raise DeviceError(f"the XCP slave on {self.endpoint.describe()} has no calibration (CAL/PAG) resource: "
+                              f"{what} refused, nothing written")
+
     def _push(self, what: str, address: int, extension: int, data: bytes) -> None:
         """pyxcp's ``push`` where its blocks are right (CAN); else one DOWNLOAD per packet after one SET_MTA:
         pyxcp 0.29 announces a block of up to 255 bytes but sends what the first packet does not hold (on
         Ethernet, MAX_CTO 255: 253 bytes) as a new DOWNLOAD instead of DOWNLOAD_NEXT, so a slave keeps only
         the tail."""
+        self._writable(what)
         properties = self._master.slaveProperties
         step = properties.maxCto - 2
         if not properties.masterBlockMode or step * properties.maxBs < 255:  # CAN: its blocks are right
@@ -168,6 +175,7 @@ class CalibrationClient:
         slave's checksum; returns the value read back."""
         if c.read_only:
             raise BadInputError(f"{c.name} is READ_ONLY in {self.a2l.path.name}: nothing written")
+        self._writable(f"writing {c.name}")
         if c.segment is not None and c.segment.single_page is None:  # one page: nothing to be on the wrong one
             page = int(self._call("GET_CAL_PAGE", self._master.getCalPage, MODE_XCP, c.segment.number))
             if c.segment.role(page) == "reference":
@@ -195,6 +203,7 @@ class CalibrationClient:
     def set_page(self, role: str) -> None:
         """The ECU runs on, and XCP accesses, each segment's ``role`` page ("working" or "reference"), as
         the A2L declares it per segment (SET_CAL_PAGE per segment)."""
+        self._writable(f"switching to the {role} page")
         for segment, page in pages_for(self.a2l, role):
             if segment.single_page is not None:  # its one page is the one asked for (pages_for checked the role)
                 continue
@@ -203,6 +212,8 @@ class CalibrationClient:
 
     def pages(self) -> list[PageState]:
         """Per declared segment (segment 0 when the A2L declares none): the page the ECU and XCP are on."""
+        if not self.calpag:
+            return []  # a slave without CAL/PAG has no pages to ask for (describe says so)
         out = []
         segments: list[Segment | None] = list(self.segments())
         for segment in segments or [None]:
@@ -217,6 +228,7 @@ class CalibrationClient:
 
     def copy_page(self, source: str, target: str) -> None:
         """COPY_CAL_PAGE from the ``source`` page to the ``target`` page of every declared segment."""
+        self._writable(f"COPY_CAL_PAGE {source} -> {target}")
         for (segment, page_from), (_, page_to) in zip(pages_for(self.a2l, source), pages_for(self.a2l, target)):
             self._call(f"COPY_CAL_PAGE {source} -> {target} (segment {segment.name})", self._master.copyCalPage,
                        segment.number, page_from, segment.number, page_to)

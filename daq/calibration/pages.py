@@ -46,6 +46,8 @@ class PageState:
 
 def describe(states: list[PageState]) -> str:
     """One line: "ECU on the working page, XCP on the working page (segment params: page 0)"."""
+    if not states:  # the client asks no pages of a slave without the CAL/PAG resource
+        return "pages not asked: the slave offers no calibration and paging (CAL/PAG) resource"
     ecu = {s.role(s.ecu) for s in states}
     xcp = {s.role(s.xcp) for s in states}
     where = "; ".join(f"segment {s.segment.name if s.segment else s.number}: ECU page {s.ecu}, XCP page {s.xcp}"

@@ -149,3 +149,9 @@ def test_v64_c_demo_every_sample_on_its_2_ms_event(tmp_path: Path) -> None:
         assert len(values) > 500 and set(np.diff(values) % 65536) == {1}
         line = next(line for line in said.splitlines() if line.startswith("XCP UDP"))
         assert " 0 lost" in line or "(all never sent: the packet counter shows every DTO came)" in line, said
+        # its CONNECT answer offers no CAL/PAG: read by UPLOAD (its ecu.c's ecuPar), a write refused in one line
+        got = daq("calibrate", *xcp, "--get", "ecuPar.cycleTimeUs,ecuPar.ampl")
+        assert got.returncode == 0 and got.stdout.splitlines() == ["ecuPar.cycleTimeUs = 2000 us",
+                                                                   "ecuPar.ampl = 400 V"], got.stderr
+        written = daq("calibrate", *xcp, "--set", "ecuPar.ampl=100")
+        assert written.returncode == 4 and "no calibration (CAL/PAG) resource" in written.stderr, written.stderr
