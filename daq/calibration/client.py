@@ -109,8 +109,9 @@ class CalibrationClient:
             return function(*args)
         except UserError:
             raise
-        except Exception as error:
-            raise DeviceError(f"the ECU refused {what}: {xcp_error_name(error)}") from None
+        except Exception as error:  # a timeout is no refusal: the slave may have died on the command
+            verb = "did not answer" if type(error).__name__ == "XcpTimeoutError" else "refused"
+            raise DeviceError(f"the ECU {verb} {what}: {xcp_error_name(error)}") from None
 
     @property
     def _master(self) -> Master:

@@ -47,6 +47,9 @@ def snapshot_event(master: Any, characteristics: list[A2lCharacteristic]) -> Rec
         states = []
         for segment in segments or [None]:
             number = segment.number if segment is not None else 0
+            if segment is not None and segment.single_page is not None:  # on its one page: nothing to ask
+                states.append(PageState(segment, number, segment.single_page, segment.single_page))
+                continue
             states.append(PageState(segment, number, int(master.getCalPage(0x01, number)),
                                     int(master.getCalPage(0x02, number))))
         detail["pages"] = summary(states)
