@@ -28,6 +28,7 @@ v204_mtu 917877c tcp 25614 OPTION_MTU_1504_(segments_of_1472_bytes,_a_1500-byte_
 v204_calabs 917877c udp 25615 OPTION_CAL_SEGMENTS_ABS_(calibration_segments_absolute_addresses)
 v204_refpage 917877c udp 25616 OPTION_CAL_SEGMENTS_START_ON_REFERENCE_PAGE
 v204_1page 917877c udp 25617 OPTION_CAL_SEGMENTS_SINGLE_PAGE
+v204_ctr 917877c udp 25619 XCPTL_EXCLUDE_CRM_FROM_CTR_(DTOs_and_responses_counted_apart)
 v64 e7adc13 udp 25618 V6.4_tag_C_Demo_(the_2024_code_base;_its_port_by_-port_25618)"
 
 patch_tree() {  # $1 source tree, $2 name, $3 transport, $4 port
@@ -45,6 +46,7 @@ patch_tree() {  # $1 source tree, $2 name, $3 transport, $4 port
     v204_calabs) sed -i -E 's|^// (#define OPTION_CAL_SEGMENTS_ABS)|\1|' "$cfg" ;;
     v204_refpage) sed -i -E 's|^// (#define OPTION_CAL_SEGMENTS_START_ON_REFERENCE_PAGE)|\1|' "$cfg" ;;
     v204_1page) sed -i -E 's|^// (#define OPTION_CAL_SEGMENTS_SINGLE_PAGE)|\1|' "$cfg" ;;
+    v204_ctr) sed -i -E 's|^// (#define XCPTL_EXCLUDE_CRM_FROM_CTR)|\1|' "$1/src/xcptl_cfg.h" ;;
     esac
 }
 

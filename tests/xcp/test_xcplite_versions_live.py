@@ -36,7 +36,8 @@ A2L_WAIT_S = 30.0
 SLAVES = {"v092": ("loop_counter", "mainloop", []), "v100": ("counter", "mainloop", []),
           "v204_us": ("counter", "mainloop", []), "v204_mtu": ("counter", "mainloop", []),
           "v204_calabs": ("counter", "mainloop", []), "v204_refpage": ("counter", "mainloop", []),
-          "v204_1page": ("counter", "mainloop", []), "v64": ("wordCounter", "ecuTask", ["-port", "25618"])}
+          "v204_1page": ("counter", "mainloop", []), "v204_ctr": ("counter", "mainloop", []),
+          "v64": ("wordCounter", "ecuTask", ["-port", "25618"])}
 pytestmark = [pytest.mark.xdist_group("xcplite-versions"), pytest.mark.timeout(600),
               pytest.mark.skipif(BUILDS is None, reason=f"needs ${ENV}: a folder of XCPlite builds "
                                                          "(benchmarks/xcplite_versions.sh builds them)")]
