@@ -95,12 +95,17 @@ def running_slave(transport: str, folder: Path) -> Iterator[Slave]:
             _wait_until_ready(slave)
             yield slave
         finally:
-            slave.process.terminate()
-            try:
-                slave.process.wait(5)
-            except subprocess.TimeoutExpired:
-                slave.process.kill()
-                slave.process.wait()
+            stop_slave(slave.process, 5)
+
+
+def stop_slave(process: subprocess.Popen, wait_s: float = 10) -> None:
+    """SIGTERM (XCPlite writes its A2L and closes its socket), SIGKILL if it has not ended in ``wait_s``."""
+    process.terminate()
+    try:
+        process.wait(wait_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
 
 
 def _spawn(transport: str, folder: Path) -> subprocess.Popen:

@@ -27,6 +27,7 @@ import pytest
 from coldphase.runfile import read_run
 from tests.helpers.paths import REPO
 from tests.helpers.processes import daq
+from tests.helpers.xcplite import stop_slave
 
 ENV = "COLDPHASE_XCPLITE_DEMOS"
 DEMOS = Path(os.environ.get(ENV, "")) if os.environ.get(ENV) else None
@@ -69,12 +70,7 @@ def running(demo: str, folder: Path) -> Iterator[list[str]]:
         try:
             yield ["--a2l", str(a2l), "--xcp", TRANSPORT[demo], "--xcp-host", "127.0.0.1", "--xcp-port", str(PORT)]
         finally:
-            process.terminate()
-            try:
-                process.wait(10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+            stop_slave(process)
 
 
 def _record(xcp: list[str], out: Path, measure: str, seconds: int = 3):

@@ -26,6 +26,7 @@ import pytest
 
 from coldphase.runfile import read_run
 from tests.helpers.processes import daq
+from tests.helpers.xcplite import stop_slave
 from tests.xcp.test_xcplite_version_a2ls import FIXTURES
 
 ENV = "COLDPHASE_XCPLITE_VERSIONS"
@@ -68,7 +69,7 @@ def running(name: str, folder: Path) -> Iterator[list[str]]:
     with open(f"/tmp/coldphase-xcplite-{row['port']}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if row["commit"].startswith("917877c"):
-            _stop(_start(binary, folder, args))  # it writes its A2L at exit
+            stop_slave(_start(binary, folder, args))  # it writes its A2L at exit
         process = _start(binary, folder, args)
         try:
             deadline = time.monotonic() + A2L_WAIT_S
@@ -77,16 +78,7 @@ def running(name: str, folder: Path) -> Iterator[list[str]]:
             assert a2l is not None, f"{name} wrote no A2L: {(folder / 'slave.log').read_text()[-300:]}"
             yield ["--a2l", str(a2l), "--xcp", row["transport"], "--xcp-host", "127.0.0.1", "--xcp-port", row["port"]]
         finally:
-            _stop(process)
-
-
-def _stop(process: subprocess.Popen) -> None:
-    process.terminate()
-    try:
-        process.wait(10)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
+            stop_slave(process)
 
 
 def _start(binary: Path, folder: Path, args: list[str]) -> subprocess.Popen:
