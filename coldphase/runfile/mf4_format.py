@@ -9,6 +9,7 @@ a kill. So while recording, the .mf4 writer keeps a crash-safe MCAP journal besi
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime as _dt
 import gc
 import io
@@ -412,8 +413,9 @@ def _read_mdf(mdf: MDF, path: Path) -> RunData:
                              f"its {group.channel_group.cycles_nr} records are not read")
         elif kind is None:  # a raster; or signals a tool decoded from the bus (asammdf's extract_bus_logging and
             batch = _read_signal_group(mdf, index, origin, sums, notes)  # CANape keep the bus-event flag on them)
-            if batch is not None:
-                signals[_unique(signals, batch.raster)] = batch
+            if batch is not None:  # CANape names groups by their rate: two "10 ms" groups are two rasters
+                key = _unique(signals, batch.raster)
+                signals[key] = batch if key == batch.raster else dataclasses.replace(batch, raster=key)
     attachments = _attachments(mdf, notes)
     test_toml = attachments[TEST_NAME].decode() if TEST_NAME in attachments else None
     test = {}

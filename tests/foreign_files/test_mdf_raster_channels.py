@@ -92,3 +92,28 @@ def test_postproc_channels_counts_only_the_valid_samples(invalid_file):
     header = [cell.strip() for cell in next(line for line in lines if line.startswith(head)).split(head)]
     row = [cell.strip() for cell in next(line for line in lines if line.startswith(f"{bar} IgnAngleAct")).split(bar)]
     assert row[header.index("samples")] == "4"  # of 6
+
+
+def test_two_groups_of_one_rate_are_two_rasters_and_export(tmp_path):
+    """CANape names each group by its rate, so two measurement lists of 5000 ms are two groups called "5000 ms"
+    (the ASAM set's Vector_MeasurementArrays.mf4 has ten). Before: read under two keys but one raster name, and
+    ``daq export`` stacked both groups' columns into one table: a traceback."""
+    from asammdf import MDF, Signal
+
+    path = tmp_path / "canape.mf4"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mdf = MDF(version="4.10")
+        mdf.append([Signal(np.arange(N, dtype=np.uint8), TIMES_S, name="A"),
+                    Signal(np.arange(N, dtype=np.uint8) * 2, TIMES_S, name="B")], acq_name="5000 ms")
+        mdf.append([Signal(np.arange(N, dtype=np.uint8) * 3, TIMES_S + 0.005, name="C")], acq_name="5000 ms")
+        mdf.save(path)
+    run = read_run(path)
+    assert {key: (batch.raster, batch.names) for key, batch in run.signals.items()} == {
+        "5000 ms": ("5000 ms", ["A", "B"]), "5000 ms#2": ("5000 ms#2", ["C"])}
+    out = tmp_path / "canape.csv"
+    done = subprocess.run([sys.executable, "-m", "daq.cli", "export", str(path), str(out), "--to", "csv"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    header = out.read_text().splitlines()[0]
+    assert [cell.strip('"').split(" [")[0] for cell in header.split(",")][1:] == ["A", "B", "C"]
