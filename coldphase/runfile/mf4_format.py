@@ -650,13 +650,10 @@ def _read_signal_group(mdf: MDF, index: int, origin: int, sums: _Checksums, note
             sums.add(f"raster {acq_name}/{len(raster.columns)}", column.raw)  # as stored: our own files convert nothing
             raster.add(column, mdf_physical.unit(channel), notes)
     if unread:
-        notes.append(f"raster {acq_name}: not read, no numbers a raster can use: " + "; ".join(unread[:UNREAD_NAMED])
-                     + (f"; and {len(unread) - UNREAD_NAMED} more" if len(unread) > UNREAD_NAMED else ""))
+        notes.append(f"raster {acq_name}: not read, no numbers a raster can use: {_first_few(unread, '; ')}")
     if raster.invalid:
         notes.append(f"raster {acq_name}: samples the file marks invalid (MDF invalidation bits) read as absent: "
-                     + ", ".join(f"{name} {count} of {total}" for name, count, total in raster.invalid[:UNREAD_NAMED])
-                     + (f" and {len(raster.invalid) - UNREAD_NAMED} more channels" if len(raster.invalid) > UNREAD_NAMED
-                        else ""))
+                     + _first_few([f"{name} {count} of {total}" for name, count, total in raster.invalid], ", "))
     if not raster.names:
         return None
     return SignalBatch(acq_name, raster.names, _times(mdf, index, origin, sums, f"raster {acq_name}"),
@@ -664,6 +661,11 @@ def _read_signal_group(mdf: MDF, index: int, origin: int, sums: _Checksums, note
 
 
 UNREAD_NAMED = 5  # channels a note names before it counts the rest
+
+
+def _first_few(items: list[str], separator: str) -> str:
+    more = len(items) - UNREAD_NAMED
+    return separator.join(items[:UNREAD_NAMED]) + (f"{separator}and {more} more" if more > 0 else "")
 
 
 class _RasterColumns:

@@ -23,10 +23,9 @@ from daq.a2l.database import A2lDatabase
 from daq.a2l.cal import A2lCharacteristic
 from daq.a2l.cal_names import characteristic
 from daq.a2l.segments import Segment, declared_segments
-from daq.calibration.pages import PageState, pages_for
+from daq.calibration.pages import MODE_ECU, MODE_XCP, PageState, page_states, pages_for
 from daq.xcp.connection import check_slave, pyxcp_application
 
-MODE_ECU, MODE_XCP, MODE_ALL = 0x01, 0x02, 0x80
 CHECKSUM_CRC32 = "XCP_CRC_32"
 
 
@@ -215,17 +214,9 @@ class CalibrationClient:
         """Per declared segment (segment 0 when the A2L declares none): the page the ECU and XCP are on."""
         if not self.calpag:
             return []  # a slave without CAL/PAG has no pages to ask for (describe says so)
-        out = []
         segments: list[Segment | None] = list(self.segments())
-        for segment in segments or [None]:
-            number = segment.number if segment is not None else 0
-            if segment is not None and segment.single_page is not None:  # on its one page: nothing to ask
-                out.append(PageState(segment, number, segment.single_page, segment.single_page))
-                continue
-            ecu = self._call("GET_CAL_PAGE", self._master.getCalPage, MODE_ECU, number)
-            xcp = self._call("GET_CAL_PAGE", self._master.getCalPage, MODE_XCP, number)
-            out.append(PageState(segment, number, int(ecu), int(xcp)))
-        return out
+        return page_states(segments or [None],
+                           lambda mode, number: self._call("GET_CAL_PAGE", self._master.getCalPage, mode, number))
 
     def copy_page(self, source: str, target: str) -> None:
         """COPY_CAL_PAGE from the ``source`` page to the ``target`` page of every declared segment."""

@@ -6,11 +6,14 @@ page switch asks for a role ("working", "reference") and reports the numbers it 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from coldphase.errors import BadInputError
 from daq.a2l.segments import ROLES, Segment, declared_segments
+
+MODE_ECU, MODE_XCP = 0x01, 0x02  # GET_CAL_PAGE's modes: the page the ECU runs on, the one XCP accesses
 
 
 def pages_for(a2l: Any, role: str) -> list[tuple[Segment, int]]:
@@ -42,6 +45,20 @@ class PageState:
     def as_json(self) -> dict[str, Any]:
         return {"segment": self.segment.name if self.segment else None, "number": self.number,
                 "ecu": self.ecu, "xcp": self.xcp, "ecu_page": self.role(self.ecu), "xcp_page": self.role(self.xcp)}
+
+
+def page_states(segments: list[Segment | None], get_page: Callable[[int, int], Any]) -> list[PageState]:
+    """Per segment (``[None]``: segment 0 of an A2L that declares none) the pages the ECU and XCP are on, each read by
+    ``get_page(mode, segment number)`` (GET_CAL_PAGE); a segment that declares one page is on it and nothing is
+    asked (XCPlite built with single-page segments answers GET_CAL_PAGE with ERR_CMD_UNKNOWN)."""
+    states = []
+    for segment in segments:
+        number = segment.number if segment is not None else 0
+        if segment is not None and segment.single_page is not None:
+            states.append(PageState(segment, number, segment.single_page, segment.single_page))
+        else:
+            states.append(PageState(segment, number, int(get_page(MODE_ECU, number)), int(get_page(MODE_XCP, number))))
+    return states
 
 
 def describe(states: list[PageState]) -> str:

@@ -16,7 +16,7 @@ from daq.a2l.database import A2lDatabase
 from daq.a2l.cal import A2lCharacteristic
 from daq.a2l.cal_names import characteristic, supported_parameters
 from daq.a2l.segments import Segment
-from daq.calibration.pages import PageState, summary
+from daq.calibration.pages import page_states, summary
 
 CALIBRATION_EVENT = "calibration"
 
@@ -44,15 +44,7 @@ def snapshot_event(master: Any, characteristics: list[A2lCharacteristic]) -> Rec
     segments: list[Segment | None] = list({c.segment.number: c.segment for c in characteristics
                                             if c.segment is not None}.values())
     try:
-        states = []
-        for segment in segments or [None]:
-            number = segment.number if segment is not None else 0
-            if segment is not None and segment.single_page is not None:  # on its one page: nothing to ask
-                states.append(PageState(segment, number, segment.single_page, segment.single_page))
-                continue
-            states.append(PageState(segment, number, int(master.getCalPage(0x01, number)),
-                                    int(master.getCalPage(0x02, number))))
-        detail["pages"] = summary(states)
+        detail["pages"] = summary(page_states(segments or [None], master.getCalPage))
     except Exception:  # an ECU without page switching still has its parameters
         pass
     return RecorderEvent(time.time_ns(), CALIBRATION_EVENT, json.dumps(detail))
