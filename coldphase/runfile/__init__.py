@@ -15,6 +15,7 @@ from typing import Any
 
 from coldphase.errors import BadInputError
 from coldphase.testsheet import JOURNAL_SUFFIX, sidecar_path
+from coldphase.runfile.gzipped import TEXT_LOGS
 from coldphase.runfile.base import Flushing, Recovered, RunData, RunWriter, parse_test_toml
 
 # Suffix -> (module, writer class or None: read only). Modules load on first use: importing
@@ -32,7 +33,12 @@ CAN_LOGS = tuple(suffix for suffix, (_, writer) in FORMATS.items() if writer is 
 # A CANedge logger writes these when its compression or encryption is on: MF4 inside, not readable as MF4.
 CANEDGE_PACKED = {".mfc": "compressed", ".mfe": "encrypted", ".mfm": "encrypted"}
 
-__all__ = ["Flushing", "RunData", "RunWriter", "Recovered", "open_writer", "read_run", "recover_run", "sidecar_path"]
+# What a folder of split files is searched for: every format, the text logs gzipped, and what a CANedge packs
+# (refused by name rather than passed over: the recording would have a hole).
+_RUN_FILE_ENDINGS = (*FORMATS, *(suffix + ".gz" for suffix in TEXT_LOGS), *CANEDGE_PACKED)
+
+__all__ = ["Flushing", "RunData", "RunWriter", "Recovered", "open_writer", "read_run", "recover_run", "sidecar_path",
+           "sheet_of_run"]
 
 
 def _is_journal(path: Path) -> bool:
@@ -68,9 +74,14 @@ def read_run(path: str | Path) -> RunData:
     the lab's bag results are usually added after the run.
     """
     path = Path(path)
-    run = _read_gzipped(path) if path.suffix.lower() == ".gz" else _read_plain(path)
-    sidecar = sidecar_path(path)
-    if sidecar.is_file():
+    if path.is_dir():
+        from coldphase.runfile import folder
+
+        run = folder.read_folder(path, _RUN_FILE_ENDINGS, _read_file)
+    else:
+        run = _read_file(path)
+    sidecar = sheet_of_run(path)
+    if sidecar is not None:
         try:
             text = sidecar.read_text()
         except (OSError, UnicodeDecodeError) as error:
@@ -80,6 +91,22 @@ def read_run(path: str | Path) -> RunData:
             run.notes.append(f"test metadata taken from {sidecar.name}, which differs from the embedded copy")
         run.metadata["test_toml"] = text
     return run
+
+
+def sheet_of_run(path: str | Path) -> Path | None:
+    """Where a run's bag results are: ``NAME.test.toml`` beside the run file (or beside a folder of split
+    files, else the one inside it); None when there is none."""
+    path = Path(path)
+    if path.is_dir():
+        from coldphase.runfile import folder
+
+        return folder.sheet_of_folder(path)
+    sidecar = sidecar_path(path)
+    return sidecar if sidecar.is_file() else None
+
+
+def _read_file(path: Path) -> RunData:
+    return _read_gzipped(path) if path.suffix.lower() == ".gz" else _read_plain(path)
 
 
 def _read_plain(path: Path) -> RunData:
@@ -98,6 +125,8 @@ def _read_gzipped(path: Path) -> RunData:
 def recover_run(path: str | Path, out: str | Path | None = None) -> Recovered:
     """Rebuild a closed run file from an unclosed one (or from an .mf4's journal)."""
     path = Path(path)
+    if path.is_dir():
+        raise BadInputError(f"{path} is a folder: daq recover rebuilds one run file at a time")
     module, _ = _format(path)
     if out is not None and _format(Path(out))[0] is not module:
         raise BadInputError(f"--out {out} must have the same format as {path}")

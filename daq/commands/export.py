@@ -21,7 +21,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                     "then write them for another tool: --to foxglove writes an MCAP with one message per sample on "
                     "a topic per CAN message and XCP raster (/vehicle/EMS_1, /ecu/10ms) and a Foxglove layout "
                     "beside it; csv, parquet and mf4 write the decoded signals with their units.")
-    p.add_argument("run", type=Path, help="the run file (.mcap or .mf4)")
+    p.add_argument("run", type=Path, help="the run file (.mcap or .mf4, a CAN log, or a folder of one "
+                                          "recording's split files)")
     p.add_argument("out", type=Path, help="OUT.mcap (foxglove), OUT.csv, OUT.parquet or OUT.mf4")
     p.add_argument("--to", required=True, metavar="FORMAT", help=f"one of {', '.join(FORMATS)}")
     p.add_argument("--signals", metavar="A,B", help="only these signals (DBC signal or ECU variable names)")

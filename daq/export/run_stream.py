@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from coldphase import dbcs, testsheet
+from coldphase import dbcs
 from coldphase.dbc_option import DbcOption
 from coldphase.errors import DataError
 from coldphase.records import FrameBatch, SignalBatch
-from coldphase.runfile import read_run
+from coldphase.runfile import read_run, sheet_of_run
 from coldphase.runfile.base import DBC_NAME, TEST_NAME
 from coldphase.runfile.meta import time_scale
 from daq.export.blocks import Block, RunInfo, Source
@@ -101,8 +101,8 @@ class RunStream:
               notes: list[str], first: _FirstPass) -> RunInfo:
         notes = list(notes)
         attachments = dict(attachments)
-        sidecar = testsheet.sidecar_path(self.path)
-        if sidecar.is_file():  # the lab's bag results are added there after the run (read_run's rule)
+        sidecar = sheet_of_run(self.path)
+        if sidecar is not None:  # the lab's bag results are added there after the run (read_run's rule)
             attachments[TEST_NAME] = sidecar.read_bytes()
         databases = dbcs.for_run(attachments, notes, sum(first.frame_counts.values()), options=self.dbc)
         attachments = _with_databases_used(attachments, self.dbc, databases)

@@ -20,7 +20,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         description="Every channel of the run (DBC signals decoded from its frames, ECU and bench channels) with "
                     "its unit, rate and source; which contract name each is read as, directly or through a channel "
                     "map (docs/channels.md); and what the analysis will go without.")
-    p.add_argument("run", type=Path, help="the run (.mcap, .mf4, or a CAN log: .blf, .asc, .trc, candump .log)")
+    p.add_argument("run", type=Path, help="the run (.mcap, .mf4, or a CAN log: .blf, .asc, .trc, candump .log; "
+                                          "or a folder of one recording's split files)")
     p.add_argument("--channels", type=Path, metavar="MAP.toml",
                    help="channel map: the file's channel names and units -> the contract's")
     add_dbc_option(p)

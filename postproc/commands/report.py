@@ -32,13 +32,15 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                     "the next one), split the cold test's extra fuel, in all and phase by phase, into "
                     "lubricant, catalyst ignition, catalyst EVVT and engine hardware (Rovai & Mady 2024), and "
                     "write DIR/report.html, DIR/summary.json and CSVs of the aligned time series.")
-    p.add_argument("run", type=Path, help="the run (.mcap or .mf4, or a CAN log: .blf, .asc, .trc, candump .log); "
-                                          "its NAME.test.toml beside it holds the bags")
+    p.add_argument("run", type=Path, help="the run (.mcap or .mf4, or a CAN log: .blf, .asc, .trc, candump .log; or a "
+                                          "folder of one recording's split files, a CANedge session: joined in "
+                                          "time order); its NAME.test.toml beside it holds the bags")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the report")
     p.add_argument("--ecu", type=Path, metavar="FILE",
                    help="the ECU's variables in a second file (INCA or CANape .mf4, .mcap), its clock aligned on "
                         "the run's engine speed (docs/can-logs.md)")
-    p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
+    p.add_argument("--hot", type=Path, metavar="RUN",
+                   help="the hot phase's own file (or folder), when it is not in RUN")
     add_cycle_options(p)
     p.add_argument("--engine", type=Path, metavar="TOML",
                    help="engine characterization (docs/engine-file.md); default, for a run of `daq simulate` only: "

@@ -32,8 +32,10 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                     "transmission oil drag, crankcase fuel vapour), fitted jointly with the model's own open "
                     "readings, each chosen only when it lowers the out-of-sample error enough or its own signals "
                     "show it; the residual before and after. `postproc report` includes it.")
-    p.add_argument("run", type=Path, help="the run (.mcap or .mf4); its NAME.test.toml beside it holds the bags")
-    p.add_argument("--hot", type=Path, metavar="RUN", help="the hot phase's own file, when it is not in RUN")
+    p.add_argument("run", type=Path, help="the run (.mcap or .mf4, a CAN log, or a folder of one recording's "
+                                          "split files); its NAME.test.toml beside it holds the bags")
+    p.add_argument("--hot", type=Path, metavar="RUN",
+                   help="the hot phase's own file (or folder), when it is not in RUN")
     p.add_argument("--engine", type=Path, metavar="TOML", help="engine characterization (default, for a run of "
                                                                "`daq simulate` only: the simulated vehicle's)")
     add_model_options(p)

@@ -127,8 +127,8 @@ def test_unknown_suffix_missing_file_and_directory(tmp_path: Path) -> None:
         read_run(tmp_path / "run.blf")
     with pytest.raises(BadInputError, match="no such file"):
         read_run(tmp_path / "missing.mcap")
-    (tmp_path / "dir.mcap").mkdir()
-    with pytest.raises(BadInputError, match="is a directory"):
+    (tmp_path / "dir.mcap").mkdir()  # a folder is read as a recording split over files: this one holds none
+    with pytest.raises(BadInputError, match="is a folder without a run file in it"):
         read_run(tmp_path / "dir.mcap")
 
 
