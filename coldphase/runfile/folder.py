@@ -28,6 +28,7 @@ from coldphase.testsheet import JOURNAL_SUFFIX, sidecar_path
 OVERLAP_LIMIT_S = 1.0  # files overlapping by more than this hold the same time twice (the loader's own limit)
 GAP_NOTE_S = 10.0  # a pause between files longer than this is named (a soak, a logger restarted)
 TEST_SHEET = ".test.toml"
+DATED_NS = 631_152_000 * 10**9  # 1990-01-01: a log's stamps before it count from its own start (no date in it)
 
 
 def run_files(folder: Path, suffixes: tuple[str, ...]) -> list[Path]:
@@ -96,7 +97,12 @@ def _span_ns(run: RunData) -> tuple[int, int] | None:
 
 
 def _joined_notes(folder: Path, parts: list[tuple[tuple[int, int], Path, RunData]], empty: list[str]) -> list[str]:
-    """Refuses files that hold the same time; says what was joined, and where it paused."""
+    """Refuses files that hold the same time or no date; says what was joined, and where it paused."""
+    undated = [path for (start, _), path, _ in parts if start < DATED_NS]
+    if len(parts) > 1 and undated:
+        raise BadInputError(f"{folder}: {_relative(undated[0], folder)} counts its time stamps from its own start "
+                            "(the file gives no date), so split files cannot be put in time order: give such a "
+                            "file on its own")
     pauses = []
     for (before, path_before, _), (after, path_after, _) in zip(parts, parts[1:]):
         overlap_s = (before[1] - after[0]) / 1e9

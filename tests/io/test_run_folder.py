@@ -101,6 +101,17 @@ def test_a_small_overlap_is_left_to_the_loader(tmp_path):
     assert len(read_run(tmp_path).frames) == 200
 
 
+def test_split_logs_without_a_date_are_refused(tmp_path):
+    for k in range(2):  # each counts from its own start, as a PCAN trace without $STARTTIME does
+        frames = _frames(0.0, 10)
+        frames.timestamp_ns -= T0
+        _write(tmp_path / f"trace_{k}.mcap", frames)
+    with pytest.raises(BadInputError, match=r"trace_0\.mcap counts its time stamps from its own start"):
+        read_run(tmp_path)
+    (tmp_path / "trace_1.mcap").unlink()
+    assert len(read_run(tmp_path).frames) == 10  # alone it is a run as a file of it is
+
+
 def test_what_a_folder_cannot_be_is_one_line(tmp_path):
     (tmp_path / "config-01.09.json").write_text("{}")
     with pytest.raises(BadInputError, match="a folder without a run file in it"):
