@@ -25,7 +25,7 @@ class BusCounts:
 
     frames: int  # received and handed to the sink
     dropped: int  # lost before the recorder read them (the kernel's drops: zero is the goal)
-    timestamps: str  # where receive times come from ("kernel", "hardware", "interface")
+    timestamps: str  # where receive times come from ("kernel", "hardware", "interface", "interface clock", "host")
     connected: bool
 
 

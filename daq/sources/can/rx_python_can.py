@@ -3,7 +3,9 @@
 Vendor drivers hand frames over only through their own libraries, so here python-can's
 ``recv`` is the receive path; its ``can.Message`` objects live only until the batch is
 turned into columns. The timestamps are the interface's, as python-can reports them
-(the adapter's hardware clock mapped onto the host's by the driver where it has one).
+(the adapter's hardware clock mapped onto the host's by the driver where it has one), or, from a
+backend that hands over the adapter's own clock, that clock mapped onto the host's here
+(``interface_clock``).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
 from daq.sources.can.bus import BusConfig, open_bus
+from daq.sources.can.interface_clock import INTERFACE, InterfaceClock
 from daq.sources.can.receiver import BusGone, payload_table
 
 MAX_BATCH = 20_000
@@ -25,12 +28,14 @@ class PythonCanReceiver:
     def __init__(self, config: BusConfig, channel_index: int) -> None:
         self.description = config.describe()
         self.channel_index = channel_index
-        self.timestamps = "interface"
+        self.timestamps = INTERFACE
         self.dropped = 0
+        self._clock = InterfaceClock()
         self._bus = open_bus(config)
 
     def read(self, wait_s: float) -> FrameBatch | None:
         messages: list[can.Message] = []
+        read_ns: list[int] = []
         deadline = time.monotonic() + wait_s
         try:
             while len(messages) < MAX_BATCH:
@@ -39,10 +44,16 @@ class PythonCanReceiver:
                 if message is None:
                     break
                 messages.append(message)
+                read_ns.append(time.time_ns())
         except (can.CanError, OSError) as error:
             if not messages:
                 raise BusGone(str(error).strip() or type(error).__name__) from None
-        return messages_to_frames(messages, self.channel_index) if messages else None
+        if not messages:
+            return None
+        frames = messages_to_frames(messages, self.channel_index)
+        frames.timestamp_ns = self._clock.on_host_clock(frames.timestamp_ns, np.array(read_ns, np.int64))
+        self.timestamps = self._clock.kind or INTERFACE
+        return frames
 
     def close(self) -> None:
         self._bus.shutdown()
@@ -50,9 +61,7 @@ class PythonCanReceiver:
 
 def messages_to_frames(messages: list[can.Message], channel_index: int) -> FrameBatch:
     n = len(messages)
-    stamps = np.fromiter((round(m.timestamp * 1e9) for m in messages), np.int64, n)
-    if (stamps <= 0).any():  # a backend that does not stamp: the host's time of reading
-        stamps[stamps <= 0] = time.time_ns()
+    stamps = np.fromiter((round(m.timestamp * 1e9) for m in messages), np.int64, n)  # 0: the backend gave none
     fd = np.fromiter((m.is_fd for m in messages), bool, n)
     flags = np.fromiter(
         ((m.is_extended_id and FLAG_EXTENDED) | (m.is_remote_frame and FLAG_REMOTE)

@@ -20,6 +20,7 @@ from coldphase.errors import DeviceError
 from coldphase.records import RecorderEvent
 from daq.sources.base import BusCounts, Record, Sink
 from daq.sources.can.bus import BusConfig
+from daq.sources.can.interface_clock import HOST, INTERFACE_CLOCK
 from daq.sources.can.receiver import BusGone, Receiver
 from daq.sources.can.rx_python_can import PythonCanReceiver
 from daq.sources.can.rx_socketcan import SocketcanReceiver
@@ -97,7 +98,7 @@ class CanSource:
                     if first:
                         first = False
                         self.timestamps = receiver.timestamps
-                        self._event("can_timestamps", f"{self.config.describe()}: {self.timestamps} receive times")
+                        self._event("can_timestamps", f"{self.config.describe()}: {_stamps_said(self.timestamps)}")
                 self._report_drops()
             self._drain_rest()
         finally:
@@ -161,3 +162,11 @@ class CanSource:
         except Exception as error:  # noqa: BLE001 - a failing sink (disk full) stops this source; stop() re-raises
             self.sink_error = error
             self._stop.set()
+
+
+def _stamps_said(kind: str) -> str:
+    if kind == INTERFACE_CLOCK:
+        return "receive times of the adapter's own clock (counted from its start), mapped onto the recorder's"
+    if kind == HOST:
+        return "the recorder's read times (the interface gives no receive times)"
+    return f"{kind} receive times"
