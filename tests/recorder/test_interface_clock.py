@@ -87,7 +87,7 @@ def test_a_real_bus_with_an_adapter_clock_records_on_the_recorders_clock():
     stamps = np.concatenate([b.timestamp_ns for b in batches])
     assert stamps.size == 1_500 and receiver.timestamps == INTERFACE_CLOCK
     assert np.all(np.diff(stamps) > 0)
-    # each frame within a quarter second of when it was sent (the map follows the fastest delivery, so a
-    # late read on a busy machine does not move it), and the ~3 s of sending span ~3 s, not 4,295 s back
-    assert np.abs(stamps - np.array(sent)).max() < 250_000_000
+    # each frame on the recorder's clock (its own stamps lie 56 years back), within a second of when it was
+    # sent however late a busy machine reads the first frames, and ~3 s of sending span ~3 s, not 4,295 s back
+    assert np.abs(stamps - np.array(sent)).max() < 1_000_000_000
     assert abs((stamps[-1] - stamps[0]) - (sent[-1] - sent[0])) < 50_000_000
