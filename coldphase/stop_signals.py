@@ -31,7 +31,8 @@ class SignalStop:
         if threading.current_thread() is not threading.main_thread():
             return self  # signals reach only the main thread: a caller elsewhere stops by the event
         self._read_fd, self._write_fd = os.pipe()
-        os.set_blocking(self._write_fd, False)  # a storm of signals must never block the handler
+        if hasattr(os, "set_blocking"):  # Windows' Python before 3.12 has none: one byte never fills a pipe
+            os.set_blocking(self._write_fd, False)  # a storm of signals must never block the handler
         threading.Thread(target=self._relay, name="stop-signal", daemon=True).start()
         for number in self.numbers:
             self._previous[number] = signal.signal(number, self._handle)

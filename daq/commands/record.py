@@ -18,7 +18,8 @@ from coldphase.stop_signals import SignalStop
 from daq.live import options as live_options
 from daq.sources.xcp import options as xcp_options
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# SIGHUP (the terminal closed) is POSIX's: Windows has Ctrl-C and SIGTERM only
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:

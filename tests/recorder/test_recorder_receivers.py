@@ -183,7 +183,7 @@ class _FlakyReceiver:
 
 
 def test_a_vanished_bus_is_logged_reopened_and_recording_resumes(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(can_source.FAST_PATHS, "fake", _FlakyReceiver)
+    monkeypatch.setattr(can_source, "open_receiver", _FlakyReceiver)  # a bus that vanishes, as a USB adapter does
     _FlakyReceiver.opened = 0
     records = []
     source = CanSource(BusConfig("fake", "x", {}), retry_s=0.05)

@@ -12,6 +12,8 @@ constructor, so a wrong channel fails before any file is created.
 
 from __future__ import annotations
 
+import select
+import sys
 import threading
 import time
 from typing import Callable
@@ -23,18 +25,23 @@ from daq.sources.can.bus import BusConfig
 from daq.sources.can.interface_clock import HOST, INTERFACE_CLOCK
 from daq.sources.can.receiver import BusGone, Receiver
 from daq.sources.can.rx_python_can import PythonCanReceiver
-from daq.sources.can.rx_socketcan import SocketcanReceiver
-from daq.sources.can.rx_udp_multicast import UdpMulticastReceiver
 
-FAST_PATHS: dict[str, Callable[[BusConfig, int], Receiver]] = {
-    "socketcan": SocketcanReceiver,
-    "udp_multicast": UdpMulticastReceiver,
-}
 DRAIN_S = 2.0
 
 
+def fast_paths() -> dict[str, Callable[[BusConfig, int], Receiver]]:
+    """The receivers that read a socket themselves: Linux's recvmsg, poll and ancillary receive times, which
+    Windows and macOS lack (there udp_multicast goes through python-can's own recv, as every backend does)."""
+    if not (sys.platform.startswith("linux") and hasattr(select, "poll")):
+        return {}
+    from daq.sources.can.rx_socketcan import SocketcanReceiver
+    from daq.sources.can.rx_udp_multicast import UdpMulticastReceiver
+
+    return {"socketcan": SocketcanReceiver, "udp_multicast": UdpMulticastReceiver}
+
+
 def open_receiver(config: BusConfig, channel_index: int) -> Receiver:
-    return FAST_PATHS.get(config.interface, PythonCanReceiver)(config, channel_index)
+    return fast_paths().get(config.interface, PythonCanReceiver)(config, channel_index)
 
 
 class CanSource:
