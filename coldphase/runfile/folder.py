@@ -23,10 +23,12 @@ import numpy as np
 from coldphase.errors import BadInputError
 from coldphase.records import FrameBatch, SignalBatch
 from coldphase.runfile.base import RunData, concat_xcp
+from coldphase.runfile.meta import time_scale
 from coldphase.testsheet import JOURNAL_SUFFIX, sidecar_path
 
 OVERLAP_LIMIT_S = 1.0  # files overlapping by more than this hold the same time twice (the loader's own limit)
 GAP_NOTE_S = 10.0  # a pause between files longer than this is named (a soak, a logger restarted)
+PAUSE_LIMIT_S = 6 * 3600.0  # longer than a hot soak, shorter than the 12-36 h soak before a cold start
 TEST_SHEET = ".test.toml"
 DATED_NS = 631_152_000 * 10**9  # 1990-01-01: a log's stamps before it count from its own start (no date in it)
 
@@ -97,12 +99,17 @@ def _span_ns(run: RunData) -> tuple[int, int] | None:
 
 
 def _joined_notes(folder: Path, parts: list[tuple[tuple[int, int], Path, RunData]], empty: list[str]) -> list[str]:
-    """Refuses files that hold the same time or no date; says what was joined, and where it paused."""
+    """Refuses files that hold the same time, no date, days apart or at other time scales; says what was
+    joined, and where it paused."""
     undated = [path for (start, _), path, _ in parts if start < DATED_NS]
     if len(parts) > 1 and undated:
         raise BadInputError(f"{folder}: {_relative(undated[0], folder)} counts its time stamps from its own start "
                             "(the file gives no date), so split files cannot be put in time order: give such a "
                             "file on its own")
+    scales = {_relative(path, folder): time_scale(run.metadata.get("recorder") or {}, path) for _, path, run in parts}
+    if len(set(scales.values())) > 1:
+        raise BadInputError(f"{folder}: its files were recorded at other time scales ("
+                            + ", ".join(f"{name} {scale:g}" for name, scale in scales.items()) + "): not one recording")
     pauses = []
     for (before, path_before, _), (after, path_after, _) in zip(parts, parts[1:]):
         overlap_s = (before[1] - after[0]) / 1e9
@@ -110,6 +117,11 @@ def _joined_notes(folder: Path, parts: list[tuple[tuple[int, int], Path, RunData
             raise BadInputError(f"{folder}: {_relative(path_after, folder)} and {_relative(path_before, folder)} "
                                 f"cover the same {overlap_s:.1f} s (another logger's files, or one recording "
                                 "twice): give a folder of one recording's files")
+        if -overlap_s > PAUSE_LIMIT_S:
+            raise BadInputError(f"{folder}: {_duration(-overlap_s)} pass between {_relative(path_before, folder)} "
+                                f"and {_relative(path_after, folder)}: longer than a test's soak before its hot "
+                                "repeat, so they are two tests (a preconditioning drive, another day's): give the "
+                                "folder of one test's files")
         if -overlap_s > GAP_NOTE_S:
             pauses.append(f"{_duration(-overlap_s)} before {_relative(path_after, folder)}")
     names = [_relative(path, folder) for _, path, _ in parts]

@@ -115,9 +115,15 @@ REFERENCED = [
      "one-line BadInputError, exit 3",
      "tests/io/test_runfile_damage.py (test_empty_file, test_wrong_file_type, test_cli_reports_bad_input_in_one_line)"),
     ("a folder of split files that cover the same time twice (two loggers' files, a copy beside the original), "
+     "lie more than 6 h apart (two tests), were recorded at other time scales or count from their own starts, "
      "two test sheets inside it, or a CANedge-compressed split among them", "per case", "-",
-     "one line naming both files (or the sheets, or the .MFC), exit 3; an overlap under 1 s sorted and noted",
+     "one line naming both files (or the pause, the scales, the sheets, the .MFC), exit 3; an overlap under 1 s "
+     "sorted and noted",
      "tests/io/test_run_folder.py::test_the_command_line_reads_a_folder_and_refuses_one_in_one_line"),
+    ("a run whose data span days (two tests' frames in one file, 300 days apart; a clock that jumped)", "1", "-",
+     "exit 5, one line naming the span and the longest pause, at once (before: the 10 Hz grid of the whole span, "
+     "minutes and gigabytes)",
+     "tests/postproc/test_pp_run_folder.py::test_a_run_spanning_days_is_refused_in_one_line_not_gridded"),
     ("malformed DBC / TOML for `daq record`", "per case", "-", "one line, exit 3, no file",
      "tests/recorder/test_recorder_errors.py::test_bad_input_is_one_line_and_no_file"),
     ("missing, junk or malformed A2L", "per case", "-", "one-line BadInputError",

@@ -88,6 +88,18 @@ def test_a_pause_between_files_is_named(tmp_path):
     assert "pauses: 10 min before hot.mcap" in read_run(tmp_path).notes[0]
 
 
+def test_files_of_two_tests_are_refused(tmp_path):
+    _write(tmp_path / "preconditioning.mcap", _frames(0.0, 100))
+    _write(tmp_path / "test.mcap", _frames(14 * 3600.0, 100))  # the next morning, after the cold soak
+    with pytest.raises(BadInputError, match=r"14\.0 h pass between preconditioning\.mcap and test\.mcap"):
+        read_run(tmp_path)
+    (tmp_path / "preconditioning.mcap").unlink()
+    with open_writer(tmp_path / "fast.mcap", recorder={"name": "tests", "time_scale": 10}) as writer:
+        writer.write_frames(_frames(14 * 3600.0 + 60.0, 100))  # a simulator's run at 10 x beside a car's
+    with pytest.raises(BadInputError, match="recorded at other time scales"):
+        read_run(tmp_path)
+
+
 def test_the_same_time_twice_is_refused_naming_both_files(tmp_path):
     _write(tmp_path / "run.mcap", _frames(0.0, 1000))
     shutil.copy(tmp_path / "run.mcap", tmp_path / "copy.mcap")

@@ -81,3 +81,19 @@ def test_a_cold_session_folder_with_its_hot_phase_apart_gives_the_same_shares(sp
     assert apart.keys() == single.keys()
     for share, value in single.items():
         assert apart[share] == pytest.approx(value, abs=1e-6), share
+
+
+def test_a_run_spanning_days_is_refused_in_one_line_not_gridded(split, tmp_path):
+    """Two tests' frames in one file, 300 days apart: the 10 Hz grid of that would be 260 M rows (minutes and
+    gigabytes before anything was said); the loader names the span and the pause instead."""
+    run = read_run(split["source"])
+    later = run.frames.take(slice(0, 50_000))
+    later.timestamp_ns = later.timestamp_ns + 300 * 86_400 * 10**9
+    with open_writer(tmp_path / "two_tests.mcap", dbc=run.attachments["vehicle.dbc"].decode(),
+                     test_toml=run.metadata.get("test_toml"), recorder=run.metadata.get("recorder")) as writer:
+        writer.write_frames(run.frames.take(slice(0, 50_000)))
+        writer.write_frames(later)
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", "report", str(tmp_path / "two_tests.mcap"),
+                           "--out", str(tmp_path / "out"), "--quiet"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 5 and done.stderr.count("\n") == 1, done.stderr
+    assert "span 300.0 days, the longest pause 300.0 days" in done.stderr
