@@ -50,26 +50,11 @@ def load_run(path: str | Path, dbc_options: tuple[DbcOption, ...] = ()) -> Loade
     if not run.complete:
         notes.append("the run file was not closed cleanly: analysed what could be recovered")
     frames, signals = _in_time_order(path, frames, signals, notes)
-    _within_days(path, frames, signals)
     return LoadedRun(path, frames, signals, dbc, run.metadata.get("test") or {}, scale, events, run.quality,
                      tuple(notes), complete=run.complete, recorder=dict(run.metadata.get("recorder") or {}))
 
 
 BACKWARD_LIMIT_S = 1.0  # a clock set back further than this overlaps data; less is receive jitter
-SPAN_LIMIT_S = 48 * 3600.0  # a test and its hot repeat lie within hours; the analysis' 10 Hz grid spans the run
-
-
-def _within_days(path: Path, frames: FrameBatch, signals: dict[str, SignalBatch]) -> None:
-    """A run spanning days holds more than one test (or a clock that jumped): its 10 Hz grid alone would take
-    gigabytes, so it is refused naming where the data pause longest."""
-    stamps = np.sort(np.concatenate([frames.timestamp_ns, *(b.timestamp_ns for b in signals.values())]))
-    if stamps.size < 2 or (stamps[-1] - stamps[0]) / 1e9 <= SPAN_LIMIT_S:
-        return
-    pause = int(np.argmax(np.diff(stamps)))
-    raise DataError(f"{path}: its data span {(stamps[-1] - stamps[0]) / 86400e9:.1f} days, the longest pause "
-                    f"{(stamps[pause + 1] - stamps[pause]) / 86400e9:.1f} days from "
-                    f"{(stamps[pause] - stamps[0]) / 1e9:.0f} s on: more than one test, or a clock that jumped; "
-                    "give the recording of one test")
 
 
 def _in_time_order(path: Path, frames: FrameBatch, signals: dict[str, SignalBatch],

@@ -76,9 +76,27 @@ def aligned(loaded: LoadedRun, decoded: Decoded, clock: ClockFit | None, part: S
             columns: tuple[str, ...] | None = None) -> Prepared:
     """Step 3: the whole run on one 10 Hz table (only ``columns``, when given: the phases are re-aligned
     on their own time base anyway)."""
+    _within_days(loaded)
     table = align(decoded.series, DT_S, columns=columns,
                   progress=lambda f: part.report(f"aligning {loaded.path.name}", 0.5 + 0.5 * f))
     return Prepared(loaded, decoded, table, clock)
+
+
+SPAN_LIMIT_S = 48 * 3600.0  # a test and its hot repeat lie within hours; the 10 Hz grid below spans the run
+
+
+def _within_days(loaded: LoadedRun) -> None:
+    """A run spanning days holds more than one test (or a clock that jumped): its 10 Hz grid alone would take
+    gigabytes, so it is refused naming where the data pause longest."""
+    columns = [c for c in (loaded.frames.timestamp_ns, *(b.timestamp_ns for b in loaded.signals.values())) if c.size]
+    if not columns or (max(c[-1] for c in columns) - min(c[0] for c in columns)) / 1e9 <= SPAN_LIMIT_S:
+        return  # the loader sorted each column: the ends are its first and last stamps
+    stamps = np.sort(np.concatenate(columns))
+    pause = int(np.argmax(np.diff(stamps)))
+    raise DataError(f"{loaded.path}: its data span {(stamps[-1] - stamps[0]) / 86400e9:.1f} days, the longest pause "
+                    f"{(stamps[pause + 1] - stamps[pause]) / 86400e9:.1f} days from "
+                    f"{(stamps[pause] - stamps[0]) / 1e9:.0f} s on: more than one test, or a clock that jumped; "
+                    "give the recording of one test")
 
 
 def _some_frame_known(loaded: LoadedRun, decoded: Decoded) -> None:
