@@ -35,13 +35,20 @@ DATED_NS = 631_152_000 * 10**9  # 1990-01-01: a log's stamps before it count fro
 
 def run_files(folder: Path, suffixes: tuple[str, ...]) -> list[Path]:
     """Every run file under ``folder`` (its subfolders too: a device folder holds one folder a session), by
-    name; hidden files and an MF4 writer's journal (``daq recover`` it first) are left out."""
+    name; hidden files are left out, and an MF4 writer's journal beside its closed file. A journal without it
+    is an unclosed recording: refused, naming ``daq recover``, rather than left out as a hole in the run."""
     found = []
     for path in sorted(folder.rglob("*")):
         name = path.name.lower()
-        if path.is_file() and not name.startswith(".") and not name.endswith(JOURNAL_SUFFIX) \
-                and name.endswith(suffixes):
-            found.append(path)
+        if not path.is_file() or name.startswith(".") or not name.endswith(suffixes):
+            continue
+        if name.endswith(JOURNAL_SUFFIX):
+            closed = path.with_name(path.name[: -len(JOURNAL_SUFFIX)])
+            if not closed.is_file():
+                raise BadInputError(f"{folder}: {_relative(path, folder)} is the journal of a recording that was not "
+                                    f"closed: `daq recover {path}` first, then read the folder")
+            continue
+        found.append(path)
     return found
 
 

@@ -124,6 +124,19 @@ def test_split_logs_without_a_date_are_refused(tmp_path):
     assert len(read_run(tmp_path).frames) == 10  # alone it is a run as a file of it is
 
 
+def test_an_unclosed_recordings_journal_is_named_not_passed_over(tmp_path):
+    folder, elsewhere = tmp_path / "test", tmp_path / "elsewhere"
+    folder.mkdir(), elsewhere.mkdir()
+    _write(folder / "cold.mcap", _frames(0.0, 100))
+    journal = folder / "hot.mf4.journal.mcap"  # the MF4 writer's journal (an MCAP), as a crash leaves it
+    _write(elsewhere / "hot.mcap", _frames(601.0, 100)).rename(journal)
+    with pytest.raises(BadInputError, match=r"hot\.mf4\.journal\.mcap is the journal of a recording that was not "
+                                            r"closed: `daq recover"):
+        read_run(folder)
+    _write(elsewhere / "hot.mf4", _frames(601.0, 100)).rename(folder / "hot.mf4")  # recovered: journal passed over
+    assert len(read_run(folder).frames) == 200 and journal.is_file()
+
+
 def test_what_a_folder_cannot_be_is_one_line(tmp_path):
     (tmp_path / "config-01.09.json").write_text("{}")
     with pytest.raises(BadInputError, match="a folder without a run file in it"):
