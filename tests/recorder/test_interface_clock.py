@@ -37,7 +37,9 @@ def test_a_wrapping_drifting_adapter_clock_lands_on_the_host_clock_to_a_millisec
     mapped = _reads(clock, adapter, read)
     assert clock.kind == INTERFACE_CLOCK
     error_ms = (mapped - arrival) / 1e6
-    assert 0 < error_ms.min() and error_ms.max() < 2.0  # never before the frame arrived, within 2 ms of it
+    # within 2 ms after each frame's arrival, and never more than half a millisecond before it (the map is
+    # refitted once a second and runs on at its fitted rate in between)
+    assert -0.5 < error_ms.min() and error_ms.max() < 2.0
     assert np.all(np.diff(mapped) > 0)  # no step back at the wrap, no jump
     wrap = int(np.argmax(np.diff(adapter) < 0))
     spacing = np.diff(mapped[wrap - 5:wrap + 5]) / np.diff(arrival[wrap - 5:wrap + 5])

@@ -9,7 +9,7 @@ ECU's XCP samples, and an hour's log steps back by 4,295 s at the wrap: the anal
 So the first frames decide: stamps within HOST_CLOCK_NS of the time they were read are the host's and are
 kept; stamps further off are the adapter's clock, which is unwrapped where it steps back and mapped onto
 the host's clock by the fit the XCP samples use (daq/sources/xcp/clock_map.py: the fastest delivery,
-drift included), fed with the earliest-delivered frame of each read. A backend that stamps nothing gets
+drift included), fed with the soonest-delivered frame of each second. A backend that stamps nothing gets
 the time each frame was read.
 """
 
@@ -21,6 +21,7 @@ from daq.sources.xcp.clock_map import ClockMap
 
 HOST_CLOCK_NS = 60_000_000_000  # a stamp further than this from its read time is another clock (as SocketCAN's)
 STEP_BACK_NS = 1_000_000_000  # the adapter's clock going back by more than this wrapped (or restarted)
+FIT_EVERY_NS = 1_000_000_000  # the map is refitted with the soonest-delivered frame of each second's reads
 PERIOD_SNAP_NS = 20_000_000  # a step within this of a binary counter's wrap is that wrap (reads jitter by ms)
 
 HOST = "host"  # the backend gives no stamps: the recorder's read time
@@ -36,6 +37,8 @@ class InterfaceClock:
         self._map = ClockMap()
         self._carry_ns = 0  # added to the adapter's stamps: the wraps seen so far
         self._last: tuple[int, int] | None = None  # (unwrapped adapter ns, read ns) of the newest frame
+        self._best: tuple[int, int] | None = None  # (adapter ns, read ns) delivered soonest since the last fit
+        self._next_fit_ns = 0
 
     def on_host_clock(self, stamps_ns: np.ndarray, read_ns: np.ndarray) -> np.ndarray:
         """``stamps_ns`` of one read, in order of arrival, as recorder-clock times; ``read_ns`` when each was read."""
@@ -48,7 +51,11 @@ class InterfaceClock:
             return np.where(stamps_ns > 0, stamps_ns, read_ns)
         adapter = self._unwrapped(stamps_ns, read_ns)
         fastest = int(np.argmin(read_ns - adapter))  # the frame delivered soonest: closest to the line
-        self._map.add(adapter[fastest:fastest + 1], read_ns[fastest:fastest + 1])
+        if self._best is None or read_ns[fastest] - adapter[fastest] < self._best[1] - self._best[0]:
+            self._best = int(adapter[fastest]), int(read_ns[fastest])
+        if int(read_ns[-1]) >= self._next_fit_ns:  # a refit a second: each costs ~3 ms once the window is full
+            self._map.add(np.array([self._best[0]]), np.array([self._best[1]]))
+            self._best, self._next_fit_ns = None, int(read_ns[-1]) + FIT_EVERY_NS
         return self._map.map(adapter)
 
     def _unwrapped(self, stamps_ns: np.ndarray, read_ns: np.ndarray) -> np.ndarray:
