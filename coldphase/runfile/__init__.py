@@ -35,10 +35,10 @@ CANEDGE_PACKED = {".mfc": "compressed", ".mfe": "encrypted", ".mfm": "encrypted"
 
 # What a folder of split files is searched for: every format, the text logs gzipped, and what a CANedge packs
 # (refused by name rather than passed over: the recording would have a hole).
-_RUN_FILE_ENDINGS = (*FORMATS, *(suffix + ".gz" for suffix in TEXT_LOGS), *CANEDGE_PACKED)
+RUN_FILE_ENDINGS = (*FORMATS, *(suffix + ".gz" for suffix in TEXT_LOGS), *CANEDGE_PACKED)
 
-__all__ = ["Flushing", "RunData", "RunWriter", "Recovered", "open_writer", "read_run", "recover_run", "sidecar_path",
-           "sheet_of_run"]
+__all__ = ["Flushing", "RunData", "RunWriter", "Recovered", "RUN_FILE_ENDINGS", "open_writer", "read_run",
+           "recover_run", "sidecar_path", "sheet_of_run"]
 
 
 def _is_journal(path: Path) -> bool:
@@ -77,7 +77,7 @@ def read_run(path: str | Path) -> RunData:
     if path.is_dir():
         from coldphase.runfile import folder
 
-        run = folder.read_folder(path, _RUN_FILE_ENDINGS, _read_file)
+        run = folder.read_folder(path, RUN_FILE_ENDINGS, _read_file)
     else:
         run = _read_file(path)
     sidecar = sheet_of_run(path)

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from coldphase.errors import UserError
-from coldphase.runfile import read_run, sidecar_path
+from coldphase.runfile import read_run, sheet_of_run
 from coldphase.runfile.base import parse_test_toml
 from postproc.batch.schema import (DISTANCE_SHARES, FLEET_DISTANCES_KM, INTERVAL_SHARES, RESIDUAL_METRICS, SHARES,
                                    distance_column)
@@ -32,8 +32,8 @@ def _test_metadata(run: Path) -> dict[str, Any]:
 
     ``Analysis`` does not keep it, so a run without its sidecar is read a second time here.
     """
-    sidecar = sidecar_path(run)
-    if sidecar.is_file():
+    sidecar = sheet_of_run(run)
+    if sidecar is not None:
         return parse_test_toml(sidecar.read_text(), str(sidecar))
     return read_run(run).metadata.get("test") or {}
 

@@ -8,17 +8,20 @@ from __future__ import annotations
 
 import glob
 import hashlib
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from coldphase.errors import BadInputError
+from coldphase.runfile import RUN_FILE_ENDINGS
+from coldphase.runfile.folder import run_files
 
 
 @dataclass(frozen=True)
 class RunRef:
     path: Path  # absolute
-    size: int
-    mtime_ns: int
+    size: int  # a folder's: its run files' together
+    mtime_ns: int  # a folder's: its newest run file's
 
     @property
     def key(self) -> str:
@@ -35,14 +38,17 @@ class RunRef:
 
 
 def find_runs(patterns: list[str]) -> list[RunRef]:
-    """Every file the patterns match, once, sorted by path; no match at all is the user's to fix."""
+    """Every file the patterns match, once, sorted by path; a pattern ending in ``/`` matches folders, each
+    one recording split over files (a CANedge session: coldphase/runfile/folder.py). No match at all is the
+    user's to fix."""
     paths: set[Path] = set()
     for pattern in patterns:
-        paths.update(Path(p).resolve() for p in glob.glob(pattern, recursive=True) if Path(p).is_file())
+        wanted = Path.is_dir if pattern.endswith(("/", os.sep)) else Path.is_file
+        paths.update(Path(p).resolve() for p in glob.glob(pattern, recursive=True) if wanted(Path(p)))
     if not paths:
         raise BadInputError(f"no run file matches {' '.join(repr(p) for p in patterns)}")
     runs = []
     for path in sorted(paths):
-        stat = path.stat()
-        runs.append(RunRef(path, stat.st_size, stat.st_mtime_ns))
+        stats = [f.stat() for f in run_files(path, RUN_FILE_ENDINGS)] if path.is_dir() else [path.stat()]
+        runs.append(RunRef(path, sum(s.st_size for s in stats), max((s.st_mtime_ns for s in stats), default=0)))
     return runs

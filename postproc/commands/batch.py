@@ -30,7 +30,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                     "same command again to resume a stopped batch), then DIR/fleet.parquet, a row per run, and "
                     "DIR/fleet.html. A run that fails gets a row with its error; the batch goes on.")
     p.add_argument("runs", nargs="+", metavar="PATTERN",
-                   help="run files or quoted glob patterns ('runs/**/*.mf4'); NAME.test.toml beside each")
+                   help="run files or quoted glob patterns ('runs/**/*.mf4'; one ending in / takes folders, "
+                        "each a recording split over files: 'LOG/2F6913DB/*/'); NAME.test.toml beside each")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the table and the page")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",

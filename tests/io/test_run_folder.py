@@ -170,3 +170,18 @@ def test_the_command_line_reads_a_folder_and_refuses_one_in_one_line(tmp_path):
     refused = subprocess.run([sys.executable, "-m", "postproc.cli", "channels", str(tmp_path)], capture_output=True,
                              text=True, timeout=120)
     assert refused.returncode == 3 and refused.stderr.count("\n") == 1 and "cover the same" in refused.stderr
+
+
+def test_a_batch_pattern_ending_in_a_slash_takes_each_session_folder_as_one_run(tmp_path):
+    from postproc.batch.runs import find_runs
+
+    device = tmp_path / "LOG" / "2F6913DB"
+    shutil.copytree(SESSION, device / "00001089")
+    (device / "00001090").mkdir()
+    _write(device / "00001090" / "00000001.mcap", _frames(0.0, 10))
+    (device / "device.json").write_text("{}")
+    sessions = find_runs([f"{device}/*/"])
+    assert [r.path.name for r in sessions] == ["00001089", "00001090"]
+    assert sessions[0].size == sum(p.stat().st_size for p in SESSION.glob("*.MF4"))
+    files = find_runs([f"{device}/*/*.MF4"])  # without the slash, files as before
+    assert [r.path.name for r in files] == ["00000001-63BEF5CD.MF4", "00000002-63BEFDF9.MF4"]
