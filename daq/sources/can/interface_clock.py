@@ -2,8 +2,8 @@
 
 Most python-can backends stamp frames on the host's clock (pcan, kvaser, vector map their hardware clock
 onto it in the driver). Others hand over the adapter's clock as it counts from the adapter's start: gs_usb
-(candleLight, CANable) and cantact in microseconds of a 32-bit counter that wraps every 71.6 minutes,
-systec, canalystii and etas in their own ticks. Recorded as they come, such frames sit decades before the
+(candleLight, CANable) in microseconds of a 32-bit counter that wraps every 71.6 minutes, cantact, systec,
+canalystii and etas in their own units. Recorded as they come, such frames sit decades before the
 ECU's XCP samples, and an hour's log steps back by 4,295 s at the wrap: the analysis refuses both.
 
 So the first frames decide: stamps within HOST_CLOCK_NS of the time they were read are the host's and are
