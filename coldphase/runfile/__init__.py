@@ -9,6 +9,7 @@ labs' CAN logs (BLF, ASC, TRC, candump) are read only, through python-can's read
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -67,17 +68,18 @@ def open_writer(path: str | Path, **kw: Any) -> RunWriter:
     return writer(path, **kw)
 
 
-def read_run(path: str | Path) -> RunData:
+def read_run(path: str | Path, progress: Callable[[str, float], None] | None = None) -> RunData:
     """Everything in a run file; damaged or unclosed files come back with ``complete`` False.
 
     The sidecar ``NAME.test.toml``, when present, wins over the embedded test metadata:
-    the lab's bag results are usually added after the run.
+    the lab's bag results are usually added after the run. ``progress(what, fraction)`` hears of each file
+    of a folder as it is read.
     """
     path = Path(path)
     if path.is_dir():
         from coldphase.runfile import folder
 
-        run = folder.read_folder(path, RUN_FILE_ENDINGS, _read_file)
+        run = folder.read_folder(path, RUN_FILE_ENDINGS, _read_file, progress)
     else:
         run = _read_file(path)
     sidecar = sheet_of_run(path)

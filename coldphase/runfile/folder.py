@@ -64,14 +64,18 @@ def sheet_of_folder(folder: Path) -> Path | None:
     return inside[0] if inside else None
 
 
-def read_folder(folder: Path, suffixes: tuple[str, ...], read_file: Callable[[Path], RunData]) -> RunData:
-    """The files under ``folder`` as one run, in time order; each file's notes name the file."""
+def read_folder(folder: Path, suffixes: tuple[str, ...], read_file: Callable[[Path], RunData],
+                progress: Callable[[str, float], None] | None = None) -> RunData:
+    """The files under ``folder`` as one run, in time order; each file's notes name the file; ``progress``
+    hears of each file before it is read (an hour of splits takes a while)."""
     paths = run_files(folder, suffixes)
     if not paths:
         raise BadInputError(f"{folder} is a folder without a run file in it ({', '.join(suffixes)})")
     parts = []
     empty = []
-    for path in paths:
+    for k, path in enumerate(paths):
+        if progress is not None:
+            progress(f"reading {_relative(path, folder)}", k / len(paths))
         run = read_file(path)
         span = _span_ns(run)
         if span is None:

@@ -9,6 +9,7 @@ seconds and the phases line up with the 1 Hz schedule.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -29,11 +30,12 @@ def _stretch(stamps: np.ndarray, origin_ns: int, scale: float) -> np.ndarray:
     return origin_ns + np.rint((stamps - origin_ns).astype(np.float64) * scale).astype(np.int64)
 
 
-def load_run(path: str | Path, dbc_options: tuple[DbcOption, ...] = ()) -> LoadedRun:
+def load_run(path: str | Path, dbc_options: tuple[DbcOption, ...] = (),
+             progress: Callable[[str, float], None] | None = None) -> LoadedRun:
     """Read ``path`` (and its ``NAME.test.toml``), rescaled to vehicle time and in time order; its frames
     decoded with ``dbc_options`` (the user's --dbc) where given, else with the run's own DBC."""
     path = Path(path)
-    run = read_run(path)
+    run = read_run(path, progress)
     notes = list(run.notes)
     scale = time_scale(run.metadata.get("recorder", {}), path)
     dbc = dbcs.for_run(run.attachments, notes, len(run.frames), options=dbc_options)

@@ -48,10 +48,13 @@ def prepare(path: Path, report: Progress = silent, share: tuple[float, float] = 
     return aligned(loaded, decoded, clock, part, columns)
 
 
+READ_SHARE = 0.3  # of a file's progress, before its decoding starts (decoded_run)
+
+
 def read(path: Path, part: Share, dbc: tuple[DbcOption, ...] = ()) -> LoadedRun:
     """Step 1: the file on vehicle time (pipeline/load.py), its frames decoded with ``dbc`` where given."""
     part.report(f"reading {path.name}", 0.0)
-    return load_run(path, dbc)
+    return load_run(path, dbc, lambda what, fraction: part.report(what, READ_SHARE * fraction))
 
 
 def decoded_run(loaded: LoadedRun, part: Share, ecu: Path | None = None,
@@ -59,7 +62,7 @@ def decoded_run(loaded: LoadedRun, part: Share, ecu: Path | None = None,
     """Step 2: the file's signals under the contract's names (the reading's channel map applied), with the ECU's
     variables from a second file (``ecu``, pipeline/ecu_file.py) and how its clock was aligned."""
     path = loaded.path
-    part.report(f"decoding {path.name}", 0.3)
+    part.report(f"decoding {path.name}", READ_SHARE)
     decoded = decode(loaded.frames, loaded.signals, loaded.dbc, loaded.origin_ns)
     _some_frame_known(loaded, decoded)
     if ecu is not None:

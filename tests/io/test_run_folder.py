@@ -52,6 +52,9 @@ def test_a_canedge_session_reads_as_its_two_splits_back_to_back():
     # the second split begins where the first ends: one logger's clock, 0.1 s between them
     assert 0 < splits[1].frames.timestamp_ns[0] - splits[0].frames.timestamp_ns[-1] < 10**9
     assert joined.metadata["recorder"]["serial number"] == "2F6913DB"
+    heard: list[tuple[str, float]] = []
+    read_run(SESSION, lambda what, fraction: heard.append((what, fraction)))  # an hour of splits takes a while
+    assert heard == [("reading 00000001-63BEF5CD.MF4", 0.0), ("reading 00000002-63BEFDF9.MF4", 0.5)]
     assert any("2 file(s) joined in time order (00000001-63BEF5CD.MF4 ... 00000002-63BEFDF9.MF4)" in n
                for n in joined.notes)
 
