@@ -6,9 +6,9 @@ keys, so a few lines here write it rather than another dependency.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
+from coldphase.tomlfile import TOMLDecodeError, loads as toml_loads
 from coldphase.errors import BadInputError
 
 
@@ -33,8 +33,8 @@ def dumps(meta: dict[str, dict]) -> str:
 
 def loads(text: str, where: str = "test metadata") -> dict:
     try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
+        return toml_loads(text)
+    except TOMLDecodeError as error:
         raise BadInputError(f"malformed TOML in {where}: {error}") from None
 
 

@@ -18,11 +18,11 @@ A measurement file is TOML::
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coldphase.tomlfile import TOMLDecodeError, loads as toml_loads
 from coldphase.errors import BadInputError, os_reason
 
 TRANSPORTS = ("can", "udp", "tcp")
@@ -88,11 +88,11 @@ def load_experiment(path: str | Path) -> Experiment:
     """Read a measurement file; any problem with it is a one-line BadInputError."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = toml_loads(path.read_text())
     except OSError as error:
         raise BadInputError(f"cannot read measurement file {path}: {os_reason(error)}") from error
     except UnicodeDecodeError:
         raise BadInputError(f"{path}: not a text file") from None
-    except tomllib.TOMLDecodeError as error:
+    except TOMLDecodeError as error:
         raise BadInputError(f"{path}: not valid TOML: {error}") from error
     return Experiment(_measure_entries(data, str(path)), _xcp_table(data, str(path)))

@@ -7,7 +7,6 @@ and never knows which format it fills; readers of all formats hand back one ``Ru
 from __future__ import annotations
 
 import datetime as _dt
-import tomllib
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from importlib.metadata import version
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from coldphase.tomlfile import TOMLDecodeError, loads as toml_loads
 from coldphase.errors import BadInputError, os_reason
 from coldphase.testsheet import JOURNAL_SUFFIX
 from coldphase.records import FrameBatch, SignalBatch, XcpDaqBatch
@@ -123,8 +123,8 @@ def parse_test_toml(text: str | None, origin: str) -> dict[str, Any]:
     if text is None:
         return {}
     try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
+        return toml_loads(text)
+    except TOMLDecodeError as error:
         raise BadInputError(f"{origin}: not valid TOML: {error}") from error
 
 
