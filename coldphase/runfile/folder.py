@@ -30,7 +30,7 @@ OVERLAP_LIMIT_S = 1.0  # files overlapping by more than this hold the same time 
 GAP_NOTE_S = 10.0  # a pause between files longer than this is named (a soak, a logger restarted)
 PAUSE_LIMIT_S = 6 * 3600.0  # longer than a hot soak, shorter than the 12-36 h soak before a cold start
 TEST_SHEET = ".test.toml"
-DATED_NS = 631_152_000 * 10**9  # 1990-01-01: a log's stamps before it count from its own start (no date in it)
+DATED_NS = 631_152_000 * 10**9  # 1990-01-01: stamps before it may count from the file's own start (no date)
 
 
 def run_files(folder: Path, suffixes: tuple[str, ...]) -> list[Path]:
@@ -112,11 +112,6 @@ def _span_ns(run: RunData) -> tuple[int, int] | None:
 def _joined_notes(folder: Path, parts: list[tuple[tuple[int, int], Path, RunData]], empty: list[str]) -> list[str]:
     """Refuses files that hold the same time, no date, days apart or at other time scales; says what was
     joined, and where it paused."""
-    undated = [path for (start, _), path, _ in parts if start < DATED_NS]
-    if len(parts) > 1 and undated:
-        raise BadInputError(f"{folder}: {_relative(undated[0], folder)} counts its time stamps from its own start "
-                            "(the file gives no date), so split files cannot be put in time order: give such a "
-                            "file on its own")
     scales = {_relative(path, folder): time_scale(run.metadata.get("recorder") or {}, path) for _, path, run in parts}
     if len(set(scales.values())) > 1:
         raise BadInputError(f"{folder}: its files were recorded at other time scales ("
@@ -124,6 +119,10 @@ def _joined_notes(folder: Path, parts: list[tuple[tuple[int, int], Path, RunData
     pauses = []
     for (before, path_before, _), (after, path_after, _) in zip(parts, parts[1:]):
         overlap_s = (before[1] - after[0]) / 1e9
+        if overlap_s > 0 and after[0] < DATED_NS:  # both from near 0: each counts from its own start
+            raise BadInputError(f"{folder}: {_relative(path_after, folder)} counts its time stamps from its own "
+                                "start (the file gives no date), so split files cannot be put in time order: give "
+                                "such a file on its own")
         if overlap_s > OVERLAP_LIMIT_S:
             raise BadInputError(f"{folder}: {_relative(path_after, folder)} and {_relative(path_before, folder)} "
                                 f"cover the same {overlap_s:.1f} s (another logger's files, or one recording "

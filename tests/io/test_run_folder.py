@@ -116,15 +116,17 @@ def test_a_small_overlap_is_left_to_the_loader(tmp_path):
     assert len(read_run(tmp_path).frames) == 200
 
 
-def test_split_logs_without_a_date_are_refused(tmp_path):
+def test_split_logs_without_a_date_are_refused_unless_their_clock_runs_on(tmp_path):
     for k in range(2):  # each counts from its own start, as a PCAN trace without $STARTTIME does
         frames = _frames(0.0, 10)
         frames.timestamp_ns -= T0
         _write(tmp_path / f"trace_{k}.mcap", frames)
-    with pytest.raises(BadInputError, match=r"trace_0\.mcap counts its time stamps from its own start"):
+    with pytest.raises(BadInputError, match=r"trace_\d\.mcap counts its time stamps from its own start"):
         read_run(tmp_path)
-    (tmp_path / "trace_1.mcap").unlink()
-    assert len(read_run(tmp_path).frames) == 10  # alone it is a run as a file of it is
+    later = _frames(1.0, 10)  # a logger whose clock was never set, counting on from 1970 across its splits
+    later.timestamp_ns -= T0
+    _write(tmp_path / "trace_1.mcap", later)
+    assert len(read_run(tmp_path).frames) == 20
 
 
 def test_an_unclosed_recordings_journal_is_named_not_passed_over(tmp_path):
