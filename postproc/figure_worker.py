@@ -24,6 +24,7 @@ import io
 import os
 import pickle
 import signal
+import sys
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -69,8 +70,8 @@ class FigureDrawers:
         self._fork()
 
     def _fork(self) -> None:
-        if not hasattr(os, "fork") or not _worth_forking(os.environ.get(WHEN_VARIABLE, "idle")):
-            return
+        if sys.platform == "win32" or not _worth_forking(os.environ.get(WHEN_VARIABLE, "idle")):
+            return  # Windows has no fork: the report draws its figures itself
         import_pandas_without_pyarrow()  # as the report itself does (postproc/commands/report.py), before the fork
         import postproc.results.analysis  # noqa: F401  # the result's types: the drawers unpickle them
         ends = [(Pipe(duplex=False), Pipe(duplex=False)) for _ in range(2)]  # (to drawer, from drawer) a lane
@@ -154,10 +155,7 @@ class FigureDrawers:
         """Closes the pipes and reaps the drawer: ``ended``, both answered and it is exiting (reaped, so its CPU
         and the second's count in this process' children); otherwise (a report that failed) it is killed."""
         for pid in self.pids if not ended else ():
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+            _kill(pid)
         for sender in self._senders:  # their writes end before the pipes close (each drawer reads all it is sent
             sender.join(WAIT_S)  # or is gone), so no write can reach a descriptor number opened again
         self._senders = []
@@ -207,8 +205,20 @@ def _halves(names: Sequence[str]) -> list[tuple[str, ...]]:
     return [tuple(n for k, n in enumerate(names) if best >> k & 1 == side) for side in (1, 0)]
 
 
+def _kill(pid: int) -> None:
+    """A drawer gone astray (only forked ones exist, so never on Windows)."""
+    if sys.platform == "win32":
+        return
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
 def _drawer(lanes: list[tuple[Connection, Connection]]) -> None:
     """The forked process: imports, forks the second drawer, and each draws its half of the figures."""
+    if sys.platform == "win32":  # only ever run in a forked process, which Windows has none of
+        return
     code = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the report's to handle: it ends the drawers

@@ -15,6 +15,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 LOCK_SUFFIX = ".building"
 
@@ -33,14 +34,41 @@ def start_full_parse(path: Path, entry: Path, scanned: Path, names: list[str]) -
     with log:
         child = subprocess.Popen([sys.executable, "-m", "daq.a2l.full_parse", str(path.resolve()), str(entry),
                                   str(scanned), *names], stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                                 start_new_session=True, cwd=Path(__file__).resolve().parents[2])
+                                 cwd=Path(__file__).resolve().parents[2], **_own_session())
     lock.write_text(str(child.pid))
     return child.pid
 
 
+def _own_session() -> dict[str, Any]:
+    """Out of reach of the recorder's Ctrl-C: a session of its own, or on Windows a process group."""
+    if sys.platform == "win32":
+        return {"creationflags": subprocess.CREATE_NEW_PROCESS_GROUP}
+    return {"start_new_session": True}
+
+
 def _running(lock: Path) -> bool:
     try:
-        os.kill(int(lock.read_text()), 0)
+        pid = int(lock.read_text())
     except (OSError, ValueError):
+        return False
+    return _alive(pid)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs. Not by os.kill(pid, 0) on Windows: there it ends the process."""
+    if sys.platform == "win32":
+        import ctypes
+
+        kernel32 = ctypes.windll.kernel32
+        handle = kernel32.OpenProcess(0x1000, False, pid)  # PROCESS_QUERY_LIMITED_INFORMATION
+        if not handle:
+            return False
+        code = ctypes.c_ulong()
+        answered = kernel32.GetExitCodeProcess(handle, ctypes.byref(code))
+        kernel32.CloseHandle(handle)
+        return bool(answered) and code.value == 259  # STILL_ACTIVE
+    try:
+        os.kill(pid, 0)
+    except OSError:
         return False
     return True

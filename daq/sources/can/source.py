@@ -32,7 +32,9 @@ DRAIN_S = 2.0
 def fast_paths() -> dict[str, Callable[[BusConfig, int], Receiver]]:
     """The receivers that read a socket themselves: Linux's recvmsg, poll and ancillary receive times, which
     Windows and macOS lack (there udp_multicast goes through python-can's own recv, as every backend does)."""
-    if not (sys.platform.startswith("linux") and hasattr(select, "poll")):
+    if sys.platform != "linux":
+        return {}
+    if not hasattr(select, "poll"):  # a Linux Python without it: tests/helpers/windows_like's stand-in
         return {}
     from daq.sources.can.rx_socketcan import SocketcanReceiver
     from daq.sources.can.rx_udp_multicast import UdpMulticastReceiver
