@@ -74,13 +74,15 @@ def _xcp_table(data: dict[str, Any], origin: str) -> dict[str, Any]:
     xcp = data.get("xcp", {})
     if not isinstance(xcp, dict):
         raise BadInputError(f"{origin}: [xcp] must be a table")
-    unknown = set(xcp) - {"transport", "host", "port"}
+    unknown = set(xcp) - {"transport", "host", "port", "seed_key"}
     if unknown:
         raise BadInputError(f"{origin}: unknown [xcp] keys: {', '.join(sorted(unknown))}")
     if "transport" in xcp and xcp["transport"] not in TRANSPORTS:
         raise BadInputError(f"{origin}: [xcp] transport must be one of {', '.join(TRANSPORTS)}")
     if "port" in xcp and not (isinstance(xcp["port"], int) and 0 < xcp["port"] < 65536):
         raise BadInputError(f"{origin}: [xcp] port must be an integer 1..65535")
+    if "seed_key" in xcp and not isinstance(xcp["seed_key"], str):
+        raise BadInputError(f"{origin}: [xcp] seed_key must be a library's path or module:function")
     return dict(xcp)
 
 

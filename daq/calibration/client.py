@@ -25,6 +25,7 @@ from daq.a2l.cal_record import place
 from daq.a2l.cal_names import characteristic
 from daq.a2l.segments import Segment, declared_segments
 from daq.calibration.pages import MODE_ECU, MODE_XCP, PageState, page_states, pages_for
+from daq.xcp import seed_key
 from daq.xcp.connection import check_slave, pyxcp_application
 
 CHECKSUM_CRC32 = "XCP_CRC_32"
@@ -38,6 +39,7 @@ class Endpoint:
     can_interface: str = "virtual"
     can_channel: Any = None
     timeout_s: float = 1.0
+    seed_key: str | None = None  # --xcp-seed-key (daq/xcp/seed_key.py)
 
     def describe(self) -> str:
         if self.transport == "can":
@@ -62,12 +64,14 @@ class CalibrationClient:
     def __init__(self, a2l: A2lDatabase, endpoint: Endpoint) -> None:
         self.a2l = a2l
         self._app = pyxcp_application(a2l, endpoint.transport, endpoint.host, endpoint.port, endpoint.timeout_s)
+        seed_key.configure(self._app, endpoint.seed_key)
         if endpoint.transport != "can":  # the address the A2L's transport block gave, where the options gave none
             endpoint = replace(endpoint, host=self._app.transport.eth.host, port=self._app.transport.eth.port)
         self.endpoint = endpoint
         self._bus: can.BusABC | None = None
         self.master: Master | None = None
         self.calpag = False  # the slave's CONNECT answer offers calibration and paging (set on connect)
+        self._unlocked = False  # CAL/PAG unlocked by seed & key where the slave locks it (before the first write)
 
     def __enter__(self) -> "CalibrationClient":
         where = self.endpoint.describe()
@@ -148,9 +152,14 @@ class CalibrationClient:
         self._push(f"writing 0x{address:08X}+{len(data)}", address, extension, data)
 
     def _writable(self, what: str) -> None:
+        """Before a write or a page switch: the slave has CAL/PAG, unlocked where seed & key locks it (once; reads
+        are UPLOADs, standard commands that need no key)."""
         if not self.calpag:
             raise DeviceError(f"the XCP slave on {self.endpoint.describe()} has no calibration (CAL/PAG) resource: "
                               f"{what} refused, nothing written")
+        if not self._unlocked:
+            seed_key.unlock(self._master, self.endpoint.describe(), ("calpag",))
+            self._unlocked = True
 
     def _push(self, what: str, address: int, extension: int, data: bytes) -> None:
         """pyxcp's ``push`` where its blocks are right (CAN); else one DOWNLOAD per packet after one SET_MTA:

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from coldphase.errors import EXIT_USAGE, BadInputError, UserError
 from coldphase.output_options import add_force_quiet, refuse_existing
+from daq.sources.xcp.options import add_seed_key_argument
 
 if TYPE_CHECKING:  # pya2ldb is imported only when a command reads an A2L
     from daq.a2l.database import A2lDatabase
@@ -35,6 +36,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--xcp", choices=TRANSPORTS, help="XCP on UDP, TCP or CAN (not with --image: offline)")
     p.add_argument("--xcp-host", metavar="HOST", help="XCP on Ethernet: the ECU's address (default: the A2L's)")
     p.add_argument("--xcp-port", type=int, metavar="PORT", help="XCP on Ethernet: the port (default: the A2L's)")
+    add_seed_key_argument(p)
     p.add_argument("--interface", default="virtual", help="XCP on CAN: the python-can interface (default: virtual)")
     p.add_argument("--channel", help="XCP on CAN: the python-can channel")
     p.add_argument("--get", action="append", default=[], metavar="NAME",
@@ -162,7 +164,7 @@ def _offline(args: argparse.Namespace, a2l: A2lDatabase, writes: list, reads: li
 def _endpoint(args: argparse.Namespace) -> Any:
     from daq.calibration.client import Endpoint
 
-    return Endpoint(args.xcp, args.xcp_host, args.xcp_port, args.interface, args.channel)
+    return Endpoint(args.xcp, args.xcp_host, args.xcp_port, args.interface, args.channel, seed_key=args.xcp_seed_key)
 
 
 def _online(args: argparse.Namespace, a2l: A2lDatabase, writes: list, reads: list) -> int:

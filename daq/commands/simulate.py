@@ -58,6 +58,9 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                    help="serve the ECU as an XCP slave (repeatable)")
     p.add_argument("--xcp-host", default="127.0.0.1")
     p.add_argument("--xcp-port", type=int, default=5555)
+    p.add_argument("--xcp-locked", type=_locked, default=0, metavar="RESOURCES",
+                   help="lock these resources (daq, calpag) behind seed & key at each CONNECT, as a production ECU "
+                        "does; its key: --xcp-seed-key daq.sim.ecu.xcp_slave.seed_key:key")
     p.add_argument("--start-delay", type=float, default=0.0, metavar="S",
                    help="with --interface: wait up to S seconds before driving, so a recorder can connect "
                         "first; with --xcp, drive as soon as a recorder has started DAQ")
@@ -162,9 +165,9 @@ def _publish(config: SimConfig, pages, args: argparse.Namespace, say) -> None:
         stop = stopping.event
         try:
             if args.xcp:
-                from daq.sim.ecu.xcp_attach import start_slaves
-                slaves = start_slaves(memory, args.xcp, host=args.xcp_host, port=args.xcp_port, bus=bus,
-                                      calibration=pages)
+                from daq.sim.ecu.xcp_attach import simulated_slave, start_slaves
+                slaves = start_slaves(simulated_slave(memory, pages, args.xcp_locked), args.xcp, host=args.xcp_host,
+                                      port=args.xcp_port, bus=bus)
             if args.start_delay > 0 and _stopped_before_daq(slaves, args.start_delay, stop):
                 return
             sim_run = _simulate(config, pages, say)
@@ -234,3 +237,13 @@ def _progress_printer(line: ProgressLine):
     def show(fraction: float, stats) -> None:
         line.show(f"  publishing {100 * fraction:5.1f} %  {stats.frames_sent:9d} frames")
     return show
+
+
+def _locked(text: str) -> int:
+    """``--xcp-locked daq,calpag`` -> the protection status bits (argparse's type: a bad name is a usage error)."""
+    from daq.sim.ecu.xcp_slave.seed_key import locked_mask
+
+    try:
+        return locked_mask(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None

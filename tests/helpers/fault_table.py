@@ -72,6 +72,11 @@ REFERENCED = [
      "every frame kept as received",
      "counted exactly in the quality record, `can_error_frames` event",
      "tests/recorder/test_recorder_cli.py::test_faults_are_counted_in_the_file_and_two_buses_kept_apart"),
+    ("an ECU that locks DAQ and CAL/PAG behind seed & key: no --xcp-seed-key, a wrong key, a library that is not "
+     "there", "3", "the ECU's pages unchanged",
+     "one line naming the locked resources and --xcp-seed-key (exit 4; a missing library exit 3); with the key the "
+     "recording and the write go through",
+     "tests/xcp/test_xcp_seed_key.py"),
     ("XCP slave absent at CONNECT (UDP, TCP)", "2", "-", "one-line DeviceError, exit 4, no file",
      "tests/xcp/test_xcp_source.py::test_no_slave_is_one_clear_error"),
     ("XCP slave that never answers CONNECT (UDP, TCP)", "2", "-", "asked once (no retries), one-line DeviceError",

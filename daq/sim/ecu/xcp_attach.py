@@ -39,10 +39,14 @@ def parse_spec(spec: str | list[str], default_port: int = ETH_PORT) -> list[tupl
     return result
 
 
-def start_slaves(memory: EcuMemory, spec: str | list[str], *, host: str = ETH_ADDRESS, port: int = ETH_PORT,
-                 bus: can.BusABC | None = None, calibration: CalibrationPages | None = None) -> list[XcpSlave]:
-    """One slave serving ``memory`` (and ``calibration``) on every transport of ``spec``; call trigger_event on each."""
-    slave = XcpSlave(memory, generate_a2l(), calibration)
+def simulated_slave(memory: EcuMemory, calibration: CalibrationPages | None = None, locked: int = 0) -> XcpSlave:
+    """The simulated ECU's slave over ``memory`` (and ``calibration``), ``locked`` resources behind seed & key."""
+    return XcpSlave(memory, generate_a2l(), calibration, locked)
+
+
+def start_slaves(slave: XcpSlave, spec: str | list[str], *, host: str = ETH_ADDRESS, port: int = ETH_PORT,
+                 bus: can.BusABC | None = None) -> list[XcpSlave]:
+    """``slave`` served on every transport of ``spec``; call trigger_event on each."""
     try:
         for name, item_port in parse_spec(spec, port):
             if name == "udp" and item_port is not None:

@@ -1,7 +1,7 @@
 """The XCP options of ``daq record`` and the ``XcpSource`` they describe.
 
 ``add_arguments(parser)`` registers ``--a2l``, ``--xcp can|udp|tcp``, ``--xcp-host``,
-``--xcp-port``, ``--measure NAMES[@RASTER]`` (repeatable) and ``--experiment FILE``;
+``--xcp-port``, ``--xcp-seed-key``, ``--measure NAMES[@RASTER]`` (repeatable) and ``--experiment FILE``;
 ``source_from_args(args, ...)`` returns the source, or None when ``--xcp`` is absent.
 A measurement file's ``[xcp]`` table fills in what the command line leaves out.
 """
@@ -25,6 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--xcp", choices=TRANSPORTS, help="measure ECU variables over XCP on CAN, UDP or TCP")
     group.add_argument("--xcp-host", metavar="HOST", help="XCP on Ethernet: the ECU's address (default: the A2L's)")
     group.add_argument("--xcp-port", type=int, metavar="PORT", help="XCP on Ethernet: the port (default: the A2L's)")
+    add_seed_key_argument(group)
     group.add_argument("--measure", action="append", default=[], metavar="NAMES[@RASTER]",
                        help="variables to measure, comma-separated, at an A2L event (10ms, 100ms, ...; default: "
                             "each variable's default event); repeat for other rasters")
@@ -33,6 +34,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                             "repeatable; 'all' for every one); the test sheet's [calibration] snapshot adds to them")
     group.add_argument("--experiment", type=Path, metavar="FILE",
                        help="measurement file (TOML): [[measure]] name = ..., raster = ...; [xcp] transport/host/port")
+
+
+def add_seed_key_argument(group: Any) -> None:
+    """``--xcp-seed-key``, of daq record and daq calibrate alike."""
+    group.add_argument("--xcp-seed-key", metavar="LIB|MODULE:FUNCTION",
+                       help="a production ECU's locked resources (DAQ, CAL/PAG): its supplier's seed & key library "
+                            "(.dll, .so: XCP_ComputeKeyFromSeed, as INCA and CANape load it) or a Python function "
+                            "(resource, seed) -> key")
 
 
 def snapshot_request(args: argparse.Namespace, test_sheet: dict[str, Any] | None) -> list[str]:
@@ -77,4 +86,5 @@ def source_from_args(args: argparse.Namespace, *, can_interface: str | None = No
         can_interface=can_interface or "virtual", can_channel=can_channel, can_options=can_options or {},
         time_scale=getattr(args, "time_scale", 1.0),  # daq record --time-scale: a simulator's speed-up
         calibration=snapshot_characteristics(a2l, snapshot) if snapshot else [],
+        seed_key=args.xcp_seed_key or file_xcp.get("seed_key"),
     ))

@@ -52,6 +52,7 @@ from daq.sources.xcp.plan import PlannedList, check_limits, plan_lists
 from daq.sources.xcp.policy import CollectingPolicy
 from daq.sources.xcp.samples import sample_columns
 from daq.sources.xcp.stats import RasterStats
+from daq.xcp import seed_key
 from daq.xcp.connection import check_slave, pyxcp_application
 
 log = logging.getLogger("daq.xcp")
@@ -75,6 +76,7 @@ class XcpSourceConfig:
     reconnect_interval_s: float = 0.5
     time_scale: float = 1.0  # the ECU runs N times real time (a simulator's --speedup): ECU time / wall time
     calibration: list[Any] = field(default_factory=list)  # A2lCharacteristics uploaded once, at the first connect
+    seed_key: str | None = None  # --xcp-seed-key: the ECU's seed & key library, or module:function (daq/xcp/seed_key)
 
 
 class XcpSource:
@@ -106,7 +108,9 @@ class XcpSource:
     # ---- configuration -------------------------------------------------------------
     def _pyxcp_config(self) -> Any:
         cfg = self.config
-        return pyxcp_application(self.a2l, cfg.transport, cfg.host, cfg.port, cfg.command_timeout_s)
+        app = pyxcp_application(self.a2l, cfg.transport, cfg.host, cfg.port, cfg.command_timeout_s)
+        seed_key.configure(app, cfg.seed_key)
+        return app
 
     @property
     def endpoint(self) -> str:
@@ -211,6 +215,7 @@ class XcpSource:
         """CONNECT, check the plan against the slave's limits, allocate and start DAQ."""
         master.connect()
         check_slave(self.a2l, master.slaveProperties, self.endpoint)
+        seed_key.unlock(master, self.endpoint, ("daq",))  # UPLOADs of the snapshot are standard commands
         if master.slaveProperties.optionalCommMode:
             master.getCommModeInfo()
         if self.config.calibration and not self._first_result.is_set():

@@ -9,6 +9,8 @@ standard, byte by byte, and checked against pyxcp as the master.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import can
 
 from daq.sim.ecu.a2l_gen import CAN_ID_MASTER, CAN_ID_SLAVE, ETH_ADDRESS, ETH_PORT
@@ -24,15 +26,18 @@ __all__ = ["XcpSlave"]
 class XcpSlave:
     """One ECU, any number of transports; each transport holds its own master session."""
 
-    def __init__(self, memory: EcuMemory, a2l_text: str, calibration: CalibrationPages | None = None) -> None:
+    def __init__(self, memory: EcuMemory, a2l_text: str, calibration: CalibrationPages | None = None,
+                 locked: int = 0) -> None:
         self.memory = memory
+        self.locked = locked  # resources each CONNECT locks behind seed & key (seed_key.py)
         self.calibration = calibration if calibration is not None else CalibrationPages()  # one ECU: shared
         self.a2l_text = a2l_text
         self.clock = EcuClock()
         self._transports: list[SlaveTransport] = []
 
     def _session(self, limits: SessionLimits) -> ProtocolSession:
-        return ProtocolSession(self.memory, self.a2l_text, self.clock, limits, calibration=self.calibration)
+        return ProtocolSession(self.memory, self.a2l_text, self.clock, replace(limits, locked=self.locked),
+                               calibration=self.calibration)
 
     # ``limits`` (optional) stands in for a smaller ECU: tests and benchmarks use it to
     # check that the master packs within what the slave reports.

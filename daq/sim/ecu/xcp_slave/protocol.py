@@ -20,10 +20,12 @@ from typing import Callable
 from daq.sim.ecu.a2l_gen import A2L_NAME, EVENTS, EventSpec
 from daq.sim.ecu.calibration import EPK_ADDRESS, EPK_TEXT
 from daq.sim.ecu.memory import EcuMemory
-from daq.sim.ecu.xcp_slave.cal_commands import MAX_BS, CalCommands
+from daq.sim.ecu.xcp_slave.cal_commands import (COPY_CAL_PAGE, DOWNLOAD, DOWNLOAD_NEXT, MAX_BS, SET_CAL_PAGE,
+                                                SHORT_DOWNLOAD, CalCommands)
 from daq.sim.ecu.xcp_slave.cal_pages import CalibrationPages
 from daq.sim.ecu.xcp_slave.clock import EcuClock
 from daq.sim.ecu.xcp_slave.daq import TIMESTAMP_SIZE, DaqEngine, DaqLimits
+from daq.sim.ecu.xcp_slave.seed_key import SeedKeyLock
 from daq.sim.ecu.xcp_slave.errors import (
     ERR_ACCESS_DENIED,
     ERR_CMD_SYNCH,
@@ -59,9 +61,14 @@ FREE_DAQ = 0xD6
 ALLOC_DAQ = 0xD5
 ALLOC_ODT = 0xD4
 ALLOC_ODT_ENTRY = 0xD3
+GET_SEED = 0xF8
+UNLOCK = 0xF7
 
 RESOURCE_CAL_PAG = 0x01
 RESOURCE_DAQ = 0x04
+DAQ_RESOURCE_COMMANDS = (FREE_DAQ, ALLOC_DAQ, ALLOC_ODT, ALLOC_ODT_ENTRY, SET_DAQ_PTR, WRITE_DAQ, SET_DAQ_LIST_MODE,
+                         START_STOP_DAQ_LIST, START_STOP_SYNCH)
+CAL_RESOURCE_COMMANDS = (DOWNLOAD, DOWNLOAD_NEXT, SHORT_DOWNLOAD, SET_CAL_PAGE, COPY_CAL_PAGE)
 COMM_MODE_OPTIONAL = 0x80
 COMM_OPTIONAL_MASTER_BLOCK = 0x01
 COMM_MODE_SLAVE_BLOCK = 0x40
@@ -88,6 +95,8 @@ class SessionLimits:
     # CONNECT's ADDRESS_GRANULARITY (0 byte, 1 word, 2 dword): only what it answers, for a master's check; the
     # memory stays byte-addressed
     address_granularity: int = 0
+    # resources each CONNECT locks behind seed & key (seed_key.py), as a production ECU's; none by default
+    locked: int = 0
 
     @classmethod
     def for_can(cls) -> "SessionLimits":
@@ -117,6 +126,7 @@ class ProtocolSession:
     def __init__(self, memory: EcuMemory, a2l_text: str, clock: EcuClock, limits: SessionLimits,
                  events: tuple[EventSpec, ...] = EVENTS, calibration: CalibrationPages | None = None) -> None:
         self.memory = memory
+        self.protection = SeedKeyLock(limits.locked)
         self.calibration = calibration if calibration is not None else CalibrationPages()
         self.clock = clock
         self.limits = limits
@@ -141,8 +151,12 @@ class ProtocolSession:
             GET_DAQ_RESOLUTION_INFO: self._get_daq_resolution_info,
             GET_DAQ_EVENT_INFO: self._get_daq_event_info, FREE_DAQ: self._free_daq,
             ALLOC_DAQ: self._alloc_daq, ALLOC_ODT: self._alloc_odt, ALLOC_ODT_ENTRY: self._alloc_odt_entry,
+            GET_SEED: self._get_seed, UNLOCK: self._unlock,
             **CalCommands(self, self.calibration).handlers(),
         }
+        # commands of a resource that seed & key may lock (GET_STATUS says which are)
+        self._resource_of = {**dict.fromkeys(DAQ_RESOURCE_COMMANDS, RESOURCE_DAQ),
+                             **dict.fromkeys(CAL_RESOURCE_COMMANDS, RESOURCE_CAL_PAG)}
 
     # ---- entry points --------------------------------------------------------------
     def handle(self, packet: bytes) -> list[bytes]:
@@ -157,8 +171,13 @@ class ProtocolSession:
             if handler is None:
                 return [bytes((PID_ERR, ERR_CMD_UNKNOWN))]
             try:
+                if command in self._resource_of:
+                    self.protection.check(self._resource_of[command])
                 return handler(packet)
             except XcpCommandError as error:
+                if command == UNLOCK:  # a wrong key ends the session (ASAM: back to the disconnected state)
+                    self.daq.free()
+                    self.connected = False
                 return [bytes((PID_ERR, error.code))]
 
     def sample(self, event: int, ecu_ticks: int) -> list[bytes]:
@@ -224,6 +243,7 @@ class ProtocolSession:
     def _connect(self, packet: bytes) -> list[bytes]:
         self.args(packet, "B")  # mode: normal or user-defined, both accepted
         self.connected = True
+        self.protection.connect()
         comm_mode = COMM_MODE_OPTIONAL | COMM_MODE_SLAVE_BLOCK | self.limits.address_granularity << 1  # Intel
         return self.ok(struct.pack("<BBBHBB", RESOURCE_CAL_PAG | RESOURCE_DAQ, comm_mode, self.limits.max_cto,
                                     self.limits.max_dto, XCP_VERSION, XCP_VERSION))
@@ -235,7 +255,15 @@ class ProtocolSession:
 
     def _get_status(self, packet: bytes) -> list[bytes]:
         status = SESSION_DAQ_RUNNING if self.daq.running else 0
-        return self.ok(struct.pack("<BBBH", status, 0, 0, 0))
+        return self.ok(struct.pack("<BBBH", status, self.protection.status, 0, 0))
+
+    def _get_seed(self, packet: bytes) -> list[bytes]:
+        mode, resource = self.args(packet, "BB")
+        return self.ok(self.protection.get_seed(mode, resource))
+
+    def _unlock(self, packet: bytes) -> list[bytes]:
+        (length,) = self.args(packet, "B")
+        return self.ok(self.protection.unlock(length, packet[2:]))
 
     def _synch(self, packet: bytes) -> list[bytes]:
         return [bytes((PID_ERR, ERR_CMD_SYNCH))]  # the standard's answer to SYNCH
