@@ -364,7 +364,7 @@ ERROR_MEANINGS = {  # ASAM MCD-1 XCP 1.4, part 2, the error codes a DAQ setup me
     "ERR_OUT_OF_RANGE": "a parameter is out of the slave's range",
     "ERR_MEMORY_OVERFLOW": "the slave's DAQ memory is full",
     "ERR_ACCESS_DENIED": "the slave denies access to a variable's memory",
-    "ERR_ACCESS_LOCKED": "the resource is locked (seed and key needed)",
+    "ERR_ACCESS_LOCKED": "the resource is locked: seed and key needed (--xcp-seed-key)",
     "ERR_MODE_NOT_VALID": "the DAQ list mode is not supported",
     "ERR_CMD_UNKNOWN": "the slave does not implement the command",
     "ERR_SEQUENCE": "the command came out of the slave's expected order",
