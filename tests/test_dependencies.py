@@ -6,7 +6,8 @@ CI once passed on a machine whose Python already had scipy while a fresh machine
 ``import`` statement, at module level or inside a function) instead of trusting what the
 machine has. Modules in ``coldphase/``, ``daq/`` and ``postproc/`` must be covered by the runtime
 dependencies or an optional extra they name in one line; ``tests/`` and ``benchmarks/`` may
-also use the test extras.
+also use the test extras. A runtime requirement for another Python (``tomli; python_version < '3.11'``)
+is not installed here: it must be imported behind a ``sys.version_info`` check.
 """
 
 from __future__ import annotations
@@ -39,6 +40,27 @@ USED_WITHOUT_IMPORT = {
 def _name(requirement: str) -> str:
     """The distribution name of a PEP 508 requirement, normalised (``Foo_bar>=1`` -> ``foo-bar``)."""
     return re.sub(r"[-_.]+", "-", re.match(r"[A-Za-z0-9._-]+", requirement).group(0)).lower()
+
+
+_PYTHON_MARKER = re.compile(r"python_version\s*(<=|>=|==|!=|<|>)\s*['\"](\d+)\.(\d+)['\"]")
+_COMPARE = {"<": lambda a, b: a < b, "<=": lambda a, b: a <= b, ">": lambda a, b: a > b, ">=": lambda a, b: a >= b,
+            "==": lambda a, b: a == b, "!=": lambda a, b: a != b}
+
+
+def _for_another_python(requirement: str) -> bool:
+    """A requirement whose ``python_version`` marker this Python does not meet (``tomli; python_version < '3.11'``):
+    not installed here, and imported only behind a version check."""
+    marker = _PYTHON_MARKER.search(requirement.partition(";")[2])
+    if marker is None:
+        return False
+    operator, major, minor = marker.groups()
+    return not _COMPARE[operator](sys.version_info[:2], (int(major), int(minor)))
+
+
+def _elsewhere() -> dict[str, str]:
+    """Module -> distribution of the runtime requirements for another Python (module named as the distribution)."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    return {_name(r).replace("-", "_"): _name(r) for r in project["dependencies"] if _for_another_python(r)}
 
 
 def _declared() -> tuple[set[str], set[str], dict[str, set[str]]]:
@@ -98,7 +120,12 @@ def _distributions(module: str) -> set[str]:
 
 def _undeclared(folders: tuple[str, ...], allowed: set[str]) -> list[str]:
     problems = []
+    elsewhere = _elsewhere()
     for module, files in sorted(_third_party(folders).items()):
+        if module in elsewhere:  # another Python's: behind a version check in every file that imports it
+            problems += [f"{module} ({f}) is for another Python but imported without a sys.version_info check"
+                         for f in files if "sys.version_info" not in (ROOT / f).read_text()]
+            continue
         dists = _distributions(module)
         if not dists:
             problems.append(f"{module} (imported by {files[0]}) is not installed, so no declared distribution has it")
@@ -125,7 +152,7 @@ def test_optional_parts_of_the_product_are_imported_only_behind_a_one_line_error
     runtime, _, extras = _declared()
     for module, files in _third_party(PRODUCT).items():
         dists = _distributions(module)
-        if dists & runtime:
+        if dists & runtime or module in _elsewhere():
             continue
         extra = next((e for e, names in extras.items() if dists & names and e != "test"), None)
         assert extra is not None, f"{module} ({files[0]}) is only in the test extras but the product imports it"
@@ -138,8 +165,9 @@ def test_every_declared_dependency_is_used() -> None:
     """So that dropping one from pyproject.toml (while the code still needs it) fails the tests above."""
     runtime, optional, _ = _declared()
     imported: set[str] = set()
+    elsewhere = _elsewhere()
     for module in _third_party(PRODUCT + DEVELOPMENT):
-        imported |= _distributions(module)
+        imported |= _distributions(module) | ({elsewhere[module]} if module in elsewhere else set())
     for name, (why, where, text) in USED_WITHOUT_IMPORT.items():
         assert text in (ROOT / where).read_text(), f"{name} is declared for {why}, but {where} no longer uses it"
         assert name in runtime | optional, (f"{name} is needed for {why} ({where}) "
