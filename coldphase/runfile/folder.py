@@ -117,7 +117,11 @@ def _joined_notes(folder: Path, parts: list[tuple[tuple[int, int], Path, RunData
         raise BadInputError(f"{folder}: its files were recorded at other time scales ("
                             + ", ".join(f"{name} {scale:g}" for name, scale in scales.items()) + "): not one recording")
     pauses = []
-    for (before, path_before, _), (after, path_after, _) in zip(parts, parts[1:]):
+    latest = parts[0]  # the file ending last of those before: one that ends later than its successor counts on
+    for part in parts[1:]:
+        (before, path_before, _), (after, path_after, _) = latest, part
+        if part[0][1] > latest[0][1]:
+            latest = part
         overlap_s = (before[1] - after[0]) / 1e9
         if overlap_s > 0 and after[0] < DATED_NS:  # both from near 0: each counts from its own start
             raise BadInputError(f"{folder}: {_relative(path_after, folder)} counts its time stamps from its own "

@@ -110,6 +110,17 @@ def test_the_same_time_twice_is_refused_naming_both_files(tmp_path):
         read_run(tmp_path)
 
 
+def test_a_file_inside_an_earlier_ones_time_is_refused_however_many_files_lie_between(tmp_path):
+    _write(tmp_path / "long.mcap", _frames(0.0, 10_000))  # 100 s
+    _write(tmp_path / "short.mcap", _frames(20.0, 100))  # inside it
+    _write(tmp_path / "later.mcap", _frames(50.0, 100))  # inside it too, after the short one
+    with pytest.raises(BadInputError, match=r"short\.mcap and long\.mcap cover the same"):
+        read_run(tmp_path)
+    (tmp_path / "short.mcap").unlink()
+    with pytest.raises(BadInputError, match=r"later\.mcap and long\.mcap cover the same"):
+        read_run(tmp_path)
+
+
 def test_a_small_overlap_is_left_to_the_loader(tmp_path):
     _write(tmp_path / "1.mcap", _frames(0.0, 100))
     _write(tmp_path / "2.mcap", _frames(0.5, 100))  # 0.5 s of jitter between two buses' files
