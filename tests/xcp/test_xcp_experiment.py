@@ -21,13 +21,13 @@ def test_measure_option() -> None:
 
 def test_measurement_file(tmp_path: Path) -> None:
     path = tmp_path / "exp.toml"
-    path.write_text('[xcp]\ntransport = "tcp"\nport = 5556\n\n'
+    path.write_text('[xcp]\ntransport = "tcp"\nport = 5556\nseed_key = "SeedNKeyXcp.dll"\n\n'
                     '[[measure]]\nnames = ["IgnAngleAct", "LambdaAct"]\nraster = "10ms"\n\n'
                     '[[measure]]\nname = "CatHeatActive"\n')
     experiment = load_experiment(path)
     assert experiment.measures == [MeasureRequest("IgnAngleAct", "10ms"), MeasureRequest("LambdaAct", "10ms"),
                                    MeasureRequest("CatHeatActive", None)]
-    assert experiment.xcp == {"transport": "tcp", "port": 5556}
+    assert experiment.xcp == {"transport": "tcp", "port": 5556, "seed_key": "SeedNKeyXcp.dll"}
 
 
 @pytest.mark.parametrize("text, message", [
@@ -38,6 +38,7 @@ def test_measurement_file(tmp_path: Path) -> None:
     ("[xcp]\ntransport = 'usb'\n[[measure]]\nname = 'A'\n", "transport must be one of"),
     ("[xcp]\nport = 70000\n[[measure]]\nname = 'A'\n", "port must be"),
     ("[xcp]\nspeed = 1\n[[measure]]\nname = 'A'\n", "unknown \\[xcp\\] keys: speed"),
+    ("[xcp]\nseed_key = 1\n[[measure]]\nname = 'A'\n", "seed_key must be a library's path or module:function"),
 ])
 def test_bad_measurement_files(tmp_path: Path, text: str, message: str) -> None:
     path = tmp_path / "exp.toml"
