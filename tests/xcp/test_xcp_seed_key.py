@@ -5,6 +5,7 @@ simulated ECU is the only slave here that locks."""
 
 from __future__ import annotations
 
+import shutil
 import struct
 import subprocess
 import sys
@@ -92,3 +93,30 @@ def test_a_seed_key_option_that_names_nothing_is_one_line(a2l_db, tmp_path: Path
 
     with pytest.raises(BadInputError, match="give the ECU's seed & key library"):
         XcpSource(XcpSourceConfig(a2l_db, "udp", MEASURES, seed_key="no_function_named"))
+
+
+# ASAM's seed & key library interface, as an ECU supplier ships it for INCA and CANape, with the simulated ECU's
+# algorithm (seed_key.key): compiled here, so pyxcp loads a real shared library through its own loader.
+SUPPLIER_LIBRARY = r"""
+#include <stdint.h>
+uint32_t XCP_ComputeKeyFromSeed(uint8_t privilege, uint8_t seed_length, const uint8_t *seed,
+                                uint8_t *key_length, uint8_t *key) {
+    if (*key_length < seed_length) return 1;
+    for (uint8_t k = 0; k < seed_length; k++) key[k] = (uint8_t)((seed[k] ^ 0x5A) + privilege + k);
+    *key_length = seed_length;
+    return 0;
+}
+"""
+
+
+def test_a_suppliers_seed_key_library_unlocks_as_the_function_does(locked_ecu, a2l_db, tmp_path: Path):
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    if compiler is None:
+        pytest.skip("no C compiler to build the stand-in seed & key library")
+    source = tmp_path / "seed_key.c"
+    source.write_text(SUPPLIER_LIBRARY)
+    library = tmp_path / "libseedkey.so"
+    subprocess.run([compiler, "-shared", "-fPIC", "-o", str(library), str(source)], check=True, timeout=60)
+    _write(locked_ecu, a2l_db, str(library))
+    sink, _, _ = record(locked_ecu, a2l_db, ticks=100, speedup=10, seed_key=str(library))
+    assert len(sink.signals("10ms")) >= 100
