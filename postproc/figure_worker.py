@@ -70,8 +70,10 @@ class FigureDrawers:
         self._fork()
 
     def _fork(self) -> None:
-        if sys.platform == "win32" or not _worth_forking(os.environ.get(WHEN_VARIABLE, "idle")):
-            return  # Windows has no fork: the report draws its figures itself
+        if sys.platform == "win32" or not hasattr(os, "fork"):
+            return  # no fork (Windows): the report draws its figures itself
+        if not _worth_forking(os.environ.get(WHEN_VARIABLE, "idle")):
+            return
         import_pandas_without_pyarrow()  # as the report itself does (postproc/commands/report.py), before the fork
         import postproc.results.analysis  # noqa: F401  # the result's types: the drawers unpickle them
         ends = [(Pipe(duplex=False), Pipe(duplex=False)) for _ in range(2)]  # (to drawer, from drawer) a lane

@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from coldphase.runfile import read_run
@@ -22,7 +21,10 @@ WINDOWS_LIKE = Path(__file__).parent / "helpers" / "windows_like"
 
 
 def _env(**extra: str) -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": f"{WINDOWS_LIKE}{os.pathsep}{os.environ.get('PYTHONPATH', '')}", **extra}
+    """The stand-in on the path; the report asked to fork its figure drawers whatever the load, so the missing
+    fork is met every run (by default it forks only where a core is idle)."""
+    return {**os.environ, "PYTHONPATH": f"{WINDOWS_LIKE}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+            "COLDPHASE_FIGURE_DRAWERS": "always", **extra}
 
 
 def _run(*args: str, env: dict[str, str] | None = None, timeout: float = 300) -> subprocess.CompletedProcess:
@@ -52,10 +54,12 @@ def test_simulate_report_and_export_run_without_posix(tmp_path):
 def test_a_udp_multicast_bus_records_through_python_cans_recv_without_posix(tmp_path, free_udp_port):
     env = _env(CAN_CONFIG=f'{{"port": {free_udp_port()}}}')
     car = subprocess.Popen([sys.executable, "-m", "daq.cli", "simulate", "--interface", "udp_multicast",
-                            "--channel", GROUP, "--speedup", "20", "--start-delay", "2", "--quiet"],
+                            "--channel", GROUP, "--speedup", "20"],
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        time.sleep(1.0)  # the car drives off 2 s after it starts; the recorder is open before that
+        assert car.stderr is not None
+        said = car.stderr.readline()  # "simulated ftp75 ...": the drive is computed, its ~150 s of frames go out
+        assert said.startswith("simulated"), said
         done = _run("daq.cli", "record", "--interface", "udp_multicast", "--channel", GROUP, "--out",
                     str(tmp_path / "bus.mcap"), "--duration", "6", "--quiet", env=env)
     finally:
