@@ -6,8 +6,8 @@ onto it in the driver). Others hand over the adapter's clock as it counts from t
 canalystii and etas in their own units. Recorded as they come, such frames sit decades before the
 ECU's XCP samples, and an hour's log steps back by 4,295 s at the wrap: the analysis refuses both.
 
-So the first frames decide: stamps within HOST_CLOCK_NS of the time they were read are the host's and are
-kept; stamps further off are the adapter's clock, which is unwrapped where it steps back and mapped onto
+So the first frames decide: stamps within OTHER_CLOCK_NS (receiver.py) of the time they were read are the
+host's and are kept; stamps further off are the adapter's clock, which is unwrapped where it steps back and mapped onto
 the host's clock by the fit the XCP samples use (daq/sources/xcp/clock_map.py: the fastest delivery,
 drift included), fed with the soonest-delivered frame of each second. A backend that stamps nothing gets
 the time each frame was read.
@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from daq.sources.can.receiver import OTHER_CLOCK_NS
 from daq.sources.xcp.clock_map import ClockMap
 
-HOST_CLOCK_NS = 60_000_000_000  # a stamp further than this from its read time is another clock (as SocketCAN's)
 STEP_BACK_NS = 1_000_000_000  # the adapter's clock going back by more than this wrapped (or restarted)
 FIT_EVERY_NS = 1_000_000_000  # the map is refitted with the soonest-delivered frame of each second's reads
 PERIOD_SNAP_NS = 20_000_000  # a step within this of a binary counter's wrap is that wrap (reads jitter by ms)
@@ -89,4 +89,4 @@ def _kind(stamps_ns: np.ndarray, read_ns: np.ndarray) -> str:
     if not stamped.any():
         return HOST
     off = np.median(np.abs(read_ns[stamped] - stamps_ns[stamped]))
-    return INTERFACE if off < HOST_CLOCK_NS else INTERFACE_CLOCK
+    return INTERFACE if off < OTHER_CLOCK_NS else INTERFACE_CLOCK

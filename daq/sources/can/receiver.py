@@ -14,6 +14,10 @@ import numpy as np
 
 from coldphase.records import FrameBatch
 
+# A receive stamp further than this from the host's time of the same frame is another clock: SocketCAN's
+# hardware stamps (rx_socketcan) and a python-can backend's adapter clock (interface_clock) are judged alike.
+OTHER_CLOCK_NS = 60_000_000_000
+
 
 class BusGone(Exception):
     """The interface failed (went down, vanished, bus error): close and reopen."""
@@ -21,7 +25,7 @@ class BusGone(Exception):
 
 class Receiver(Protocol):
     description: str
-    timestamps: str  # where receive times come from: "hardware", "kernel", "interface" or "host"
+    timestamps: str  # where receive times come from: "hardware", "kernel", "interface", "interface clock", "host"
     dropped: int  # frames the kernel dropped because the receiver fell behind (cumulative)
 
     def read(self, wait_s: float) -> FrameBatch | None:

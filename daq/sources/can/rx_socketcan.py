@@ -19,6 +19,7 @@ from coldphase.errors import DeviceError
 from coldphase.records import (DLC_TO_LENGTH, FLAG_BRS, FLAG_ERROR, FLAG_ESI, FLAG_EXTENDED, FLAG_FD, FLAG_REMOTE,
                          FLAG_RX, FrameBatch)
 from daq.sources.can.bus import BusConfig, open_bus
+from daq.sources.can.receiver import OTHER_CLOCK_NS
 from daq.sources.can.socket_drain import (SO_TIMESTAMPING, SO_TIMESTAMPNS, Drain, enlarge_receive_buffer,
                                       split_ancillary)
 
@@ -28,7 +29,6 @@ CANFD_BRS, CANFD_ESI = 0x01, 0x02
 # SOF_TIMESTAMPING_*: generate rx stamps in hardware and software, report both.
 _TIMESTAMPING = (1 << 2) | (1 << 3) | (1 << 4) | (1 << 6)
 _STAMP_BYTES = 48  # 3 x struct timespec: software, (legacy), raw hardware
-HARDWARE_PLAUSIBLE_NS = 60_000_000_000  # a hardware stamp further than this from the kernel's is another clock
 RECEIVE_BUFFER = 16 << 20
 
 _HEAD = [("can_id", "<u4"), ("len", "u1"), ("flags", "u1"), ("res0", "u1"), ("len8_dlc", "u1")]
@@ -118,7 +118,7 @@ def _receive_times(raw: bytes, n: int) -> tuple[np.ndarray, str]:
     spec = np.frombuffer(raw, "<i8").reshape(n, 6)
     software = spec[:, 0] * 1_000_000_000 + spec[:, 1]
     hardware = spec[:, 4] * 1_000_000_000 + spec[:, 5]
-    use_hardware = (hardware > 0) & (np.abs(hardware - software) < HARDWARE_PLAUSIBLE_NS)
+    use_hardware = (hardware > 0) & (np.abs(hardware - software) < OTHER_CLOCK_NS)
     stamps = np.where(use_hardware, hardware, software)
     source = "hardware" if use_hardware.any() else "kernel"
     missing = stamps <= 0
