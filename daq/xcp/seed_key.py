@@ -32,8 +32,8 @@ def configure(app: Any, spec: str | None) -> None:
                             f"({', '.join(LIBRARY_SUFFIXES)}) or a Python function as module:function")
     try:
         function = getattr(importlib.import_module(module_name), function_name)
-    except (ImportError, AttributeError) as error:
-        raise BadInputError(f"--xcp-seed-key {spec!r}: {error}") from None
+    except Exception as error:  # the user's module: not there, no such function, or its own code failing to load
+        raise BadInputError(f"--xcp-seed-key {spec!r}: {type(error).__name__}: {error}") from None
     if not callable(function):
         raise BadInputError(f"--xcp-seed-key {spec!r} is not a function")
     app.general.seed_n_key_function = function

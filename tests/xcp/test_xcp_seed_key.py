@@ -93,6 +93,13 @@ def test_a_seed_key_option_that_names_nothing_is_one_line(a2l_db, tmp_path: Path
 
     with pytest.raises(BadInputError, match="give the ECU's seed & key library"):
         XcpSource(XcpSourceConfig(a2l_db, "udp", MEASURES, seed_key="no_function_named"))
+    (tmp_path / "broken_key.py").write_text("def key(resource, seed)\n")  # the user's own module, mistyped
+    sys.path.insert(0, str(tmp_path))
+    try:
+        with pytest.raises(BadInputError, match="broken_key:key'.*SyntaxError"):
+            XcpSource(XcpSourceConfig(a2l_db, "udp", MEASURES, seed_key="broken_key:key"))
+    finally:
+        sys.path.remove(str(tmp_path))
 
 
 # ASAM's seed & key library interface, as an ECU supplier ships it for INCA and CANape, with the simulated ECU's
