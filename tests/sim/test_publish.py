@@ -116,9 +116,13 @@ def _multicast_listener(group: str, port: int):
     import socket
     import struct
 
+    from daq.sources.can.socket_drain import enlarge_receive_buffer
+
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 32 * 1024 * 1024)
+    # past rmem_max where allowed, as the recorder asks: with the default cap (4 MB here) a busy neighbour
+    # test stalled this loop long enough to lose 10,779 of 192,000 datagrams once in CI
+    enlarge_receive_buffer(sock, 64 * 1024 * 1024)
     sock.bind(("", port))
     sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, struct.pack("4sl", socket.inet_aton(group),
                                                                               socket.INADDR_ANY))
@@ -134,7 +138,7 @@ def test_simulate_as_its_own_process_on_udp_multicast():
     sock = _multicast_listener(group, 0)  # a port of its own: another test's bus on it would cross-talk
     port = sock.getsockname()[1]
     proc = subprocess.Popen([sys.executable, "-m", "daq.cli", "simulate", "--cycle", "us06", "--interface",
-                             "udp_multicast", "--channel", group, "--speedup", "100", "--quiet"],
+                             "udp_multicast", "--channel", group, "--speedup", "50", "--quiet"],
                             stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "CAN_CONFIG": json.dumps({"port": port})})
     datagrams = []
