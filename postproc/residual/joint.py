@@ -33,6 +33,7 @@ from postproc.models.cold_phase import EFFECTS
 from postproc.residual.candidates import Candidate
 from postproc.residual.curve import measured_flows_g_s
 from postproc.residual.bins import JACKKNIFE_BLOCKS, bin_grams, fold_of_bins
+from postproc.residual.bounded_lstsq import bounded_lstsq
 from postproc.residual.facts import LoopFacts
 
 # Each scenario's curves (results/intervals.py's scenario_curves): the paper's effects and the operating points.
@@ -74,15 +75,9 @@ def reading_shares_pct(a: LoopFacts, weights: dict[str, float]) -> dict[str, flo
 
 
 def solve(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: int) -> np.ndarray:
-    # scipy.optimize here, not at the top: importing it costs ~0.3 s (its __init__ loads all of it, scipy.special
-    # too), which a report pays while its figures are drawn (postproc/figure_worker.py) rather than before; its
-    # weights on their bounds (0 of 84 fits of the demo's run are inside them) leave numpy's lstsq no shortcut
-    from scipy.optimize import lsq_linear
-
     row = np.zeros((1, x.shape[1]))
     row[0, :n_mix] = SUM_WEIGHT
-    return lsq_linear(np.vstack([x, row]), np.concatenate([y, [SUM_WEIGHT]]), bounds=(low, high),
-                      method="bvls").x
+    return bounded_lstsq(np.vstack([x, row]), np.concatenate([y, [SUM_WEIGHT]]), low, high)
 
 
 def _cv(x: np.ndarray, y: np.ndarray, low: np.ndarray, high: np.ndarray, n_mix: int) -> float:
