@@ -124,11 +124,13 @@ def write_csvs(o: Outcome, out: Path) -> list[Path]:
 def _write_floats(table: pd.DataFrame, path: Path) -> None:
     """What ``table.to_csv(path, index=False, float_format=FLOAT_FORMAT)`` writes, byte for byte, 2.5 x faster:
     pandas formats each value through Python calls (0.25 s of a report); here one %-format makes a row, and
-    NaN, which pandas writes as an empty field, becomes one afterwards ("%g" writes no other field "nan")."""
+    NaN, which pandas writes as an empty field, becomes one afterwards: "%g" writes no other field beginning
+    with "nan", so every ",nan" and every "nan" after a line's start is a NaN field (two replaces of the whole
+    text, where splitting each line into its fields cost 0.12 s)."""
     header = io.StringIO()
     csv.writer(header, lineterminator="\n").writerow(table.columns)
     row = ",".join([FLOAT_FORMAT] * table.shape[1])
-    lines = [row % values for values in table.itertuples(index=False, name=None)]
+    body = "".join(["\n" + row % values for values in table.itertuples(index=False, name=None)])
     if table.isna().to_numpy().any():
-        lines = [",".join("" if field == "nan" else field for field in line.split(",")) for line in lines]
-    path.write_text(header.getvalue() + "".join(line + "\n" for line in lines), encoding="utf-8")
+        body = body.replace(",nan", ",").replace("\nnan", "\n")
+    path.write_text(header.getvalue() + body[1:] + "\n" * bool(body), encoding="utf-8")

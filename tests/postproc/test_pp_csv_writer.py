@@ -13,7 +13,8 @@ def test_the_fast_csv_writer_writes_what_pandas_writes(ftp_runs, analysis_of, tm
     o = analysis_of(ftp_runs[25.0])
     odd = pd.DataFrame({"a b": [1.0, np.nan, -0.0, np.inf, -np.inf, 1e-300, 123456789.0, 0.1],
                         'c,"d': [np.nan] * 8, "e": [2.5] * 8})
-    for name, table in {"cold": o.analysis.cold, "odd": odd}.items():
+    empty = pd.DataFrame({"x": np.array([], dtype=float)})
+    for name, table in {"cold": o.analysis.cold, "odd": odd, "empty": empty}.items():
         _write_floats(table, tmp_path / f"{name}.fast.csv")
         table.to_csv(tmp_path / f"{name}.pandas.csv", index=False, float_format=FLOAT_FORMAT)
         assert (tmp_path / f"{name}.fast.csv").read_bytes() == (tmp_path / f"{name}.pandas.csv").read_bytes()
