@@ -70,7 +70,7 @@ def scenario_rows_g_s(a: LoopFacts) -> dict[str, np.ndarray]:
 
 def reading_shares_pct(a: LoopFacts, weights: dict[str, float]) -> dict[str, float]:
     """Each row of Table 1 under a mixture of the model's readings, points of the hot bag."""
-    return {k: float(sum(w * np.nan_to_num(a.scenarios[n][k])[-1] for n, w in weights.items()) / a.bags.hot_g * 100.0)
+    return {k: float(sum(w * np.nan_to_num(a.scenarios[n][k][-1]) for n, w in weights.items()) / a.bags.hot_g * 100.0)
             for k in KEYS}
 
 
