@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from coldphase.errors import DataError
+
 ROUNDING = 64 * np.finfo(float).eps  # a pull within this many rounding units of A^T (b - A x) is no pull
 MAX_STEPS_PER_COLUMN = 30  # each step frees or fixes one variable; far more than any system here needs
 
@@ -34,7 +36,8 @@ def bounded_lstsq(a: np.ndarray, b: np.ndarray, low: np.ndarray, high: np.ndarra
         freed = int(np.argmax(np.where(leaves, np.abs(pull), -np.inf)))
         side[freed] = 0
         x = _step_into_bounds(a, b, x, side, low, high)
-    raise ArithmeticError("bounded least squares: no solution within its step limit")
+    raise DataError(f"the residual loop's bounded least squares found no optimum in {MAX_STEPS_PER_COLUMN} steps "
+                    f"a column ({a.shape[0]} x {a.shape[1]}): its columns may be nearly dependent")
 
 
 def _step_into_bounds(a: np.ndarray, b: np.ndarray, x: np.ndarray, side: np.ndarray, low: np.ndarray,

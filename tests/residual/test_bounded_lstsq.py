@@ -100,3 +100,13 @@ def residual_systems(matrix: dict) -> list:
             postproc.run.analyse(matrix[run]["path"])
     assert len(seen) > 40
     return seen
+
+
+def test_a_system_the_step_limit_stops_is_a_data_error_the_loop_reports(monkeypatch: pytest.MonkeyPatch) -> None:
+    """residual_or_error turns a DataError into the loop's one line (run.py): never a traceback of a report."""
+    from coldphase.errors import DataError
+    from postproc.residual import bounded_lstsq as module
+
+    monkeypatch.setattr(module, "MAX_STEPS_PER_COLUMN", 0)
+    with pytest.raises(DataError, match="no optimum"):
+        bounded_lstsq(np.eye(2), np.array([5.0, -5.0]), np.zeros(2), np.ones(2))
