@@ -137,7 +137,7 @@ class Design:
         x = np.column_stack([self.mix] + [self.cols[n][:, None] for n in subset])
         low = np.concatenate([np.zeros(n_mix), [self.bounds_of(n)[0] for n in subset]])
         high = np.concatenate([np.ones(n_mix), [self.bounds_of(n)[1] for n in subset]])
-        if not free_model:  # the model held at Table 1's reading (bvls needs low < high)
+        if not free_model:  # the model held at Table 1's reading, within 1e-9
             high[:n_mix] = 1e-9
             low[self.names.index(CHOSEN)], high[self.names.index(CHOSEN)] = 1.0 - 1e-9, 1.0
         return x, self.y, low, high, n_mix
