@@ -58,9 +58,8 @@ def _step_into_bounds(a: np.ndarray, b: np.ndarray, x: np.ndarray, side: np.ndar
         fraction = float(np.clip(room.min(), 0.0, 1.0))
         x[free] = np.clip(now + fraction * move, lo, hi)
         index = np.flatnonzero(free)
-        stopped = room <= fraction  # the variables that met their bound on this step
-        side[index[stopped & (target < lo)]] = -1
-        side[index[stopped & (target > hi)]] = 1
-        x[index[stopped & (target < lo)]] = lo[stopped & (target < lo)]
-        x[index[stopped & (target > hi)]] = hi[stopped & (target > hi)]
+        stopped = room <= fraction  # the variables that met their bound on this step, held there
+        at_low, at_high = stopped & (target < lo), stopped & (target > hi)
+        side[index[at_low]], x[index[at_low]] = -1, lo[at_low]
+        side[index[at_high]], x[index[at_high]] = 1, hi[at_high]
     return x
