@@ -210,7 +210,7 @@ def run_one(run: Path, engine: Path, work: Path, options: list[str]) -> dict:
     joint = summary.get("joint_pct") or {}
     row |= {"rows": rows, "measured": shares["measured"], "model_total": shares["model_total"],
             "true_total": truth.get("true_extra_fuel_pct_of_phase3"), "joint": joint,
-            "lacks": summary.get("interval_lacks_pct") or {}}
+            "lacks": summary.get("interval_lacks_pct") or {}, "open": summary.get("interval_open_pct") or []}
     residual = json.loads(res_json.read_text()) if res_json.exists() else None
     if residual is None:
         row["residual_error"] = res.stderr.strip()
@@ -341,6 +341,9 @@ def print_report(setup: Setup, results: list[dict], options: list[str]) -> dict:
                   f"{'holds' if lo <= truth <= hi else 'MISSES'}; {j['note']}")
         for lack, costs in (row.get("lacks") or {}).items():
             print(f"  lacks {lack}: " + (", ".join(f"{k} {v:+.2f} pt" for k, v in costs.items()) or "costs nothing"))
+        for left in row.get("open") or []:
+            print(f"  open {left['open']}: " + ", ".join(f"{k} {v:+.2f} pt" for k, v in left["width_pt"].items())
+                  + f" (settled by {left['settled_by'] or 'no measurement'})")
         met, n = paper_rows_met(row)
         rows_met, rows_cases = rows_met + met, rows_cases + n
         res = row.get("residual")

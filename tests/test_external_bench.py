@@ -56,6 +56,19 @@ def test_lubricant_and_hardware_are_given_jointly_where_one_warm_up_cannot_split
         assert hi - lo < max(widths)
 
 
+def test_the_report_names_the_warm_up_s_ridge_as_what_splits_lubricant_from_hardware_and_what_settles_it(result):
+    """What leaves the two shares' intervals wide is the one warm-up's ridge; the report says so, with its cost and
+    the measurement that resolves it (fit-friction keeps no ridge where the walls are a head thermocouple)."""
+    for run in result["runs"]:
+        ridge = next(r for r in run["open"] if "film weight" in r["open"])
+        assert "head thermocouple" in ridge["settled_by"]
+        widths = {k: run["rows"][k]["interval"][1] - run["rows"][k]["interval"][0]
+                  for k in ("lubricant", "engine_hardware")}
+        for share, width in widths.items():
+            assert 0.3 * width < ridge["width_pt"][share] <= width, (share, ridge)
+            assert ridge["width_pt"][share] == max(r["width_pt"].get(share, 0.0) for r in run["open"])
+
+
 def test_the_residual_loop_adds_no_absent_effect(result):
     assert all(not run["residual"]["false"] for run in result["runs"])
 

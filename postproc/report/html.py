@@ -57,6 +57,19 @@ def _lacks(o: Outcome) -> str:
             + _table(["what the engine file lacks", "width it adds to each 95 % interval"], rows))
 
 
+def _left_open(o: Outcome) -> str:
+    """What the data leave open, what each costs in each share's 95 % interval, and the measurement that would
+    settle it (results/shares.py's open_costs): what a lab would add to narrow the table's intervals."""
+    rows = [[escape(r["open"]),
+             escape(", ".join(f"{EFFECT_LABELS.get(k, k.replace('_', ' '))} {v:+.2f} pt"
+                              for k, v in r["width_pt"].items()) or "none"),
+             escape(r["settled_by"] or "no measurement: a choice of the model")] for r in o.derived.open_pct]
+    if not rows:
+        return ""
+    return ("<h3>What the data leave open, and what would settle it</h3>"
+            + _table(["what the data leave open", "width it adds to each 95 % interval", "settled by"], rows))
+
+
 def _key_numbers(o: Outcome) -> str:
     s = o.derived.shares_pct
     items = [("measured (bags)", f"+{s['measured']:.1f} %"), ("model total", f"+{s['model_total']:.1f} %")]
@@ -198,6 +211,7 @@ points at the same time in phase; the increase is against the hot bag. The part 
 from the cold phase running at other operating points is not in the paper's model: it is its own row below the
 model total (hot map along the cold phase's points minus along the hot phase's), not added to it.</p>
 {_lacks(o)}
+{_left_open(o)}
 {_per_phase(o, figures)}
 <h2>Increase over the cold phase (the paper's Fig. 7)</h2>
 {_img(figures["increase_over_time"], "cumulative increase per effect over time")}

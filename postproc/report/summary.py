@@ -70,6 +70,7 @@ def summary(o: Outcome) -> dict[str, Any]:
         "interval_levels_pct": {level: {k: [round(lo, 4), round(hi, 4)] for k, (lo, hi) in iv.items()}
                                 for level, iv in d.interval_levels_pct.items()},
         "interval_lacks_pct": d.lacks_pct,  # what the engine file lacks -> the pt of each interval's width it costs
+        "interval_open_pct": d.open_pct,  # what the data leave open: the width it costs, what would settle it
         "alternatives_pct": a.alternatives,
         "joint_pct": d.joint_pct,
         "closure": d.closure.as_dict(),

@@ -91,6 +91,7 @@ class Derived:
     intervals_pct: dict[str, tuple[float, float]]  # [lo, hi] of each effect's and the operating points' share
     interval_levels_pct: dict[str, dict[str, tuple[float, float]]]  # nominal level ("50", "80", "95") -> the same
     lacks_pct: dict[str, dict[str, float]]  # what the engine file lacks -> each share's interval width it costs, pt
+    open_pct: list[dict[str, Any]]  # what the data leave open: each share's width it costs, pt, what would settle it
     flows: pd.DataFrame  # g/s per row: the adjusted hot simulation, each effect's step, the model's, the ECU's
     curves: pd.DataFrame  # cumulative increase per effect over time in phase (the paper's Fig. 7)
     coolant_start_degc: float | None  # the cold phase's first coolant reading: how cold the start was

@@ -30,6 +30,7 @@ def derive(a: Analysis) -> Derived:
     return Derived(effect_g=effect_g, shares_pct=s, closure=c, joint_pct=joint, intervals_pct=intervals,
                    interval_levels_pct=shares.interval_levels(a, closing),
                    lacks_pct=shares.lack_costs(a, intervals, closing),
+                   open_pct=shares.open_costs(a, intervals, closing),
                    flows=shares.flows(a), curves=shares.curves(a), coolant_start_degc=distances.coolant_start_degc(a),
                    phase_ends_km=distances.phase_ends_km(a), hot_simulation_g=float(a.model.hot_raw_g_s.sum() * a.dt_s),
                    distance_ends=ends,

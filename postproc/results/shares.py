@@ -6,6 +6,8 @@ shares and the intervals are computed from them and the scenarios, and returned,
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pandas as pd
 
@@ -63,12 +65,14 @@ def closing_estimate(c: Closure) -> float | None:
 
 
 def intervals_at(a: Analysis, row: int, hot_g: float, *, level: float = 0.95, leave_out: str | None = None,
-                 closing: tuple[float, float] | None = None) -> dict[str, tuple[float, float]]:
-    """The intervals over the phase up to the end of ``row``, % of ``hot_g`` (the hot fuel over that stretch)."""
+                 closing: tuple[float, float] | None = None,
+                 weights: weighted.Weights | None = None) -> dict[str, tuple[float, float]]:
+    """The intervals over the phase up to the end of ``row``, % of ``hot_g`` (the hot fuel over that stretch);
+    ``weights``: scenario_weights(a), where the caller has them already."""
     if not a.scenarios:
         return {}
     sampling = {} if a.sampling_g is None else {"operating_points": float(a.sampling_g[row] / hot_g * 100.0)}
-    return share_intervals(shares_at(a.scenarios, row, hot_g), scenario_weights(a), sampling, level=level,
+    return share_intervals(shares_at(a.scenarios, row, hot_g), weights or scenario_weights(a), sampling, level=level,
                            leave_out=leave_out, closing=closing)
 
 
@@ -86,6 +90,20 @@ def lack_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]],
     return {weighted.LACKS[lack]: {k: v for k, v in costs[lack].items() if abs(v) >= 0.005} for lack in lacks}
 
 
+def open_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]],
+               closing: tuple[float, float] | None) -> list[dict[str, Any]]:
+    """What the data leave open (each group of readings, weighted.READING_GROUPS), the pt of each share's 95 %
+    interval width it costs (with it less without it: what knowing it would narrow) and what would settle it;
+    the costliest first. A group whose readings, left out, would not narrow a share (the others then weigh
+    more) costs that share nothing, and a group that narrows none is not listed."""
+    groups = [g for g in weighted.READING_GROUPS if any(g in weighted.reading_groups(n) for n in a.scenarios
+                                                        if weighted.kind(n) == "reading")]
+    costs = term_costs(a, intervals_pct, closing, groups)
+    rows = [{"open": weighted.READING_GROUPS[g][0], "settled_by": weighted.READING_GROUPS[g][1],
+             "width_pt": {k: v for k, v in costs[g].items() if v >= 0.005}} for g in groups]
+    return sorted((r for r in rows if r["width_pt"]), key=lambda r: -max(r["width_pt"].values()))
+
+
 def term_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]], closing: tuple[float, float] | None,
                terms: list[str] | None = None) -> dict[str, dict[str, float]]:
     """Each term of the intervals (weighted.terms, the resolution floor, the bags) -> each share's 95 % width it
@@ -93,9 +111,9 @@ def term_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]], closi
     less than the width; what a term costs is what leaving it out would narrow."""
     if terms is None:
         terms = [*weighted.terms(list(a.scenarios)), RESOLUTION, *([BAGS] if a.scenarios else [])]
-    out = {}
+    out, weights = {}, scenario_weights(a)
     for term in terms:
-        without = intervals_at(a, -1, a.bags.hot_g, leave_out=term, closing=closing)
+        without = intervals_at(a, -1, a.bags.hot_g, leave_out=term, closing=closing, weights=weights)
         out[term] = {k: round((hi - lo) - (without[k][1] - without[k][0]), 4) for k, (lo, hi) in intervals_pct.items()}
     return out
 

@@ -24,7 +24,9 @@ Here each scenario is one of three kinds (``kind``):
 The share's distribution is the mixture of the readings, each a normal about its share moved by the
 lacks' middles, with the noise and lack sigmas in quadrature; the interval is that mixture's central
 ``level`` (LEVELS: 50, 80 and 95 %). Each of these terms (``terms``: the readings, each noise group, each
-lack) can be left out (``leave_out``), so that what each costs in width can be measured (``shares.term_costs``).
+lack) can be left out (``leave_out``), so that what each costs in width can be measured (``shares.term_costs``);
+so can each group of readings (``READING_GROUPS``: what the data leave open, and what would settle it), for the
+report's table of what a measurement would narrow (``shares.open_costs``).
 """
 
 from __future__ import annotations
@@ -43,6 +45,26 @@ STANDARD_NORMAL = NormalDist()
 POSTERIOR_NOISE = ("i=", "data map")  # inputs measured with an error, at -1.96 and +1.96 sigma (in that order)
 THETA = np.linspace(-4.0, 4.0, 161)  # such an input's deviation from its value, in units of its sigma
 READINGS = "readings"  # the term of the readings' mixture: left out, only the chosen reading stays
+# A reading's group: the part of its name that marks it (structural.py, intervals.py), what the data leave open
+# there, and the measurement that would settle it ("" where none can: a modelling choice). A reading may be in two.
+READING_GROUPS = {
+    "dyno film": ("the warm-up's film weight with its i and UA (one warm-up at one speed and load: a ridge)",
+                  "a head thermocouple on the dyno warm-up (fit-friction's --wall-temp)"),
+    ", UA ": ("how eq. 10's UA moves from the dyno's operating point to the cycle's heat flow",
+              "UA fitted on dyno warm-ups at two loads"),
+    "EMS_EngTorqueAct holds": ("how much of the cold friction EMS_EngTorqueAct holds (the ECU's torque model)",
+                               "a torque meter on the cold phase"),
+    "friction_temperature=": ("the friction on the sump oil or on the film estimate", "a bearing or film thermocouple"),
+    "evo_loss=": ("the EVO loss's form (linear in the advance or polytropic)",
+                  "a cylinder-pressure trace with the EVO advanced"),
+    "wall_temperature=": ("which of the run's temperatures eq. 10's walls follow", ""),
+    "effects at the cold points": ("the order of evaluation (the effects on the hot or the cold phase's points)", ""),
+}
+
+
+def reading_groups(name: str) -> list[str]:
+    """The READING_GROUPS a reading's scenario belongs to (none for the chosen reading)."""
+    return [] if name == "chosen" else [g for g in READING_GROUPS if g in name]
 # A lack's scenarios start with its prefix; the sentence names it in the report (the engine file's own words).
 LACKS = {"assumed FMEP": "no [friction] fmep_hot_bar (the class's FMEP)",
          "assumed spark loss": "no [spark] sweep (the class's retard loss)",
@@ -130,14 +152,14 @@ def _posterior(chosen: np.ndarray, ends: list[np.ndarray], measured: np.ndarray,
 def _parts(values: dict[str, float], noise: dict[str, np.ndarray], leave_out: str | None
            ) -> tuple[dict[str, float], float, float]:
     """Readings' shares, the summed shift of the middle (the lacks' middles, the noise posteriors' means) and the
-    sigma of noise and lacks (no floor), with the term ``leave_out`` (``terms``) left out."""
+    sigma of noise and lacks (no floor), with the term ``leave_out`` (``terms``, or a READING_GROUPS key) left out."""
     chosen = values["chosen"]
     readings, shift, var = {}, 0.0, 0.0
     groups: dict[str, list[float]] = {}
     for name, v in values.items():
         k = kind(name)
         if k == "reading":
-            if leave_out != READINGS or name == "chosen":
+            if name == "chosen" or (leave_out != READINGS and leave_out not in reading_groups(name)):
                 readings[name] = v
             continue
         group = next(p for p in NOISE_PREFIXES if name.startswith(p)) if k == "noise" else k

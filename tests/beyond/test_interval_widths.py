@@ -59,6 +59,43 @@ def test_the_run_weighs_the_measured_i_and_says_what_each_term_costs(runs):
         assert sum(t["lubricant"] for t in terms.values()) < width + 1e-9  # in quadrature: less than the width
 
 
+def test_a_group_of_readings_left_out_is_the_interval_without_those_scenarios():
+    """Known answer: the readings are a mixture; leaving a group out keeps the chosen reading and the others."""
+    values = {"chosen": 1.0, "dyno film w=0.5": 3.0, "dyno film w=0.5, UA as fitted at the dyno's fuel flow": 3.4,
+              "chosen, UA as fitted at the dyno's fuel flow": 1.4}
+    alike = weighted.Weights()
+    assert weighted.reading_groups("dyno film w=0.5, UA as fitted at the dyno's fuel flow") == ["dyno film", ", UA "]
+    assert weighted.reading_groups("chosen") == []
+    for group, kept in (("dyno film", (1.0, 1.4)), (", UA ", (1.0, 3.0)), (weighted.READINGS, (1.0, 1.0))):
+        lo, hi = weighted.interval(values, alike, floor_pt=0.02, leave_out=group)
+        assert lo == pytest.approx(min(kept) - 0.02, abs=0.02) and hi == pytest.approx(max(kept) + 0.02, abs=0.02)
+    lo, hi = weighted.interval(values, alike, floor_pt=0.02)
+    assert lo < 1.0 and hi > 3.3
+
+
+def test_what_the_data_leave_open_costs_what_those_readings_add_to_each_width(runs):
+    """Each row of the report's 'what the data leave open': the width with the group's scenarios less without them,
+    computed here by taking them out of the run's scenarios; the costliest first."""
+    from dataclasses import replace
+
+    from postproc.results.derive import _closing
+
+    for o, _ in runs:
+        a, d = o.analysis, o.derived
+        assert d.open_pct, "the simulator's run leaves the EVO form and the friction temperature open"
+        assert [max(r["width_pt"].values()) for r in d.open_pct] == sorted(
+            (max(r["width_pt"].values()) for r in d.open_pct), reverse=True)
+        for row in d.open_pct:
+            group = next(g for g, (what, _) in weighted.READING_GROUPS.items() if what == row["open"])
+            kept = {n: v for n, v in a.scenarios.items() if group not in weighted.reading_groups(n)}
+            without = shares.intervals_at(replace(a, scenarios=kept), -1, a.bags.hot_g,
+                                          closing=_closing(d.closure, d.shares_pct))
+            for key, cost in row["width_pt"].items():
+                lo, hi = d.intervals_pct[key]
+                assert cost == pytest.approx((hi - lo) - (without[key][1] - without[key][0]), abs=1e-3)
+                assert 0.0 < cost <= hi - lo
+
+
 def test_the_nominal_levels_nest_and_the_95_percent_level_is_the_tables(runs):
     for o, _ in runs:
         levels = o.derived.interval_levels_pct
