@@ -65,15 +65,17 @@ def closing_estimate(c: Closure) -> float | None:
 
 
 def intervals_at(a: Analysis, row: int, hot_g: float, *, level: float = 0.95, leave_out: str | None = None,
-                 closing: tuple[float, float] | None = None,
-                 weights: weighted.Weights | None = None) -> dict[str, tuple[float, float]]:
-    """The intervals over the phase up to the end of ``row``, % of ``hot_g`` (the hot fuel over that stretch);
-    ``weights``: scenario_weights(a), where the caller has them already."""
+                 closing: tuple[float, float] | None = None) -> dict[str, tuple[float, float]]:
+    """The intervals over the phase up to the end of ``row``, % of ``hot_g`` (the hot fuel over that stretch)."""
     if not a.scenarios:
         return {}
-    sampling = {} if a.sampling_g is None else {"operating_points": float(a.sampling_g[row] / hot_g * 100.0)}
-    return share_intervals(shares_at(a.scenarios, row, hot_g), weights or scenario_weights(a), sampling, level=level,
-                           leave_out=leave_out, closing=closing)
+    return share_intervals(shares_at(a.scenarios, row, hot_g), scenario_weights(a), _sampling_pt(a, row, hot_g),
+                           level=level, leave_out=leave_out, closing=closing)
+
+
+def _sampling_pt(a: Analysis, row: int, hot_g: float) -> dict[str, float]:
+    """The operating points' least half-width from the 100 ms rows (intervals.sampling_halfwidth_g), pt."""
+    return {} if a.sampling_g is None else {"operating_points": float(a.sampling_g[row] / hot_g * 100.0)}
 
 
 def interval_levels(a: Analysis, closing: tuple[float, float] | None) -> dict[str, dict[str, tuple[float, float]]]:
@@ -111,9 +113,13 @@ def term_costs(a: Analysis, intervals_pct: dict[str, tuple[float, float]], closi
     less than the width; what a term costs is what leaving it out would narrow."""
     if terms is None:
         terms = [*weighted.terms(list(a.scenarios)), RESOLUTION, *([BAGS] if a.scenarios else [])]
-    out, weights = {}, scenario_weights(a)
+    if not a.scenarios:
+        return {term: {} for term in terms}
+    out: dict[str, dict[str, float]] = {}
+    at_end, weights, sampling = shares_at(a.scenarios, -1, a.bags.hot_g), scenario_weights(a), \
+        _sampling_pt(a, -1, a.bags.hot_g)  # the same for every term: computed once
     for term in terms:
-        without = intervals_at(a, -1, a.bags.hot_g, leave_out=term, closing=closing, weights=weights)
+        without = share_intervals(at_end, weights, sampling, leave_out=term, closing=closing)
         out[term] = {k: round((hi - lo) - (without[k][1] - without[k][0]), 4) for k, (lo, hi) in intervals_pct.items()}
     return out
 
