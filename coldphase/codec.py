@@ -20,7 +20,7 @@ import cantools
 import numpy as np
 from cantools.database.can import Database, Message, Signal
 
-from coldphase.errors import BadInputError
+from coldphase.errors import BadInputError, os_reason
 from coldphase.shipped import VEHICLE_DBC
 
 DEFAULT_DBC = VEHICLE_DBC
@@ -36,6 +36,8 @@ def load_dbc(path: str | Path | None = None, text: str | None = None) -> Databas
         return cast(Database, cantools.database.load_file(str(path), database_format="dbc", strict=False))
     except FileNotFoundError as error:
         raise BadInputError(f"DBC not found: {error.filename}") from None
+    except OSError as error:  # a folder, a file without read permission
+        raise BadInputError(f"cannot read DBC {path}: {os_reason(error)}") from None
     except (cantools.database.UnsupportedDatabaseFormatError, ValueError, UnicodeDecodeError) as error:
         where = path if text is None else "embedded DBC"
         first_line = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__

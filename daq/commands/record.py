@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import shlex
 import signal
 import socket
@@ -138,10 +139,14 @@ def _buses(args: argparse.Namespace) -> tuple[list[Any], BadInputError | None]:
 
 
 def _check_numbers(args: argparse.Namespace) -> None:
-    if args.duration is not None and args.duration <= 0:
-        raise BadInputError("--duration must be positive")
-    if args.time_scale <= 0:
-        raise BadInputError("--time-scale must be positive")
+    """``not x > 0`` and ``isfinite``: NaN compares false both ways, and a NaN or infinite --duration once never
+    stopped, an infinite --time-scale was stored, a NaN one a traceback."""
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise BadInputError("--duration must be positive and finite (seconds)")
+    if not (args.time_scale > 0 and math.isfinite(args.time_scale)):
+        raise BadInputError("--time-scale must be positive and finite")
+    if args.bitrate is not None and args.bitrate <= 0:
+        raise BadInputError("--bitrate must be a positive number of bit/s")
     if args.out.suffix.lower() not in (".mcap", ".mf4", ".mdf"):
         raise BadInputError(f"--out {args.out}: the run file must end in .mcap or .mf4")
 

@@ -10,11 +10,12 @@ stdout/stderr) is silenced, failures are reported by the callers in one line ins
 from __future__ import annotations
 
 import logging
+import socket
 from typing import Any
 
 from pyxcp.config import create_application_from_config
 
-from coldphase.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError, os_reason
 from daq.a2l.database import CAN_FD_FLAG, A2lDatabase
 from daq.a2l.symbols import module_byte_order
 
@@ -45,6 +46,8 @@ def pyxcp_application(a2l: A2lDatabase, transport_name: str, host: str | None, p
     if transport_name == "can":
         transport = {"CAN": _can_config(a2l)}
     else:
+        if port is not None and not 0 < port < 65536:  # 0 would be taken for no port, the A2L's used unsaid
+            raise BadInputError(f"--xcp-port {port} out of range (1-65535)")
         default = a2l.transports.first_eth(transport_name)
         host = host or (default.host if default else None)
         port = port or (default.port if default else None)
@@ -52,6 +55,7 @@ def pyxcp_application(a2l: A2lDatabase, transport_name: str, host: str | None, p
             block = f"XCP_ON_{transport_name.upper()}_IP"
             has = f"{block} without an address" if default else f"no {block}"
             raise BadInputError(f"{a2l.path.name} has {has}: give --xcp-host and --xcp-port")
+        _resolvable(host, int(port))
         transport = {"Eth": {"host": host, "port": int(port), "protocol": transport_name.upper(),
                              "ipv6": ":" in host}}  # an IPV6 address (a HOST_NAME has no colon)
     app = create_application_from_config({"Transport": transport, "General": general}, log_level=logging.CRITICAL)
@@ -59,6 +63,17 @@ def pyxcp_application(a2l: A2lDatabase, transport_name: str, host: str | None, p
     app.transport.layer = "CAN" if transport_name == "can" else "ETH"
     app.transport.timeout = timeout_s
     return app
+
+
+def _resolvable(host: str, port: int) -> None:
+    """pyxcp's Eth transport fails to resolve a host name half-built, and its destructor then prints a
+    traceback of its own at exit: a name no resolver knows is said here, before pyxcp is given it."""
+    try:
+        socket.getaddrinfo(host, port)
+    except socket.gaierror as error:
+        raise DeviceError(f"cannot resolve the XCP host {host!r}: {os_reason(error)}") from None
+    except UnicodeError:  # a name IDNA cannot encode (a label over 63 characters)
+        raise BadInputError(f"--xcp-host {host!r} is not a host name") from None
 
 
 def _can_config(a2l: A2lDatabase) -> dict[str, Any]:

@@ -25,6 +25,8 @@ def bad_files(tmp_path):
     (tmp_path / "bad.test.toml").write_text("[test\ncycle = \n")
     (tmp_path / "taken.mcap").write_bytes(b"an earlier run")
     (tmp_path / "killed.mf4.journal.mcap").write_bytes(b"a journal")
+    (tmp_path / "garbage.ini").write_text("{{{ not an ini file\n")
+    (tmp_path / "bus.ini").write_text(f"[default]\ninterface = udp_multicast\nchannel = {GROUP}\n")
     return tmp_path
 
 
@@ -38,6 +40,17 @@ CASES = [
     (BUS + ("--config", "{d}/missing.ini"), EXIT_BAD_INPUT, "no such file"),
     (BUS + ("--duration", "-1"), EXIT_BAD_INPUT, "--duration must be positive"),
     (BUS + ("--time-scale", "0"), EXIT_BAD_INPUT, "--time-scale must be positive"),
+    # the command-line sweep (issue sweep43): each was a traceback, a hang or silently taken
+    (BUS + ("--dbc", "{d}"), EXIT_BAD_INPUT, "cannot read DBC"),
+    (BUS + ("--config", "{d}/garbage.ini"), EXIT_BAD_INPUT, "malformed python-can configuration"),
+    (("--config", "{d}/bus.ini", "--context", "nope"), EXIT_BAD_INPUT, "has no [nope] section: it has [default]"),
+    (BUS + ("--duration", "nan"), EXIT_BAD_INPUT, "--duration must be positive and finite"),
+    (BUS + ("--duration", "inf"), EXIT_BAD_INPUT, "--duration must be positive and finite"),
+    (BUS + ("--time-scale", "nan"), EXIT_BAD_INPUT, "--time-scale must be positive and finite"),
+    (BUS + ("--time-scale", "inf"), EXIT_BAD_INPUT, "--time-scale must be positive and finite"),
+    (BUS + ("--bitrate", "0"), EXIT_BAD_INPUT, "--bitrate must be a positive number"),
+    (BUS + ("--a2l", str(A2L), "--xcp", "udp", "--xcp-host", "no.such.host.invalid", "--measure", "IgnAngleAct"),
+     EXIT_DEVICE, "cannot resolve the XCP host 'no.such.host.invalid'"),
 ]
 
 

@@ -10,13 +10,14 @@ of vector, ...) are passed on to the backend.
 
 from __future__ import annotations
 
+import configparser
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import can
 
-from coldphase.errors import BadInputError, DeviceError
+from coldphase.errors import BadInputError, DeviceError, os_reason
 
 # Keys of the resolved configuration that are not options of the backend's constructor.
 _NOT_BACKEND = {"interface", "channel"}
@@ -43,8 +44,8 @@ class BusConfig:
 def resolve(interface: str | None = None, channel: str | None = None, *, bitrate: int | None = None,
             fd: bool = False, config_file: Path | None = None, context: str | None = None) -> BusConfig:
     """The bus as python-can would open it, from the options given and python-can's configuration."""
-    if config_file is not None and not config_file.is_file():
-        raise BadInputError(f"python-can configuration {config_file}: no such file")
+    if config_file is not None:
+        _check_config_file(config_file, context)
     given: dict[str, Any] = {}
     if interface:
         given["interface"] = interface
@@ -68,6 +69,23 @@ def resolve(interface: str | None = None, channel: str | None = None, *, bitrate
         raise BadInputError(f"no channel for interface {resolved['interface']}: give --channel")
     options = {k: v for k, v in resolved.items() if k not in _NOT_BACKEND}
     return BusConfig(str(resolved["interface"]), resolved["channel"], options)
+
+
+def _check_config_file(path: Path, context: str | None) -> None:
+    """python-can reads the file itself, but lets configparser's errors of a malformed one through, and takes
+    a --context the file lacks for an empty section (then the environment's bus, or none): both are said here."""
+    if not path.is_file():
+        raise BadInputError(f"python-can configuration {path}: no such file")
+    parser = configparser.ConfigParser()
+    try:
+        parser.read_string(path.read_text(), source=str(path))
+    except OSError as error:
+        raise BadInputError(f"cannot read python-can configuration {path}: {os_reason(error)}") from None
+    except (UnicodeDecodeError, configparser.Error) as error:
+        raise BadInputError(f"malformed python-can configuration {path}: {str(error).splitlines()[0]}") from None
+    if context is not None and not parser.has_section(context):
+        raise BadInputError(f"python-can configuration {path} has no [{context}] section: "
+                            f"it has {', '.join(f'[{s}]' for s in parser.sections()) or 'none'}")
 
 
 def open_bus(config: BusConfig) -> can.BusABC:
