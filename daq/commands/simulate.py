@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
 import time
 from pathlib import Path
 
+from coldphase import testsheet
 from coldphase.errors import BadInputError, DeviceError, EXIT_USAGE, UserError, os_reason
+from coldphase.output_options import refuse_existing
 from coldphase.progress_line import ProgressLine
 from coldphase.stop_signals import SignalStop
 from daq.live import options as live_options
@@ -20,6 +23,7 @@ from daq.sim.simulator import DYNO_CYCLE, MOTORING_CYCLE, SimConfig, simulate
 
 
 LIVE_LAYOUT = "coldphase-live.layout.json"
+MAX_SOAK_S = 7 * 86400.0  # a week: an engine is at ambient after hours, a longer soak is no colder
 
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
@@ -72,7 +76,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
                         "file, as daq calibrate --save writes, or one CHARACTERISTIC of dbc/ecu.a2l by name "
                         "(CatHeatRetard=12); with --xcp, daq calibrate may change them before the drive starts")
     p.add_argument("--force", action="store_true",
-                   help="overwrite --out (and its .test.toml, .truth.json) if it exists")
+                   help="overwrite --out (and its .test.toml, .truth.json), --truth or --test-sheet if it exists")
     p.add_argument("--quiet", action="store_true", help="no progress and no summary lines")
     live_options.add_arguments(p, f"{LIVE_LAYOUT} in the temporary folder, printed")
     p.set_defaults(func=run)
@@ -89,14 +93,17 @@ def _config(args: argparse.Namespace) -> SimConfig:
         raise BadInputError(f"unknown physics {unknown[0]!r}; known: {', '.join(PHYSICS)}")
     if not 0.0 < args.viscosity_exponent < 1.0:
         raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
-    if args.speedup <= 0:
-        raise BadInputError("--speedup must be positive")
-    if args.start_delay < 0:
-        raise BadInputError("--start-delay must not be negative")
+    # ``not x > 0`` and isfinite: a NaN passes every comparison's negation (an infinite --start-delay waited forever)
+    if not (args.speedup > 0 and math.isfinite(args.speedup)):
+        raise BadInputError("--speedup must be a positive number")
+    if not (args.start_delay >= 0 and math.isfinite(args.start_delay)):
+        raise BadInputError("--start-delay must be a number of seconds, not negative")
     if not -40.0 <= args.ambient <= 50.0:
         raise BadInputError("--ambient must be between -40 and 50 degC")
-    if args.soak < 0:
-        raise BadInputError("--soak must not be negative")
+    if not 0 <= args.soak <= MAX_SOAK_S:
+        raise BadInputError(f"--soak must be between 0 and {MAX_SOAK_S:g} s")
+    if args.seed < 0:  # numpy's generator takes none below 0
+        raise BadInputError("--seed must not be negative")
     cycle, cycle_file = args.cycle, None
     if args.cycle_file is not None:
         from coldphase.cycles import from_csv
@@ -107,12 +114,34 @@ def _config(args: argparse.Namespace) -> SimConfig:
 
 
 
+def _check_mode(args: argparse.Namespace) -> None:
+    """--out writes a file, --interface publishes: an option of the other mode was once ignored unsaid
+    (--out with --interface published in real time and wrote nothing)."""
+    if args.out is None and args.interface is None:
+        raise BadInputError("give --out FILE to write a run file, or --interface (and --channel) to publish")
+    if args.out is not None:
+        bus_only = [name for name, given in (("--interface", args.interface), ("--xcp", args.xcp),
+                                             ("--truth", args.truth), ("--test-sheet", args.test_sheet),
+                                             ("--xcp-locked", args.xcp_locked)) if given]
+        if bus_only:
+            raise UserError(f"{bus_only[0]} publishes on a bus: not with --out, which writes the run file "
+                            "(and its .test.toml, .truth.json)", EXIT_USAGE)
+    if args.xcp_locked and not args.xcp:
+        raise UserError("--xcp-locked locks the XCP slave's resources: give --xcp too", EXIT_USAGE)
+    if not 0 < args.xcp_port < 65536:
+        raise BadInputError(f"--xcp-port {args.xcp_port} out of range (1-65535)")
+    if args.bitrate <= 0:
+        raise BadInputError("--bitrate must be a positive number of bit/s")
+    outputs = ([args.out, testsheet.sidecar_path(args.out), testsheet.truth_path(args.out)] if args.out is not None
+               else [args.truth, args.test_sheet])
+    refuse_existing(outputs, args.force)  # the sidecars too: a test sheet holds the lab's bags
+
+
 def run(args: argparse.Namespace) -> int:
     from daq.sim.ecu.cal_file import pages_from
 
     config = _config(args)
-    if args.out is None and args.interface is None:
-        raise BadInputError("give --out FILE to write a run file, or --interface (and --channel) to publish")
+    _check_mode(args)
     pages = pages_from(args.calibration)
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
     if args.interface is not None:
@@ -120,8 +149,6 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.live is not None:
         raise UserError("--live needs --interface: it shows what goes out on the bus", EXIT_USAGE)
-    if args.out.exists() and not args.force:
-        raise BadInputError(f"{args.out} exists: give --force to overwrite it, or another --out")
     sim_run = _simulate(config, pages, say)
     from daq.sim.output import write_run
     for path in write_run(sim_run, args.out, command=" ".join(sys.argv)):
@@ -207,7 +234,6 @@ def _live(args: argparse.Namespace, say):
 
 
 def _write_sidecars(sim_run, args: argparse.Namespace) -> None:
-    from coldphase import testsheet
     from daq.sim.ecu.signals import test_metadata
     from daq.sim.output import write_truth
 
