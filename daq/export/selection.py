@@ -20,6 +20,7 @@ from daq.export.blocks import Block, RunInfo
 
 RASTER_UNITS_S = {"us": 1e-6, "ms": 1e-3, "s": 1.0, "min": 60.0}
 _RASTER = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*(us|ms|s|min)?\s*$")
+MAX_WINDOW_S = 1e9  # --start/--end: 31 years, far past any run and within int64 nanoseconds (292 years)
 
 
 def usage_error(message: str) -> UserError:
@@ -55,8 +56,8 @@ class Selection:
 
     def __post_init__(self) -> None:
         for name, value in (("--start", self.start_s), ("--end", self.end_s)):
-            if value is not None and not np.isfinite(value):
-                raise usage_error(f"{name} {value}: give seconds from the start of the run")
+            if value is not None and not abs(value) <= MAX_WINDOW_S:  # NaN, inf, or past int64 nanoseconds
+                raise usage_error(f"{name} {value}: give seconds from the start of the run (at most {MAX_WINDOW_S:g})")
         if self.start_s is not None and self.end_s is not None and self.start_s >= self.end_s:
             raise usage_error(f"--start {self.start_s:g} s is not before --end {self.end_s:g} s")
 

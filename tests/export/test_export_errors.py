@@ -19,6 +19,9 @@ CASES = {
     "raster on foxglove": (["--to", "foxglove", "--raster", "100ms"], "out.mcap", 2, "keeps every sample"),
     "malformed raster": (["--to", "csv", "--raster", "fast"], "out.csv", 2, "--raster 'fast'"),
     "window past the run": (["--to", "mf4", "--start", "5000"], "out.mf4", 5, "no samples after --start 5000"),
+    # past int64 nanoseconds: was an OverflowError's traceback (the command-line sweep)
+    "end past any run": (["--to", "csv", "--end", "1e300"], "out.csv", 2, "--end 1e+300: give seconds from the start "
+                         "of the run (at most 1e+09)"),
 }
 
 
