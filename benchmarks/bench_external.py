@@ -110,7 +110,7 @@ def lab_commands(data: Path, work: Path) -> tuple[list[str | Path], list[str | P
     """The README's first two lab-workflow commands (convert, fit), with what the data's README declares: the
     converter's arguments and fit-friction's (the third, report, is ``run_one``'s)."""
     lab = json.loads((data / "engine.json").read_text())
-    convert: list[str | Path] = [data / "engine.json", "--out", work / "lab.toml"]
+    convert: list[str | Path] = [data / "engine.json", "--out", work / "lab.toml", "--force"]  # a --keep folder again
     if (oil := oil_datasheet(data, lab)) is not None:
         convert += ["--oil-nu40", f"{oil[0]:g}", "--oil-nu100", f"{oil[1]:g}"]
     if (lockup := lockup_calibration(data, lab)) is not None:

@@ -28,7 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from coldphase.errors import EXIT_BAD_INPUT, BadInputError
+from coldphase.errors import BadInputError, DiskFullError, UserError, os_reason
+from coldphase.output_options import add_force, refuse_existing
 from postproc.engine_file import load_engine
 
 PLACEHOLDER_I = 0.25  # the paper's mid-range i, only until fit-friction has run
@@ -141,8 +142,17 @@ def convert_file(src: Path, out: Path, **options: Any) -> Path:
     if not isinstance(lab, dict):
         raise BadInputError(f"lab engine file {src}: not a JSON object")
     added = Additions(**options)
-    out.write_text(engine_toml(lab, added, name=str(lab.get("description", src.stem))[:60]))
-    load_engine(out)
+    text = engine_toml(lab, added, name=str(lab.get("description", src.stem))[:60])
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text)
+    except OSError as error:
+        raise DiskFullError(f"cannot write {out}: {os_reason(error)}") from None
+    try:
+        load_engine(out)
+    except BadInputError:
+        out.unlink()  # a file the report would refuse is not left behind as if converted
+        raise
     return out
 
 
@@ -150,18 +160,20 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m postproc.lab_engine", description=__doc__.splitlines()[0])
     p.add_argument("lab_json", type=Path)
     p.add_argument("--out", type=Path, required=True)
+    add_force(p, "--out")
     for flag in ("oil-nu40", "oil-nu100", "evo-hot-deg", "viscosity-exponent", "viscosity-exponent-sigma", "ua",
                  "lockup-min-oil-degc"):
         p.add_argument(f"--{flag}", type=float)
     args = p.parse_args(argv)
     try:
+        refuse_existing([args.out], args.force, inputs=[args.lab_json])
         convert_file(args.lab_json, args.out, oil_nu40=args.oil_nu40, oil_nu100=args.oil_nu100,
                      evo_hot_deg=args.evo_hot_deg, viscosity_exponent=args.viscosity_exponent,
                      viscosity_exponent_sigma=args.viscosity_exponent_sigma, ua_w_per_k=args.ua,
                      lockup_min_oil_degc=args.lockup_min_oil_degc)
-    except BadInputError as error:
+    except UserError as error:
         print(f"lab_engine: error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return error.exit_code
     print(f"wrote {args.out}")
     return 0
 

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from postproc.pipeline.reading import Reading
     from postproc.progress import progress_bar
 
-    refuse_existing([args.json, args.write_engine], args.force)
+    refuse_existing([args.json, args.write_engine], args.force, inputs=[args.run, args.channels])
     reading = Reading(dbcs.checked(args.dbc), channels.map_at(args.channels))  # the file's names -> the contract's
     with progress_bar(not args.quiet) as report:
         fit = fit_friction(args.run, args.engine, args.wall_temp, progress=report, reading=reading)

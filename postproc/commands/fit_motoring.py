@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from postproc.pipeline.reading import Reading
     from postproc.progress import progress_bar
 
-    refuse_existing([args.json], args.force)
+    refuse_existing([args.json], args.force, inputs=[args.run, args.channels, args.engine])
     reading = Reading(dbcs.checked(args.dbc), channels.map_at(args.channels))  # the file's names -> the contract's
     with progress_bar(not args.quiet) as report:
         fit = fit_motoring(args.run, args.engine, args.friction_temperature, progress=report, reading=reading)

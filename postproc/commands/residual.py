@@ -138,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
     from postproc.report.labels import row_label
 
     _check(args)
-    refuse_existing([args.json, args.csv], args.force)
+    refuse_existing([args.json, args.csv], args.force, inputs=[args.run, args.hot, args.channels, args.engine])
     config = AnalysisConfig(engine_path=args.engine, hot_path=args.hot, channel_map=channels.map_at(args.channels),
                             dbc=dbcs.checked(args.dbc),
                             options=model_options(args),

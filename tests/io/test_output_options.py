@@ -52,3 +52,42 @@ def test_with_force_the_command_goes_on(case: str, tmp_path: Path):
     done = subprocess.run([sys.executable, "-m", module, *argv, "--force"], capture_output=True, text=True,
                           timeout=120, cwd=REPO)
     assert done.returncode == EXIT_BAD_INPUT and "exists" not in done.stderr and "run.mcap" in done.stderr
+
+
+ONTO_AN_INPUT = {  # (arguments, the output named twice or the input it names): refused even with --force
+    "fit-friction --json onto the run": (["fit-friction", "{run}", "--json", "{run}"], "{run}", "an input"),
+    "fit-motoring --json onto the run": (["fit-motoring", "{run}", "--json", "{run}"], "{run}", "an input"),
+    "residual --csv onto the run": (["residual", "{run}", "--csv", "{run}"], "{run}", "an input"),
+    "fit-friction --json and --write-engine one file": (["fit-friction", "{run}", "--json", "{out}",
+                                                         "--write-engine", "{out}"], "{out}", "another output"),
+    "residual --json and --csv one file": (["residual", "{run}", "--json", "{out}", "--csv", "{out}"], "{out}",
+                                           "another output"),
+}
+
+
+@pytest.mark.parametrize("case", ONTO_AN_INPUT)
+def test_an_output_onto_the_run_or_another_output_is_refused_even_with_force(case: str, tmp_path: Path):
+    """The command-line sweep: `fit-friction RUN --json RUN --force` replaced the recording with the fit."""
+    args, named, what = ONTO_AN_INPUT[case]
+    run, out = tmp_path / "run.mcap", tmp_path / "fit.out"
+    run.write_bytes(b"a recording")
+    argv = [a.format(run=run, out=out) for a in args]
+    done = subprocess.run([sys.executable, "-m", "postproc.cli", *argv, "--force"], capture_output=True, text=True,
+                          timeout=120, cwd=REPO)
+    assert done.returncode == EXIT_BAD_INPUT, done.stderr
+    assert done.stderr.strip().splitlines() == [f"postproc: error: {named.format(run=run, out=out)} is {what} of "
+                                                "this command: give each output a file of its own"]
+    assert run.read_bytes() == b"a recording" and not out.exists()
+
+
+def test_the_lab_engine_converter_keeps_an_existing_engine_file_without_force(tmp_path: Path):
+    """It wrote over one unsaid: now refused, and with --force past the check (to the missing lab file)."""
+    out = tmp_path / "engine.toml"
+    out.write_text("kept")
+    argv = [sys.executable, "-m", "postproc.lab_engine", str(tmp_path / "engine.json"), "--out", str(out)]
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert done.returncode == EXIT_BAD_INPUT
+    assert done.stderr.strip().splitlines() == [f"lab_engine: error: {out} exists: give --force to overwrite it"]
+    forced = subprocess.run([*argv, "--force"], capture_output=True, text=True, timeout=60, cwd=REPO)
+    assert forced.returncode == EXIT_BAD_INPUT and "engine.json: no such file" in forced.stderr
+    assert out.read_text() == "kept"
