@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from coldphase.errors import EXIT_USAGE, UserError
+
 
 def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -45,6 +47,8 @@ def _find(args: argparse.Namespace) -> int:
     from daq.a2l.database import load_a2l
     from daq.a2l.listing import find_variables, variable_table
 
+    if args.limit < 1:  # 0 listed nothing and said no variable matched; -1 dropped the last one
+        raise UserError("--limit must be at least 1", EXIT_USAGE)
     a2l = load_a2l(args.a2l)
     found, more = find_variables(a2l, args.pattern, args.limit)
     if not found:

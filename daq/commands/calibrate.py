@@ -113,6 +113,14 @@ def _check_options(args: argparse.Namespace) -> None:
                         EXIT_USAGE)
     if args.diff and (args.set or args.file or args.save or args.get or args.image):
         raise UserError("--diff A B compares only: give --get/--set/--save without it", EXIT_USAGE)
+    if args.page is not None and args.xcp is None:  # an image has one page: the option was once ignored unsaid
+        raise UserError("--page switches the ECU's page: give --xcp udp|tcp|can", EXIT_USAGE)
+    if any(not names.replace(",", "").strip() for names in args.get):
+        raise UserError("--get needs a parameter name (or 'all')", EXIT_USAGE)
+    names = [text.partition("=")[0].strip() for text in args.set]
+    twice = next((name for name in names if names.count(name) > 1), None)
+    if twice is not None:  # the last would win unsaid
+        raise UserError(f"--set {twice} is given twice: give each parameter once", EXIT_USAGE)
     if args.xcp_port is not None and not 0 < args.xcp_port < 65536:
         raise BadInputError(f"--xcp-port {args.xcp_port} out of range")
     if args.save is not None:
@@ -120,6 +128,11 @@ def _check_options(args: argparse.Namespace) -> None:
 
         if not is_parameter_file(args.save):
             raise BadInputError(f"--save {args.save}: {KINDS}")
+    from daq.calibration.image import is_image
+
+    for flag, image in (("--out", args.out), ("--upload-image", args.upload_image)):
+        if image is not None and not is_image(image):  # before the work, not after it as "wrote ..."
+            raise BadInputError(f"{flag} {image}: an image is .hex, .s19/.s28/.s37/.srec/.mot or .bin")
     refuse_existing([args.save, args.out, args.upload_image], args.force)
 
 

@@ -46,8 +46,6 @@ def pyxcp_application(a2l: A2lDatabase, transport_name: str, host: str | None, p
     if transport_name == "can":
         transport = {"CAN": _can_config(a2l)}
     else:
-        if port is not None and not 0 < port < 65536:  # 0 would be taken for no port, the A2L's used unsaid
-            raise BadInputError(f"--xcp-port {port} out of range (1-65535)")
         default = a2l.transports.first_eth(transport_name)
         host = host or (default.host if default else None)
         port = port or (default.port if default else None)

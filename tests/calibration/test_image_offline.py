@@ -99,14 +99,22 @@ def test_byte_order_msb_first_is_written_as_motorola(tmp_path, blank):
     (["--set", "plain.scalar=1", "--out", "{blank}"], 3, "never written in place"),
     (["--get", "plain.scalar", "--image-base", "0x90000000"], 3, "holds no data at 0x80010080+2 (plain.scalar)"),
     (["--get", "plain.scalar", "--xcp", "udp"], 2, "--image is offline"),
+    # the command-line sweep: each was taken unsaid, or refused only after "wrote ... (read back)"
+    (["--get", ""], 2, "--get needs a parameter name (or 'all')"),
+    (["--set", "plain.scalar=1", "--set", "plain.scalar=2", "--out", "{tmp}/x.hex"], 2,
+     "--set plain.scalar is given twice"),
+    (["--get", "plain.scalar", "--page", "reference"], 2, "--page switches the ECU's page: give --xcp"),
+    (["--set", "plain.scalar=1", "--out", "{tmp}/x.xyz"], 3, "--out {tmp}/x.xyz: an image is .hex, .s19/"),
 ])
 def test_refusals_are_one_line_and_write_nothing(tmp_path, blank, args, code, words):
     args = [a.format(tmp=tmp_path, blank=blank) for a in args]
     base = [] if "--image-base" in args else ["--image-base", hex(BASE)]
     done = daq("calibrate", "--a2l", str(FIXTURE), "--image", str(blank), *base, *args)
     assert done.returncode == code, done.stderr
-    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr and words in done.stderr
-    assert not (tmp_path / "x.hex").exists() and blank.read_bytes() == bytes(0x100)
+    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+    assert words.format(tmp=tmp_path) in done.stderr
+    assert not (tmp_path / "x.hex").exists() and not (tmp_path / "x.xyz").exists()
+    assert blank.read_bytes() == bytes(0x100)
 
 
 def test_a_damaged_image_is_one_line(tmp_path):
