@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from coldphase.dbc_option import add_dbc_option
-from coldphase.errors import DiskFullError
-from coldphase.output_options import add_force_quiet, refuse_existing
+from coldphase.errors import BadInputError, DiskFullError
+from coldphase.output_options import add_force_quiet, refuse_existing, same_file
 from postproc.cycle_options import add_cycle_options, cycle_of
 from postproc.model_options import add_model_options, model_options
 
@@ -84,6 +84,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     refuse_existing([args.out / "report.html", args.out / "summary.json"], args.force)
+    if args.validate_against is not None and same_file(args.validate_against, args.run):  # a difference of 0 unsaid
+        raise BadInputError(f"--validate-against {args.validate_against} is the run itself: give the same test "
+                            "recorded with catalyst heating off")
     from postproc.figure_worker import FigureDrawers
     from coldphase.lean_imports import import_can_without_mf4, import_pandas_without_pyarrow
 

@@ -36,8 +36,8 @@ class ModelOptions:
     def __post_init__(self) -> None:
         if self.viscosity_exponent is not None and not 0 < self.viscosity_exponent < 1:
             raise BadInputError("--viscosity-exponent must be between 0 and 1 (the paper: 0.19-0.30)")
-        if self.ua_w_per_k is not None and self.ua_w_per_k < 0:
-            raise BadInputError("--ua must not be negative")
+        if self.ua_w_per_k is not None and not 0 <= self.ua_w_per_k <= 10_000:  # NaN fails too; the engine file's range
+            raise BadInputError("--ua must be between 0 and 10000 W/K")
         if self.viscous_fraction is not None and not 0 <= self.viscous_fraction <= 1:
             raise BadInputError("--viscous-fraction must be between 0 and 1 (a share of hot friction)")
         if self.torque_friction_share is not None and not 0 <= self.torque_friction_share <= 1:

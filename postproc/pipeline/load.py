@@ -87,10 +87,25 @@ def _in_time_order(path: Path, frames: FrameBatch, signals: dict[str, SignalBatc
     return frames, ordered
 
 
+MAX_BAG_G = 100_000.0  # 100 kg of fuel in one phase: no vehicle's; an infinite bag once overflowed the report
+
+
 def _positive(bags: dict[str, Any], key: str, where: str) -> float:
     value = bags.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-        raise DataError(f"{where}: [bags] {key} must be a positive number of grams, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value <= MAX_BAG_G:
+        raise DataError(f"{where}: [bags] {key} must be a positive number of grams (at most {MAX_BAG_G:g}), "
+                        f"got {value!r}")
+    return float(value)
+
+
+def _fuel_property(fuel: dict[str, Any], key: str, where: str, low: float, high: float) -> float | None:
+    """[fuel]'s LHV or density where the sheet gives one, in the engine file's own limits: a text or a zero
+    was once dropped unsaid (then the engine file's fuel was used)."""
+    if key not in fuel:
+        return None
+    value = fuel[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+        raise DataError(f"{where}: [fuel] {key} must be a number in {low:g}..{high:g}, got {value!r}")
     return float(value)
 
 
@@ -106,9 +121,10 @@ def bags_of(test: dict[str, Any], where: str, hot_test: dict[str, Any] | None = 
             bags[key] = (hot_test.get("bags") or {}).get(key)
     if not bags:
         raise DataError(f"{where}: no [bags] in the test metadata (NAME.test.toml or embedded)")
-    fuel = test.get("fuel") or {}
-    lhv = fuel.get("lhv_mj_per_kg")
-    density = fuel.get("density_kg_per_l")
+    fuel = test.get("fuel")
+    fuel = fuel if isinstance(fuel, dict) else {}
+    lhv = _fuel_property(fuel, "lhv_mj_per_kg", where, 10, 60)
+    density = _fuel_property(fuel, "density_kg_per_l", where, 0.5, 1.2)
     cold = {p.name: _positive(bags, f"{p.name}_fuel_g", where) for p in cycle.analysed}
     hot = {p.name: _positive(bags, key, where) for p, key in zip(cycle.analysed, hot_keys)}
     cold_g, hot_g = sum(cold.values()), sum(hot.values())
@@ -117,6 +133,4 @@ def bags_of(test: dict[str, Any], where: str, hot_test: dict[str, Any] | None = 
                 if len(cold) == 1 else f"the hot repeat's bags ({hot_g:g} g) are more than twice the cold test's "
                 f"({cold_g:g} g)")
         raise DataError(f"{where}: {what}: impossible for the hot phase (swapped or mistyped bags?)")
-    return Bags(cold_g, hot_g,
-                float(lhv) * 1e6 if isinstance(lhv, (int, float)) else None,
-                float(density) if isinstance(density, (int, float)) else None, cold, hot)
+    return Bags(cold_g, hot_g, lhv * 1e6 if lhv is not None else None, density, cold, hot)

@@ -119,6 +119,40 @@ def test_bad_engine_file_and_bad_options(ftp_runs, tmp_path: Path, capsys):
     assert "--viscous-fraction must be between 0 and 1" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("ua", ["nan", "inf", "1e300"])
+def test_a_ua_override_that_is_no_number_of_w_per_k_is_one_line(ftp_runs, tmp_path: Path, capsys, ua):
+    """The command-line sweep: NaN was taken unsaid (a RuntimeWarning), inf and 1e300 were tracebacks."""
+    assert main(["report", str(ftp_runs[25.0]), "--out", str(tmp_path), "--ua", ua, "--quiet"]) == EXIT_BAD_INPUT
+    assert capsys.readouterr().err == "postproc: error: --ua must be between 0 and 10000 W/K\n"
+    assert not (tmp_path / "summary.json").exists()
+
+
+@pytest.mark.parametrize(("line", "edited", "message"), [
+    ("phase1_fuel_g = ", "phase1_fuel_g = inf", "[bags] phase1_fuel_g must be a positive number of grams (at most "
+     "100000), got inf"),  # an OverflowError's traceback
+    ("phase1_fuel_g = ", "phase1_fuel_g = 1e300", "[bags] phase1_fuel_g must be a positive number of grams"),
+    ("lhv_mj_per_kg = ", "lhv_mj_per_kg = 0", "[fuel] lhv_mj_per_kg must be a number in 10..60, got 0"),  # unsaid
+    ("density_kg_per_l = ", 'density_kg_per_l = "heavy"', "[fuel] density_kg_per_l must be a number in 0.5..1.2"),
+])
+def test_a_test_sheet_bag_or_fuel_out_of_bounds_is_one_line(ftp_runs, tmp_path: Path, capsys, line, edited, message):
+    run = tmp_path / "run.mcap"
+    run.write_bytes(ftp_runs[25.0].read_bytes())
+    text = testsheet.sidecar_path(ftp_runs[25.0]).read_text()
+    lines = [edited if x.startswith(line) else x for x in text.splitlines()]
+    assert lines != text.splitlines()
+    testsheet.sidecar_path(run).write_text("\n".join(lines) + "\n")
+    assert main(["report", str(run), "--out", str(tmp_path / "out"), "--quiet"]) == EXIT_DATA
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+
+
+def test_validating_a_run_against_itself_is_refused(ftp_runs, tmp_path: Path, capsys):
+    """Its catalyst rows were set against a difference of 0 unsaid."""
+    run = str(ftp_runs[25.0])
+    assert main(["report", run, "--out", str(tmp_path), "--validate-against", run, "--quiet"]) == EXIT_BAD_INPUT
+    assert capsys.readouterr().err.startswith(f"postproc: error: --validate-against {run} is the run itself")
+
+
 def test_overrides_change_only_their_effect(ftp_runs, analysis_of):
     base = analysis_of(ftp_runs[25.0]).derived.shares_pct
     no_walls = analysis_of(ftp_runs[25.0], ua_w_per_k=0.0).derived.shares_pct
