@@ -222,6 +222,26 @@ REFERENCED = [
      "tests/postproc/test_pp_compare.py::test_the_command_writes_its_page_and_verdicts"),
     ("engine file giving a curve by half (`[spark]` `retard_deg` without `eta_loss`)", "1", "-", "one line, exit 3",
      "tests/postproc/test_pp_engine_defaults.py::test_a_half_given_curve_is_one_line"),
+    ("command-line numbers that are NaN, infinite, negative or past int64 ns (`--duration`, `--time-scale`, "
+     "`--speedup`, `--start-delay`, `--soak`, `--seed`, `--bitrate`, `--ua`, `--end`, `--limit`), an option of "
+     "the other mode (`daq simulate --out` with `--interface`/`--xcp`/`--truth`), a python-can config that is "
+     "not INI or lacks its `--context`, an XCP host no resolver knows, a DBC that is a folder",
+     "32 (from a sweep of 802 cases over every command)", "-",
+     "one line and its exit code, nothing written or published; before: tracebacks, hangs over 60 s "
+     "(`--duration nan`, `--start-delay inf`) or taken unsaid",
+     "tests/recorder/test_recorder_errors.py::test_bad_input_is_one_line_and_no_file, "
+     "tests/sim/test_sim_options.py, tests/xcp/test_xcp_options.py, tests/export/test_export_errors.py, "
+     "tests/postproc/test_pp_cli.py, "
+     "tests/calibration/test_image_offline.py::test_refusals_are_one_line_and_write_nothing"),
+    ("an output onto the command's own run (`fit-friction RUN --json RUN --force`), two outputs onto one file, "
+     "`daq simulate`'s NAME.test.toml / .truth.json (or `--truth`, `--test-sheet`) and lab_engine's `--out` "
+     "existing", "7", "the run, the test sheet and the engine file unchanged",
+     "one line, exit 3, even with `--force` for the run itself; before: the recording or the lab's bags replaced",
+     "tests/io/test_output_options.py, tests/sim/test_sim_options.py::"
+     "test_a_test_sheet_or_truth_beside_the_run_is_kept_without_force"),
+    ("a test sheet's bag infinite or over 100 kg, its [fuel] LHV or density outside the engine file's limits",
+     "4", "-", "one line, exit 5; before: an OverflowError's traceback, or the value dropped unsaid",
+     "tests/postproc/test_pp_cli.py::test_a_test_sheet_bag_or_fuel_out_of_bounds_is_one_line"),
 ]
 
 
