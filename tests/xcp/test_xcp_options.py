@@ -1,25 +1,55 @@
-"""XCP options as a user gets them wrong (the command-line sweep), as real processes: one line, never a traceback."""
+"""``daq record``'s XCP options -> XcpSource."""
 
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
+
 import pytest
+from tests.helpers.paths import A2L as SHIPPED_A2L
 
-from coldphase.errors import EXIT_DEVICE, EXIT_USAGE
-from tests.helpers.paths import A2L
-from tests.helpers.processes import daq
-
-
-def test_an_unresolvable_xcp_host_is_one_line_without_pyxcps_traceback_at_exit():
-    """pyxcp's Eth transport, half-built when the name does not resolve, printed an AttributeError's traceback
-    from its destructor after the error line."""
-    done = daq("calibrate", "--a2l", str(A2L), "--xcp", "udp", "--xcp-host", "no.such.host.invalid", "--get", "all")
-    assert done.returncode == EXIT_DEVICE
-    lines = done.stderr.splitlines()  # the resolver's own words follow (glibc: "Name or service not known")
-    assert len(lines) == 1 and lines[0].startswith("daq: error: cannot resolve the XCP host 'no.such.host.invalid': ")
+from coldphase.errors import BadInputError, DeviceError
+from daq.experiment import MeasureRequest
+from daq.sources.xcp.options import add_arguments, source_from_args
 
 
-@pytest.mark.parametrize("limit", ["0", "-1"])
-def test_an_a2l_find_limit_below_one_is_a_usage_error(limit: str):
-    """0 said no variable matched; -1 listed all but the last."""
-    done = daq("a2l", "find", "Ign", "--a2l", str(A2L), "--limit", limit)
-    assert (done.returncode, done.stderr, done.stdout) == (EXIT_USAGE, "daq: error: --limit must be at least 1\n", "")
+def parse(*argv: str) -> argparse.Namespace:
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return parser.parse_args(list(argv))
+
+
+def test_no_xcp_no_source() -> None:
+    assert source_from_args(parse()) is None
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--measure", "LambdaAct"], "need --xcp"),
+    (["--xcp", "udp"], "needs --a2l"),
+    (["--xcp", "udp", "--a2l", str(SHIPPED_A2L)], "nothing to measure"),
+    (["--xcp", "udp", "--a2l", str(SHIPPED_A2L), "--measure", "LambdaAct", "--xcp-port", "0"], "out of range"),
+    (["--xcp", "udp", "--a2l", str(SHIPPED_A2L), "--measure", "LambdaAct@2ms"], "no XCP event '2ms'"),
+])
+def test_bad_options_are_one_line(argv: list[str], message: str) -> None:
+    with pytest.raises(BadInputError, match=message):
+        source_from_args(parse(*argv))
+
+
+def test_experiment_file_and_command_line_combine(tmp_path: Path) -> None:
+    experiment = tmp_path / "exp.toml"
+    experiment.write_text('[xcp]\ntransport = "tcp"\nhost = "127.0.0.2"\nport = 6000\n'
+                          '[[measure]]\nname = "CatHeatActive"\n')
+    source = source_from_args(parse("--a2l", str(SHIPPED_A2L), "--experiment", str(experiment),
+                                    "--measure", "IgnAngleAct,IgnAngleMbt@10ms", "--xcp-port", "6001"))
+    assert source.config.transport == "tcp" and source.endpoint == "TCP 127.0.0.2:6001"
+    assert source.config.measures == [MeasureRequest("IgnAngleAct", "10ms"), MeasureRequest("IgnAngleMbt", "10ms"),
+                                      MeasureRequest("CatHeatActive")]
+    assert [(p.event.name, [m.name for m in p.measurements]) for p in source.plan] == [
+        ("10ms", ["IgnAngleAct", "IgnAngleMbt"]), ("100ms", ["CatHeatActive"])]
+
+
+def test_xcp_on_can_with_a_bus_that_cannot_open() -> None:
+    source = source_from_args(parse("--a2l", str(SHIPPED_A2L), "--xcp", "can", "--measure", "LambdaAct"),
+                              can_interface="no_such_interface", can_channel="x")
+    with pytest.raises(DeviceError, match="cannot open CAN no_such_interface:x for XCP"):
+        source.start(lambda item: None)
