@@ -69,8 +69,7 @@ class EcuDriver:
 
     def _run(self) -> None:
         period = 0.01 / self.speedup
-        start = time.monotonic()
-        self.start_wall_ns = time.time_ns()
+        start, self.start_wall_ns = _clocks_together()
         k = 0
         while not self._stop.is_set():
             if self.reset_at is not None and k == self.reset_at:
@@ -87,6 +86,18 @@ class EcuDriver:
             delay = start + k * period - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+
+
+def _clocks_together(within_ns: int = 50_000) -> tuple[float, int]:
+    """The monotonic clock the ticks are scheduled on and the wall clock their due times are given in, read at
+    one instant: a thread switched out between two plain reads (the GIL, a loaded machine) once put every due
+    time 1.1 ms after its tick, and a sample mapped exactly could then look early."""
+    while True:
+        before = time.time_ns()
+        mono = time.monotonic()
+        after = time.time_ns()
+        if after - before <= within_ns:
+            return mono, (before + after) // 2
 
 
 def main(argv: list[str]) -> int:
