@@ -5,10 +5,10 @@ jitter and up to 100 ppm of crystal drift, fed flush by flush as XcpSource feeds
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 
-from daq.sources.xcp.clock_map import ClockMap
+from daq.sources.xcp.clock_map import SLEW, ClockMap
 
 T0 = 1_797_000_000_000_000_000  # recorder clock, Unix epoch ns
 SECONDS = 8
@@ -54,6 +54,7 @@ def feed(clock: ClockMap, ecu: np.ndarray, host: np.ndarray, drift_ppm: float | 
           phases=[Phase.explicit, Phase.reuse, Phase.generate])  # shrinking a 7,000-sample run takes minutes
 @given(seed=st.integers(0, 2**32 - 1), period_us=st.integers(1_050, 1_170), drift_ppm=st.floats(-100, 100),
        loss=st.sampled_from([0.0, 0.05, 0.2]), jitter_us=st.sampled_from([50, 500, 3_000]))
+@example(seed=397, period_us=1_060, drift_ppm=-2.00001, loss=0.05, jitter_us=3_000)  # a late first flush, CI 43
 def test_no_step_back_and_no_step_beyond_the_period(seed, period_us, drift_ppm, loss, jitter_us) -> None:
     period = period_us * 1_000
     ecu, host, sent = bursty_run(seed, period, drift_ppm, loss, jitter_us * 1_000)
@@ -66,10 +67,14 @@ def test_no_step_back_and_no_step_beyond_the_period(seed, period_us, drift_ppm, 
     ecu_step = np.diff(ecu)[settled] * (1 + drift_ppm * 1e-6)
     assert np.max(np.abs(step[settled] - ecu_step)) < 1_000_000  # within 1 ms of the ECU's own period
     # the map sits at the fastest delivery (0.2 ms), not the packing delay (up to 100 ms), and follows the drift
-    # within the first packets' delay slewed off at 0.1 % (1 ms), the newest sample's wait for its packet (up to
-    # one ECU period: the fastest delivery seen is that of a sample that waited less) and the delivery jitter
+    # within the first flush's fastest delivery beyond that, slewed off at SLEW (0.1 %: 1 ms a second) once a
+    # faster one comes (1 ms), the newest sample's wait for its packet (up to one ECU period: the fastest delivery
+    # seen is that of a sample that waited less) and the delivery jitter. The first flush's excess is what it is:
+    # with 3 ms of exponential jitter every packet of it may be 9 ms late (seed 397), and the map cannot know.
+    first_excess = int((host - sent)[host < host[0] + FLUSH_NS].min()) - 200_000
+    left = np.maximum(first_excess - SLEW * (sent - sent[0]), 0)[1:][settled]
     error = (mapped - sent)[1:][settled] - 200_000
-    assert np.abs(error).max() < 1_000_000 + period + 2 * jitter_us * 1_000
+    assert np.all(np.abs(error) < left + 1_000_000 + period + 2 * jitter_us * 1_000), np.abs(error).max()
     # the lag between a packet's newest sample and its departure beats between 0 and one ECU period: over a
     # few seconds that is indistinguishable from drift, so the reported error is an estimate, not a bound
     assert 0 < clock.mapping_error_ns < 10_000_000 + 4 * jitter_us * 1_000
