@@ -65,6 +65,8 @@ READING_GROUPS = {
 def reading_groups(name: str) -> list[str]:
     """The READING_GROUPS a reading's scenario belongs to (none for the chosen reading)."""
     return [] if name == "chosen" else [g for g in READING_GROUPS if g in name]
+
+
 # A lack's scenarios start with its prefix; the sentence names it in the report (the engine file's own words).
 LACKS = {"assumed FMEP": "no [friction] fmep_hot_bar (the class's FMEP)",
          "assumed spark loss": "no [spark] sweep (the class's retard loss)",
