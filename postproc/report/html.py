@@ -51,8 +51,7 @@ def _lacks(o: Outcome) -> str:
     lacks = o.derived.lacks_pct
     if not lacks:
         return ""
-    rows = [[escape(lack), escape(", ".join(f"{EFFECT_LABELS.get(k, k.replace('_', ' '))} {v:+.2f} pt"
-                                             for k, v in costs.items()) or "none")] for lack, costs in lacks.items()]
+    rows = [[escape(lack), escape(_width_costs(costs))] for lack, costs in lacks.items()]
     return ("<h3>What the engine file lacks, and what it costs the intervals</h3>"
             + _table(["what the engine file lacks", "width it adds to each 95 % interval"], rows))
 
@@ -60,14 +59,17 @@ def _lacks(o: Outcome) -> str:
 def _left_open(o: Outcome) -> str:
     """What the data leave open, what each costs in each share's 95 % interval, and the measurement that would
     settle it (results/shares.py's open_costs): what a lab would add to narrow the table's intervals."""
-    rows = [[escape(r["open"]),
-             escape(", ".join(f"{EFFECT_LABELS.get(k, k.replace('_', ' '))} {v:+.2f} pt"
-                              for k, v in r["width_pt"].items()) or "none"),
+    rows = [[escape(r["open"]), escape(_width_costs(r["width_pt"])),
              escape(r["settled_by"] or "no measurement: a choice of the model")] for r in o.derived.open_pct]
     if not rows:
         return ""
     return ("<h3>What the data leave open, and what would settle it</h3>"
             + _table(["what the data leave open", "width it adds to each 95 % interval", "settled by"], rows))
+
+
+def _width_costs(costs: dict[str, float]) -> str:
+    """Each share's width a lack or an open reading adds, as the two tables under Table 1 print it."""
+    return ", ".join(f"{EFFECT_LABELS.get(k, k.replace('_', ' '))} {v:+.2f} pt" for k, v in costs.items()) or "none"
 
 
 def _key_numbers(o: Outcome) -> str:
